@@ -8,7 +8,7 @@
 //! the fields are exponential–polynomial terms and their products integrate in
 //! closed form ([`super::expo`]); the θ-integrals give π (n ≥ 1) or 2π (n = 0).
 
-use super::expo::{anchor, product_integral};
+use super::expo::{anchor, product_integrals};
 use super::roots::{StaticSolutions, static_solutions};
 use super::{Prestress, Shell};
 use crate::error::{Error, Result};
@@ -184,15 +184,17 @@ impl ElementFunctions {
                     }
                     continue;
                 }
+                // Every term of one basis function shares its rate and anchor
+                // (one exponential, or a polynomial): one table of powers per pair.
+                let p_max = ti.iter().map(|t| t.p).max().unwrap_or(0)
+                    + tj.iter().map(|t| t.p).max().unwrap_or(0);
+                let (a0, b0) = (&ti[0], &tj[0]);
+                debug_assert!(ti.iter().all(|t| t.mu == a0.mu && t.a == a0.a));
+                debug_assert!(tj.iter().all(|t| t.mu == b0.mu && t.a == b0.a));
+                let integrals = product_integrals(p_max, a0.mu, a0.a, b0.mu, b0.a, self.length);
                 for a in ti {
                     for b in tj {
-                        let p = a.p + b.p;
-                        let integral = if a.mu == C64::new(0.0, 0.0) && b.mu == C64::new(0.0, 0.0) {
-                            // Polynomial × polynomial.
-                            C64::new(self.length.powi(p as i32 + 1) / (p + 1) as f64, 0.0)
-                        } else {
-                            product_integral(p, a.mu, a.a, b.mu, b.a, self.length)
-                        };
+                        let integral = integrals[(a.p + b.p) as usize];
                         for (fa, row) in a.f.iter().zip(gij.iter_mut()) {
                             if fa.norm_sqr() == 0.0 {
                                 continue;

@@ -29,7 +29,7 @@ pub fn expm1_c(z: C64) -> C64 {
 
 /// `φ₁(z) = (e^z − 1)/z`, with φ₁(0) = 1.
 pub fn phi1(z: C64) -> C64 {
-    if z.norm() < 1e-5 {
+    if z.norm_sqr() < 1e-10 {
         // Taylor: 1 + z/2 + z²/6 + z³/24, error < 1e-21 here.
         C64::new(1.0, 0.0) + z * (0.5 + z * (1.0 / 6.0 + z / 24.0))
     } else {
@@ -48,14 +48,15 @@ pub fn moment_exp(p: u32, s: C64, l: f64) -> C64 {
         return phi1(z) * l;
     }
     let lp1 = l.powi(p as i32 + 1);
-    if z.norm() <= (p as f64 + 2.0) {
+    if z.norm_sqr() <= (p as f64 + 2.0).powi(2) {
         let mut term = C64::new(1.0, 0.0); // z^k / k!
         let mut sum = C64::new(1.0 / (p as f64 + 1.0), 0.0);
         for k in 1..80u32 {
             term *= z / k as f64;
             let add = term / (p + k + 1) as f64;
             sum += add;
-            if add.norm() < 1e-17 * sum.norm() {
+            // |add| < 1e-17 |sum|, squared (no hypot in the inner loop).
+            if add.norm_sqr() < 1e-34 * sum.norm_sqr() {
                 break;
             }
         }
@@ -69,6 +70,7 @@ pub fn moment_exp(p: u32, s: C64, l: f64) -> C64 {
     e
 }
 
+#[cfg(test)]
 fn binomial(p: u32, k: u32) -> f64 {
     (0..k).fold(1.0, |acc, i| acc * (p - i) as f64 / (i + 1) as f64)
 }
@@ -83,6 +85,38 @@ fn binomial(p: u32, k: u32) -> f64 {
 /// substitute `x = l − y`, `I = e^{μ₁(l−a₁)+μ₂(l−a₂)} Σ_k C(p,k) l^{p−k} (−1)^k E_k(−s, l)`.
 /// Both prefactors have modulus ≤ 1 by the choice of anchors, so nothing overflows.
 pub fn product_integral(p: u32, mu1: C64, a1: f64, mu2: C64, a2: f64, l: f64) -> C64 {
+    product_integrals(p, mu1, a1, mu2, a2, l)[p as usize]
+}
+
+/// [`product_integral`] for every power `0 ≤ p ≤ p_max` at once: the moments
+/// `E_k` are computed once and shared by all powers (an element's polynomial
+/// functions meet each exponential with up to ~40 powers).
+pub fn product_integrals(p_max: u32, mu1: C64, a1: f64, mu2: C64, a2: f64, l: f64) -> Vec<C64> {
+    let s = mu1 + mu2;
+    if s.re <= 0.0 {
+        let pre = (-(mu1 * a1 + mu2 * a2)).exp();
+        (0..=p_max).map(|p| pre * moment_exp(p, s, l)).collect()
+    } else {
+        let pre = (mu1 * (l - a1) + mu2 * (l - a2)).exp();
+        let moments: Vec<C64> = (0..=p_max).map(|k| moment_exp(k, -s, l)).collect();
+        (0..=p_max)
+            .map(|p| {
+                let mut sum = C64::new(0.0, 0.0);
+                let mut binom = 1.0;
+                for k in 0..=p {
+                    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                    sum += moments[k as usize] * (sign * binom * l.powi((p - k) as i32));
+                    binom *= (p - k) as f64 / (k + 1) as f64;
+                }
+                pre * sum
+            })
+            .collect()
+    }
+}
+
+/// The one-power form of [`product_integrals`], kept as its test oracle.
+#[cfg(test)]
+fn product_integral_direct(p: u32, mu1: C64, a1: f64, mu2: C64, a2: f64, l: f64) -> C64 {
     let s = mu1 + mu2;
     if s.re <= 0.0 {
         let pre = (-(mu1 * a1 + mu2 * a2)).exp();
@@ -156,6 +190,38 @@ mod tests {
                         err < 1e-10,
                         "p={p} mu1={m1} mu2={m2}: {exact} vs {reference}"
                     );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn shared_moments_match_the_direct_integral() {
+        // The table of all powers against the one-power formula. Both evaluate
+        // the same sums in another rounding order, so they agree to ~1e-15 of
+        // the sum of the terms' moduli: l^{p+1} for Re s ≤ 0, and
+        // Σ_k C(p,k) l^{p−k} |E_k(−s)| for the alternating sum of Re s > 0.
+        let l = 0.3;
+        for m1 in [C64::new(-40.0, 7.0), C64::new(0.0, 0.0), C64::new(12.0, -3.0)] {
+            for m2 in [C64::new(-3.0, 1.0), C64::new(55.0, 2.0), C64::new(0.0, 0.0)] {
+                let (a1, a2) = (anchor(m1, l), anchor(m2, l));
+                let s = m1 + m2;
+                let table = product_integrals(30, m1, a1, m2, a2, l);
+                for (p, t) in table.iter().enumerate() {
+                    let p = p as u32;
+                    let d = product_integral_direct(p, m1, a1, m2, a2, l);
+                    let bound = if s.re <= 0.0 {
+                        l.powi(p as i32 + 1)
+                    } else {
+                        let pre = (m1 * (l - a1) + m2 * (l - a2)).exp().norm();
+                        (0..=p)
+                            .map(|k| {
+                                binomial(p, k) * l.powi((p - k) as i32) * moment_exp(k, -s, l).norm()
+                            })
+                            .sum::<f64>()
+                            * pre
+                    };
+                    assert!((t - d).norm() <= 1e-13 * bound, "p={p}: {t} vs {d}");
                 }
             }
         }
