@@ -5,6 +5,7 @@
 //! parallelism lives between jobs, in `study`.
 
 pub mod aero;
+pub mod linalg;
 pub mod error;
 pub mod nonlinear;
 pub mod quadrature;

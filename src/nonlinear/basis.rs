@@ -115,16 +115,7 @@ impl AxialRule {
 /// Fraction of a mass-normalised mode's kinetic energy carried by w:
 /// `ρh φᵀ W_w φ` (1 for a purely radial mode).
 fn radial_fraction(sys: &StructuralSystem, phi: &[f64]) -> f64 {
-    let mut acc = 0.0;
-    for i in 0..phi.len() {
-        if phi[i] == 0.0 {
-            continue;
-        }
-        for j in 0..phi.len() {
-            acc += phi[i] * sys.w_w[(i, j)] * phi[j];
-        }
-    }
-    sys.shell.rho * sys.shell.h * acc
+    sys.shell.rho * sys.shell.h * sys.w_w.bilinear(phi, phi)
 }
 
 /// The `count` lowest radial modes (radial energy fraction > ½, which drops
@@ -137,7 +128,23 @@ pub fn radial_modes(
     count: usize,
     trig: Trig,
 ) -> Result<Vec<BasisMode>> {
-    let modes = sys.modes(prestress)?;
+    // The lowest modes by Lanczos, more of them until `count` are radial
+    // (the u- and v-dominated branches interleave at low n).
+    let free = sys.free.len();
+    let mut wanted = (3 * count + 6).min(free);
+    let modes = loop {
+        let modes = sys.lowest_modes(prestress, wanted)?;
+        let radial = (0..modes.shapes.ncols())
+            .filter(|&c| {
+                let phi: Vec<f64> = (0..sys.dofs()).map(|i| modes.shapes[(i, c)]).collect();
+                radial_fraction(sys, &phi) >= 0.5
+            })
+            .count();
+        if radial >= count || wanted == free {
+            break modes;
+        }
+        wanted = (2 * wanted).min(free);
+    };
     let dofs = sys.dofs();
     let mut out = Vec::with_capacity(count);
     for c in 0..modes.shapes.ncols() {

@@ -3,7 +3,7 @@
 use super::element::{DOFS, ElementFunctions, ElementMatrices, Mat8};
 use super::{Prestress, Shell, invalid};
 use crate::error::{Error, Result};
-use crate::solve::eigen::{SymmetricEigen, symmetric_generalized_eigen};
+use crate::linalg::{Banded, SymmetricEigen, lowest_eigenpairs, symmetric_generalized_eigen};
 use faer::Mat;
 use std::str::FromStr;
 
@@ -128,6 +128,10 @@ impl Mesh {
     }
 }
 
+/// Half bandwidth of the assembled matrices: an element couples the 8 dofs
+/// of its two nodes, numbered node after node.
+pub const BANDWIDTH: usize = 2 * 4 - 1;
+
 /// Natural frequencies and mode shapes of the prestressed shell in vacuo.
 #[derive(Debug, Clone)]
 pub struct Modes {
@@ -150,14 +154,17 @@ pub struct StructuralSystem {
     pub ends: Ends,
     pub mesh: Mesh,
     pub n: usize,
-    /// Global matrices over all 4·(elements+1) dofs.
-    pub mass: Mat<f64>,
-    pub stiffness: Mat<f64>,
-    pub initial_stress_pm: Mat<f64>,
-    pub initial_stress_px: Mat<f64>,
+    /// Global matrices over all 4·(elements+1) dofs, banded (half width
+    /// [`BANDWIDTH`]). The initial-stress matrices are per unit pm and px:
+    /// `KI = pm K_pm + px K_px` (prestress is linear), so one system serves
+    /// every pm, px, Mach and amplitude of a study.
+    pub mass: Banded,
+    pub stiffness: Banded,
+    pub initial_stress_pm: Banded,
+    pub initial_stress_px: Banded,
     /// `∫∫ N_wᵀ N_w,x dA` and `∫∫ N_wᵀ N_w dA`, assembled (piston theory).
-    pub w_wx: Mat<f64>,
-    pub w_w: Mat<f64>,
+    pub w_wx: Banded,
+    pub w_w: Banded,
     /// Global dofs left free by the end conditions, ascending.
     pub free: Vec<usize>,
     /// Displacement functions of each element (shared by equal-length elements).
@@ -190,24 +197,29 @@ impl StructuralSystem {
         }
         let dofs = 4 * (mesh.elements() + 1);
         let assemble = |pick: &dyn Fn(&ElementMatrices) -> &Mat8| {
-            let mut g = Mat::<f64>::zeros(dofs, dofs);
+            let mut g = Banded::zeros(dofs, BANDWIDTH);
             for (e, &k) in element_kind.iter().enumerate() {
                 let m = pick(&kinds[k].1);
                 let off = 4 * e;
                 for i in 0..DOFS {
                     for j in 0..DOFS {
-                        g[(off + i, off + j)] += m[i][j];
+                        g.add(off + i, off + j, m[i][j]);
                     }
                 }
             }
             g
         };
-        let mass = assemble(&|m| &m.mass);
-        let stiffness = assemble(&|m| &m.stiffness);
-        let initial_stress_pm = assemble(&|m| &m.initial_stress_pm);
-        let initial_stress_px = assemble(&|m| &m.initial_stress_px);
+        // The exact integrals of symmetric forms are symmetric; their computed
+        // asymmetry is round-off (up to ~1e-6 of an entry for very thin shells
+        // at high n, where the exponential terms cancel), which would make the
+        // eigenpairs depend on which triangle a solver reads.
+        let symmetric = |pick: &dyn Fn(&ElementMatrices) -> &Mat8| assemble(pick).symmetrized();
+        let mass = symmetric(&|m| &m.mass);
+        let stiffness = symmetric(&|m| &m.stiffness);
+        let initial_stress_pm = symmetric(&|m| &m.initial_stress_pm);
+        let initial_stress_px = symmetric(&|m| &m.initial_stress_px);
         let w_wx = assemble(&|m| &m.w_wx);
-        let w_w = assemble(&|m| &m.w_w);
+        let w_w = symmetric(&|m| &m.w_w);
         let last = 4 * mesh.elements();
         let mut fixed: Vec<usize> = ends.start.fixed_dofs().to_vec();
         fixed.extend(ends.end.fixed_dofs().iter().map(|d| last + d));
@@ -233,42 +245,52 @@ impl StructuralSystem {
 
     /// Number of global dofs (before end conditions).
     pub fn dofs(&self) -> usize {
-        self.mass.nrows()
+        self.mass.dim()
     }
 
-    /// `Ks + KI(pm, px)` over all dofs.
-    pub fn total_stiffness(&self, p: Prestress) -> Mat<f64> {
-        let mut k = self.stiffness.clone();
-        for j in 0..k.ncols() {
-            for i in 0..k.nrows() {
-                k[(i, j)] +=
-                    p.pm * self.initial_stress_pm[(i, j)] + p.px * self.initial_stress_px[(i, j)];
-            }
-        }
-        k
+    /// `Ks + KI(pm, px) = Ks + pm K_pm + px K_px` over all dofs.
+    pub fn total_stiffness(&self, p: Prestress) -> Banded {
+        Banded::combination(&[
+            (1.0, &self.stiffness),
+            (p.pm, &self.initial_stress_pm),
+            (p.px, &self.initial_stress_px),
+        ])
     }
 
     /// Restricts a global matrix to the free dofs.
-    pub fn reduce(&self, a: &Mat<f64>) -> Mat<f64> {
-        Mat::from_fn(self.free.len(), self.free.len(), |i, j| {
-            a[(self.free[i], self.free[j])]
-        })
+    pub fn reduce(&self, a: &Banded) -> Banded {
+        a.restrict(&self.free)
     }
 
     /// The in-vacuo eigenproblem of the prestressed shell on the free dofs,
-    /// `(Ks + KI) φ = ω² Ms φ`, eigenvectors over the free dofs.
+    /// `(Ks + KI) φ = ω² Ms φ`, *every* eigenpair by the dense solver (the
+    /// oracle of [`Self::in_vacuo_eigen_lowest`], and the full FE system of
+    /// `flutter_modes = 0`); eigenvectors over the free dofs.
     ///
     /// Fails with [`Error::Buckled`] if the prestress makes the stiffness indefinite.
     pub fn in_vacuo_eigen(&self, p: Prestress) -> Result<SymmetricEigen> {
+        let k = self.reduce(&self.total_stiffness(p)).to_dense();
+        let m = self.reduce(&self.mass).to_dense();
+        self.checked_eigen(p, symmetric_generalized_eigen(k.as_ref(), m.as_ref()))
+    }
+
+    /// The `count` lowest eigenpairs of [`Self::in_vacuo_eigen`] by banded
+    /// shift-and-invert Lanczos: the same values to ~1e-12, the same errors.
+    pub fn in_vacuo_eigen_lowest(&self, p: Prestress, count: usize) -> Result<SymmetricEigen> {
         let k = self.reduce(&self.total_stiffness(p));
         let m = self.reduce(&self.mass);
+        self.checked_eigen(p, lowest_eigenpairs(&k, &m, count))
+    }
+
+    /// Names the shell's errors of an eigen solve, and refuses a buckled shell.
+    fn checked_eigen(&self, p: Prestress, eig: Result<SymmetricEigen>) -> Result<SymmetricEigen> {
         let buckled = |eigenvalue| Error::Buckled {
             n: self.n,
             pm: p.pm,
             px: p.px,
             eigenvalue,
         };
-        let eig = symmetric_generalized_eigen(k.as_ref(), m.as_ref()).map_err(|e| match e {
+        let eig = eig.map_err(|e| match e {
             Error::MassNotPositiveDefinite { .. } => Error::MassNotPositiveDefinite { n: self.n },
             Error::NotPositiveDefinite { lowest } => buckled(lowest),
             other => other,
@@ -283,9 +305,17 @@ impl StructuralSystem {
     }
 
     /// Natural frequencies (Hz, ascending) and mass-normalised mode shapes of the
-    /// prestressed shell: `(Ks + KI) φ = ω² Ms φ`.
+    /// prestressed shell: `(Ks + KI) φ = ω² Ms φ`, every mode (dense).
     pub fn modes(&self, p: Prestress) -> Result<Modes> {
-        let eig = self.in_vacuo_eigen(p)?;
+        self.modes_of(self.in_vacuo_eigen(p)?)
+    }
+
+    /// The `count` lowest modes of [`Self::modes`] (banded Lanczos).
+    pub fn lowest_modes(&self, p: Prestress, count: usize) -> Result<Modes> {
+        self.modes_of(self.in_vacuo_eigen_lowest(p, count)?)
+    }
+
+    fn modes_of(&self, eig: SymmetricEigen) -> Result<Modes> {
         let (omega2, vecs) = (eig.values, eig.vectors);
         let freqs_hz = omega2
             .iter()
@@ -304,9 +334,14 @@ impl StructuralSystem {
         })
     }
 
-    /// Natural frequencies only (Hz, ascending).
+    /// Natural frequencies only (Hz, ascending), every mode (dense).
     pub fn frequencies_hz(&self, p: Prestress) -> Result<Vec<f64>> {
         Ok(self.modes(p)?.freqs_hz)
+    }
+
+    /// The `count` lowest natural frequencies (Hz, ascending; banded Lanczos).
+    pub fn lowest_frequencies_hz(&self, p: Prestress, count: usize) -> Result<Vec<f64>> {
+        Ok(self.lowest_modes(p, count)?.freqs_hz)
     }
 
     /// Displacements `(u, v, w, w,x)` at axial position x (amplitudes of the

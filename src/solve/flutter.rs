@@ -12,6 +12,7 @@
 
 use crate::aero::Flow;
 use crate::error::{Error, Result};
+use crate::linalg::Banded;
 use crate::shell::{Prestress, StructuralSystem, invalid};
 use faer::Mat;
 use num_complex::Complex64 as C64;
@@ -114,17 +115,21 @@ impl AeroelasticSystem {
         modes: usize,
     ) -> Result<Self> {
         flow.validate()?;
-        let eig = sys.in_vacuo_eigen(prestress)?;
-        let total = eig.values.len();
-        let count = if modes == 0 { total } else { modes.min(total) };
+        // A basis of the lowest modes comes from the banded Lanczos solver;
+        // `modes = 0` (the full FE system) from the dense one.
+        let eig = if modes == 0 {
+            sys.in_vacuo_eigen(prestress)?
+        } else {
+            sys.in_vacuo_eigen_lowest(prestress, modes)?
+        };
+        let count = eig.values.len();
         let phi = eig.vectors.subcols(0, count);
         let (cx, ct, cw) = flow.linear_coefficients(sys.shell.radius);
         let g = flow.gamma;
         let wx = sys.reduce(&sys.w_wx);
         let ww = sys.reduce(&sys.w_w);
-        let k_full = &wx * (g * cx) + &ww * (g * cw);
-        let k_aero = phi.transpose() * &k_full * phi;
-        let c_aero = phi.transpose() * &ww * phi * (g * ct / flow.a_inf);
+        let k_aero = Banded::combination(&[(g * cx, &wx), (g * cw, &ww)]).project(phi);
+        let c_aero = ww.project(phi) * (g * ct / flow.a_inf);
         let omega: Vec<f64> = eig.values[..count]
             .iter()
             .map(|v| v.max(0.0).sqrt())

@@ -1,4 +1,8 @@
-//! Eigen solvers, modal bases and the flutter search.
+//! Modal bases and the flutter search.
 
-pub mod eigen;
 pub mod flutter;
+
+/// The eigen solvers moved to [`crate::linalg`] (below `shell/`, which needs them).
+pub mod eigen {
+    pub use crate::linalg::dense::*;
+}

@@ -330,14 +330,11 @@ fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
 /// Natural frequencies of the prestressed shell for the job's n.
 fn evaluate_modes(g: &GroupContext, job: &Job) -> Outcome {
     let freqs = g.system.clone().and_then(|sys| {
-        sys.frequencies_hz(Prestress::new(job.pm, job.px))
+        sys.lowest_frequencies_hz(Prestress::new(job.pm, job.px), MODES_KEPT)
             .map_err(|e| e.to_string())
     });
     match freqs {
-        Ok(mut f) => {
-            f.truncate(MODES_KEPT);
-            Outcome::Modes { freqs_hz: f }
-        }
+        Ok(f) => Outcome::Modes { freqs_hz: f },
         Err(e) => Outcome::Error(e),
     }
 }

@@ -1,4 +1,6 @@
-//! Dense eigen solvers on faer, sequential (parallelism lives between jobs).
+//! Dense symmetric generalized eigen solver on faer: every eigenpair, the
+//! lowest to full precision. The oracle of the banded path ([`super::lanczos`])
+//! and the solver of the full FE spectrum (`flutter_modes = 0`).
 
 use crate::error::{Error, Result};
 use faer::linalg::triangular_solve::{
@@ -67,22 +69,47 @@ pub fn symmetric_generalized_eigen(
     let theta: Vec<f64> = evd.S().column_vector().iter().copied().collect();
     let mut u = evd.U().to_owned();
     solve_upper_triangular_in_place(l.transpose(), u.as_mut(), Par::Seq);
-    // θ ascending ⇒ λ descending: reverse.
-    let values: Vec<f64> = theta.iter().rev().map(|t| 1.0 / t - shift).collect();
-    let vectors = Mat::from_fn(n, n, |i, j| {
+    // θ ascending ⇒ λ descending: reverse. Scaled coordinates first.
+    let v = Mat::from_fn(n, n, |i, j| {
         let col = n - 1 - j;
-        u[(i, col)] * scale[i] / theta[col].sqrt()
+        u[(i, col)] / theta[col].sqrt()
     });
+    let values = rayleigh_quotients(&k, &m, &v);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let vectors = Mat::from_fn(n, n, |i, j| v[(i, order[j])] * scale[i]);
     Ok(SymmetricEigen {
-        values,
+        values: order.iter().map(|&j| values[j]).collect(),
         vectors,
         shift,
     })
 }
 
+/// `λ_j = x_jᵀ K x_j / x_jᵀ M x_j` of each column.
+///
+/// θ is resolved to ε·θ_max; with rigid-body modes (θ = 1/σ, λ = 0) beside
+/// elastic ones (λ ≫ σ) that is only ε λ/σ ~ 1e-9 relative for λ. The vectors
+/// are better than that (their error is ε θ_max over the gap, mostly along
+/// the rigid modes, which K does not see), so the Rayleigh quotient, whose
+/// error is the square of the vector's, restores λ to full precision.
+pub(crate) fn rayleigh_quotients(k: &Mat<f64>, m: &Mat<f64>, x: &Mat<f64>) -> Vec<f64> {
+    let kx = k * x;
+    let mx = m * x;
+    (0..x.ncols())
+        .map(|j| {
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..x.nrows() {
+                num += x[(i, j)] * kx[(i, j)];
+                den += x[(i, j)] * mx[(i, j)];
+            }
+            num / den
+        })
+        .collect()
+}
+
 /// Lowest λ of `K x = λ M x` by the Cholesky factor of M: accurate to ε·λ_max,
 /// enough to report how far below zero an indefinite K goes.
-fn lowest_eigenvalue(k: &Mat<f64>, m: &Mat<f64>) -> Result<f64> {
+pub(crate) fn lowest_eigenvalue(k: &Mat<f64>, m: &Mat<f64>) -> Result<f64> {
     let llt = m
         .llt(Side::Lower)
         .map_err(|_| Error::MassNotPositiveDefinite { n: 0 })?;

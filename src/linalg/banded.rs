@@ -1,0 +1,319 @@
+//! Banded matrices of the assembled shell and their Cholesky factor.
+//!
+//! A node couples only to its neighbours: with the nodal dofs `(u, w, w,x, v)`
+//! numbered node after node, every element matrix lands in a band of half
+//! width 7 (`|i − j| ≤ 7`), and removing fixed dofs keeps it there. Storage is
+//! the band only, row by row: `a_ij` at `data[i (2b+1) + (j − i + b)]`.
+//!
+//! ```text
+//! A = L Lᵀ,  l_jj = √(a_jj − Σ_k l_jk²),  l_ij = (a_ij − Σ_k l_ik l_jk) / l_jj,   k ∈ [max(i,j) − b, j)
+//! ```
+//!
+//! costs `N b²` instead of `N³/3`, and a solve `4 N b` instead of `2 N²`.
+
+use faer::Mat;
+
+/// A square matrix of half bandwidth `b`: `a_ij = 0` for `|i − j| > b`.
+/// Not necessarily symmetric (the piston-theory `∫∫ N_wᵀ N_w,x dA` is not).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Banded {
+    n: usize,
+    b: usize,
+    data: Vec<f64>,
+}
+
+static ZERO: f64 = 0.0;
+
+impl Banded {
+    pub fn zeros(n: usize, b: usize) -> Self {
+        Self {
+            n,
+            b,
+            data: vec![0.0; n * (2 * b + 1)],
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    pub fn bandwidth(&self) -> usize {
+        self.b
+    }
+
+    #[inline]
+    fn slot(&self, i: usize, j: usize) -> Option<usize> {
+        (i < self.n && j < self.n && i.abs_diff(j) <= self.b)
+            .then(|| i * (2 * self.b + 1) + (j + self.b - i))
+    }
+
+    /// `a_ij` (zero outside the band).
+    #[inline]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.slot(i, j).map_or(0.0, |s| self.data[s])
+    }
+
+    /// `a_ij += v`. Panics outside the band: an assembly error, not a value.
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let s = self
+            .slot(i, j)
+            .unwrap_or_else(|| panic!("({i}, {j}) outside the band {} of a {}-matrix", self.b, self.n));
+        self.data[s] += v;
+    }
+
+    /// `y = A x`.
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        let (n, b, w) = (self.n, self.b, 2 * self.b + 1);
+        for i in 0..n {
+            let lo = i.saturating_sub(b);
+            let hi = (i + b).min(n - 1);
+            let row = &self.data[i * w..(i + 1) * w];
+            let mut acc = 0.0;
+            for j in lo..=hi {
+                acc += row[j + b - i] * x[j];
+            }
+            y[i] = acc;
+        }
+    }
+
+    /// `A x`, allocated.
+    pub fn times(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.n];
+        self.mul_vec(x, &mut y);
+        y
+    }
+
+    /// `xᵀ A y`.
+    pub fn bilinear(&self, x: &[f64], y: &[f64]) -> f64 {
+        let ay = self.times(y);
+        x.iter().zip(&ay).map(|(a, b)| a * b).sum()
+    }
+
+    /// `Σ_k c_k A_k` of matrices of one shape.
+    pub fn combination(terms: &[(f64, &Banded)]) -> Banded {
+        let first = terms[0].1;
+        let mut out = Banded::zeros(first.n, first.b);
+        for (c, a) in terms {
+            assert!(a.n == first.n && a.b == first.b, "combination of banded matrices of different shapes");
+            for (o, v) in out.data.iter_mut().zip(&a.data) {
+                *o += c * v;
+            }
+        }
+        out
+    }
+
+    /// The rows and columns `keep` (ascending): the band of a restriction is no
+    /// wider than the original's.
+    pub fn restrict(&self, keep: &[usize]) -> Banded {
+        let mut out = Banded::zeros(keep.len(), self.b);
+        for (i, &gi) in keep.iter().enumerate() {
+            let hi = (i + self.b).min(keep.len().saturating_sub(1));
+            for (j, &gj) in keep.iter().enumerate().take(hi + 1).skip(i.saturating_sub(self.b)) {
+                let v = self.get(gi, gj);
+                if v != 0.0 {
+                    out.add(i, j, v);
+                }
+            }
+        }
+        out
+    }
+
+    /// `D A D`, D = diag(d).
+    pub fn scaled(&self, d: &[f64]) -> Banded {
+        let mut out = self.clone();
+        let (b, w) = (self.b, 2 * self.b + 1);
+        for i in 0..self.n {
+            for k in 0..w {
+                let j = (i + k) as isize - b as isize;
+                if j >= 0 && (j as usize) < self.n {
+                    out.data[i * w + k] *= d[i] * d[j as usize];
+                }
+            }
+        }
+        out
+    }
+
+    /// `(A + Aᵀ)/2`.
+    pub fn symmetrized(&self) -> Banded {
+        let mut out = self.clone();
+        for i in 0..self.n {
+            for j in i + 1..(i + self.b + 1).min(self.n) {
+                let v = 0.5 * (self.get(i, j) + self.get(j, i));
+                let (a, b) = (self.slot(i, j).unwrap(), self.slot(j, i).unwrap());
+                out.data[a] = v;
+                out.data[b] = v;
+            }
+        }
+        out
+    }
+
+    /// Largest `|a_ij − a_ji|` relative to the largest entry.
+    pub fn asymmetry(&self) -> f64 {
+        let max = self.data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut worst = 0.0f64;
+        for i in 0..self.n {
+            for j in i + 1..(i + self.b + 1).min(self.n) {
+                worst = worst.max((self.get(i, j) - self.get(j, i)).abs());
+            }
+        }
+        if max > 0.0 { worst / max } else { 0.0 }
+    }
+
+    /// `Φᵀ A Φ` (a Galerkin projection on the columns of Φ).
+    pub fn project(&self, phi: faer::MatRef<'_, f64>) -> Mat<f64> {
+        let cols = phi.ncols();
+        let a_phi: Vec<Vec<f64>> = (0..cols)
+            .map(|c| self.times(&(0..self.n).map(|i| phi[(i, c)]).collect::<Vec<_>>()))
+            .collect();
+        Mat::from_fn(cols, cols, |r, c| {
+            (0..self.n).map(|i| phi[(i, r)] * a_phi[c][i]).sum()
+        })
+    }
+
+    pub fn to_dense(&self) -> Mat<f64> {
+        Mat::from_fn(self.n, self.n, |i, j| self.get(i, j))
+    }
+}
+
+impl std::ops::Index<(usize, usize)> for Banded {
+    type Output = f64;
+    /// `a_ij`; a reference to zero outside the band.
+    fn index(&self, (i, j): (usize, usize)) -> &f64 {
+        match self.slot(i, j) {
+            Some(s) => &self.data[s],
+            None => {
+                assert!(i < self.n && j < self.n, "({i}, {j}) outside a {}-matrix", self.n);
+                &ZERO
+            }
+        }
+    }
+}
+
+/// Cholesky factor `A = L Lᵀ` of a symmetric positive definite banded matrix
+/// (only its lower band is read).
+#[derive(Debug, Clone)]
+pub struct BandCholesky {
+    n: usize,
+    b: usize,
+    /// `l_ij` for `i − b ≤ j ≤ i` at `l[i (b+1) + (j + b − i)]`.
+    l: Vec<f64>,
+}
+
+impl BandCholesky {
+    /// Factors A; `Err(j)` names the first pivot that is not positive (A is not
+    /// positive definite), without a NaN anywhere.
+    pub fn factor(a: &Banded) -> std::result::Result<Self, usize> {
+        let (n, b) = (a.n, a.b);
+        let w = b + 1;
+        let mut l = vec![0.0; n * w];
+        for i in 0..n {
+            let lo = i.saturating_sub(b);
+            for j in lo..=i {
+                // l_ij = (a_ij − Σ_{k ∈ [lo_ij, j)} l_ik l_jk) / l_jj
+                let k0 = lo.max(j.saturating_sub(b));
+                let mut s = a.get(i, j);
+                for k in k0..j {
+                    s -= l[i * w + (k + b - i)] * l[j * w + (k + b - j)];
+                }
+                if i == j {
+                    if !(s > 0.0 && s.is_finite()) {
+                        return Err(i);
+                    }
+                    l[i * w + b] = s.sqrt();
+                } else {
+                    l[i * w + (j + b - i)] = s / l[j * w + b];
+                }
+            }
+        }
+        Ok(Self { n, b, l })
+    }
+
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// `x ← A⁻¹ x`: forward `L y = x`, back `Lᵀ x = y`.
+    pub fn solve_in_place(&self, x: &mut [f64]) {
+        let (n, b, w) = (self.n, self.b, self.b + 1);
+        for i in 0..n {
+            let lo = i.saturating_sub(b);
+            let row = &self.l[i * w..(i + 1) * w];
+            let mut s = x[i];
+            for k in lo..i {
+                s -= row[k + b - i] * x[k];
+            }
+            x[i] = s / row[b];
+        }
+        for i in (0..n).rev() {
+            x[i] /= self.l[i * w + b];
+            let xi = x[i];
+            let lo = i.saturating_sub(b);
+            let row = &self.l[i * w..(i + 1) * w];
+            for k in lo..i {
+                x[k] -= row[k + b - i] * xi;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn random_spd(n: usize, b: usize, seed: u64) -> Banded {
+        let mut s = seed;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut a = Banded::zeros(n, b);
+        for i in 0..n {
+            for j in i.saturating_sub(b)..i {
+                let v = rnd();
+                a.add(i, j, v);
+                a.add(j, i, v);
+            }
+            a.add(i, i, 2.0 * b as f64 + 1.0);
+        }
+        a
+    }
+
+    #[test]
+    fn cholesky_solves_to_round_off() {
+        // Diagonally dominant SPD band: ‖A x − f‖ / ‖f‖ below 1e-14.
+        let a = random_spd(50, 7, 3);
+        let f: Vec<f64> = (0..50).map(|i| (i as f64).sin()).collect();
+        let mut x = f.clone();
+        BandCholesky::factor(&a).unwrap().solve_in_place(&mut x);
+        let r = a.times(&x);
+        let err = r.iter().zip(&f).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        let norm = f.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(err < 1e-14 * norm, "residual {err:e}");
+        // Same product as the dense matrix.
+        let dense = a.to_dense();
+        for i in 0..50 {
+            let d: f64 = (0..50).map(|j| dense[(i, j)] * x[j]).sum();
+            assert!((d - r[i]).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn indefinite_matrix_names_its_pivot() {
+        let mut a = random_spd(20, 3, 5);
+        a.add(11, 11, -100.0);
+        assert_eq!(BandCholesky::factor(&a).unwrap_err(), 11);
+    }
+
+    #[test]
+    fn restriction_keeps_the_entries() {
+        let a = random_spd(30, 7, 9);
+        let keep: Vec<usize> = (0..30).filter(|i| i % 4 != 1).collect();
+        let r = a.restrict(&keep);
+        for (i, &gi) in keep.iter().enumerate() {
+            for (j, &gj) in keep.iter().enumerate() {
+                assert_eq!(r[(i, j)], a[(gi, gj)]);
+            }
+        }
+    }
+}

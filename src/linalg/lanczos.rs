@@ -1,0 +1,322 @@
+//! The lowest eigenpairs of a banded symmetric pencil by shift-and-invert
+//! block Lanczos with full reorthogonalisation.
+//!
+//! ```text
+//! K x = λ M x,   A = K + σM = L Lᵀ (banded),   T = A⁻¹ M,   T x = θ x,   θ = 1/(λ + σ)
+//! Q = [q₁ … q_J],  Qᵀ M Q = I,   H = Qᵀ M T Q,   H s = θ s,   x = Q s
+//! ‖T x − θ x‖_M = ‖H_{J+1:, 1:J} s‖         (the Krylov residual, no extra solve)
+//! ```
+//!
+//! T is self-adjoint in the M inner product, so the Krylov space of a block of
+//! p start vectors, M-orthonormalised twice (classical Gram–Schmidt, twice is
+//! enough), gives a symmetric H whose Ritz pairs converge to the largest θ,
+//! i.e. the lowest λ, first. Shift and scaling are those of the dense solver
+//! ([`super::dense`]): unit mass diagonal and `σ = 1e-10 max K_ii`, so the
+//! lowest λ are resolved to full precision (θ to ε·θ_max) and free ends'
+//! rigid-body modes (λ = 0, θ = 1/σ) come out first. A block of p = 3 finds
+//! eigenvalues of multiplicity up to 3 (the two rigid modes of a free–free
+//! shell at n = 0 or 1). Cost per column: one banded solve (`4Nb`) and the
+//! reorthogonalisation (`4NJ`); a dense solve would be `N³`.
+
+use super::banded::{BandCholesky, Banded};
+use super::dense::{SymmetricEigen, lowest_eigenvalue, symmetric_generalized_eigen};
+use crate::error::{Error, Result};
+use faer::{Mat, Side};
+
+/// Start block size: the largest multiplicity found reliably.
+const BLOCK: usize = 3;
+
+/// Systems this small (or asked for this large a share of their spectrum) go
+/// to the dense solver, which is then as cheap.
+const DENSE_BELOW: usize = 48;
+
+/// The `count` lowest eigenpairs of `K x = λ M x` (K, M symmetric banded, M
+/// positive definite): λ ascending, vectors M-orthonormal, the same contract
+/// and errors as [`symmetric_generalized_eigen`] (which returns all of them).
+///
+/// Fails with [`Error::NotPositiveDefinite`] (K has an eigenvalue below −σ,
+/// with the lowest eigenvalue) like the dense solver.
+pub fn lowest_eigenpairs(k: &Banded, m: &Banded, count: usize) -> Result<SymmetricEigen> {
+    let n = k.dim();
+    let count = count.min(n);
+    if n < DENSE_BELOW || 3 * count >= n {
+        let mut eig = symmetric_generalized_eigen(k.to_dense().as_ref(), m.to_dense().as_ref())?;
+        eig.values.truncate(count);
+        eig.vectors = eig.vectors.subcols(0, count).to_owned();
+        return Ok(eig);
+    }
+    let scale: Vec<f64> = (0..n).map(|i| 1.0 / m.get(i, i).sqrt()).collect();
+    if scale.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+        return Err(Error::MassNotPositiveDefinite { n: 0 });
+    }
+    let ms = m.scaled(&scale);
+    let ks = k.scaled(&scale);
+    let kmax = (0..n).map(|i| ks.get(i, i).abs()).fold(0.0, f64::max);
+    let shift = 1e-10 * kmax.max(f64::MIN_POSITIVE);
+    let a = Banded::combination(&[(1.0, &ks), (shift, &ms)]);
+    let Ok(chol) = BandCholesky::factor(&a) else {
+        return Err(Error::NotPositiveDefinite {
+            lowest: lowest_eigenvalue(&ks.to_dense(), &ms.to_dense())?,
+        });
+    };
+    let (mut values, mut vectors) = shift_invert(&ks, &ms, &chol, count)?;
+    // Rigid-body modes (λ ≈ 0, θ = 1/σ) beside elastic ones (λ ≫ σ) leave the
+    // elastic θ resolved to only ε λ/σ of θ_max and their vectors contaminated
+    // at that level. Then solve again about half the lowest elastic λ: K + σM
+    // stays positive definite (nothing lies below −σ₀), the rigid and elastic
+    // θ are now of one size, and everything is resolved to full precision.
+    let rigid = |v: &f64| v.abs() <= 1e-2 * shift;
+    if let Some(&elastic) = values.iter().find(|v| !rigid(v))
+        && values.iter().any(rigid)
+        && elastic > 1e3 * shift
+    {
+        let better = 0.5 * elastic;
+        let a = Banded::combination(&[(1.0, &ks), (better, &ms)]);
+        let chol = BandCholesky::factor(&a).map_err(|pivot| {
+            Error::Eigen(format!("K + σM lost definiteness at pivot {pivot} for σ = {better:e}"))
+        })?;
+        (values, vectors) = shift_invert(&ks, &ms, &chol, count)?;
+    }
+    for c in 0..vectors.ncols() {
+        for (i, sc) in scale.iter().enumerate() {
+            vectors[(i, c)] *= sc;
+        }
+    }
+    Ok(SymmetricEigen {
+        values,
+        vectors,
+        shift,
+    })
+}
+
+/// The `count` lowest pairs of the scaled pencil, `chol` the factor of
+/// `K + σM`: block Lanczos on `T = (K + σM)⁻¹ M` until the wanted Ritz pairs
+/// converge, then a Rayleigh–Ritz of (K, M) on their span.
+fn shift_invert(
+    ks: &Banded,
+    ms: &Banded,
+    chol: &BandCholesky,
+    count: usize,
+) -> Result<(Vec<f64>, Mat<f64>)> {
+    let n = ks.dim();
+    let mut krylov = Krylov::new(ms, n);
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64 ^ n as u64;
+    for _ in 0..BLOCK {
+        krylov.push_random(&mut seed);
+    }
+    let mut processed = 0;
+    let ritz = loop {
+        // T q_j, orthogonalised against the basis: column j of H, and the next q.
+        let mut w = ms.times(&krylov.q[processed]);
+        chol.solve_in_place(&mut w);
+        let mut coeffs = krylov.orthogonalise(&mut w);
+        let before = coeffs.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let beta = krylov.m_norm(&w);
+        if krylov.q.len() < n {
+            if beta > 1e-10 * before {
+                coeffs.push(beta);
+                krylov.push_normalised(w, beta);
+            } else {
+                // T q_j lies in the basis already (an invariant subspace): go
+                // on from a fresh direction; its H entry is round-off zero.
+                coeffs.push(0.0);
+                krylov.push_random(&mut seed);
+            }
+        }
+        krylov.h.push(coeffs);
+        processed += 1;
+        let complete = processed == krylov.q.len();
+        if complete || (processed >= count + BLOCK && processed % BLOCK == 0) {
+            let ritz = krylov.ritz(processed, count)?;
+            if complete || ritz.converged {
+                break ritz;
+            }
+        }
+    };
+    let mut vectors = Mat::<f64>::zeros(n, ritz.theta.len());
+    for (c, s) in ritz.vectors.iter().enumerate() {
+        for (qj, sj) in krylov.q.iter().zip(s) {
+            for (i, v) in qj.iter().enumerate() {
+                vectors[(i, c)] += sj * v;
+            }
+        }
+    }
+    // Rayleigh–Ritz of the pencil itself on the Ritz vectors (M-orthonormal):
+    // the eigenvalues to the square of the vectors' error, not the θ's.
+    let kr = ks.project(vectors.as_ref());
+    let count = vectors.ncols();
+    let kr = Mat::from_fn(count, count, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
+    let evd = kr
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| Error::Eigen(format!("Rayleigh–Ritz of the Lanczos vectors: {e:?}")))?;
+    let values: Vec<f64> = evd.S().column_vector().iter().copied().collect();
+    Ok((values, &vectors * evd.U()))
+}
+
+/// The M-orthonormal Krylov basis and the columns of H computed so far.
+struct Krylov<'a> {
+    m: &'a Banded,
+    n: usize,
+    q: Vec<Vec<f64>>,
+    mq: Vec<Vec<f64>>,
+    /// `h[j][i] = q_iᵀ M T q_j` for every q_i that existed when column j was made.
+    h: Vec<Vec<f64>>,
+}
+
+struct Ritz {
+    /// The `count` largest θ, descending, and their coordinates in Q.
+    theta: Vec<f64>,
+    vectors: Vec<Vec<f64>>,
+    converged: bool,
+}
+
+impl<'a> Krylov<'a> {
+    fn new(m: &'a Banded, n: usize) -> Self {
+        Self {
+            m,
+            n,
+            q: Vec::new(),
+            mq: Vec::new(),
+            h: Vec::new(),
+        }
+    }
+
+    fn m_norm(&self, w: &[f64]) -> f64 {
+        self.m.bilinear(w, w).max(0.0).sqrt()
+    }
+
+    /// `w ← w − Q Qᵀ M w`, twice; returns the summed coefficients `Qᵀ M w`.
+    fn orthogonalise(&self, w: &mut [f64]) -> Vec<f64> {
+        let mut coeffs = vec![0.0; self.q.len()];
+        for _ in 0..2 {
+            for (c, (q, mq)) in coeffs.iter_mut().zip(self.q.iter().zip(&self.mq)) {
+                let d: f64 = mq.iter().zip(w.iter()).map(|(a, b)| a * b).sum();
+                for (wi, qi) in w.iter_mut().zip(q) {
+                    *wi -= d * qi;
+                }
+                *c += d;
+            }
+        }
+        coeffs
+    }
+
+    fn push_normalised(&mut self, mut w: Vec<f64>, norm: f64) {
+        for v in w.iter_mut() {
+            *v /= norm;
+        }
+        self.mq.push(self.m.times(&w));
+        self.q.push(w);
+    }
+
+    /// A pseudo-random direction (fixed seed: runs are reproducible), made
+    /// M-orthogonal to the basis.
+    fn push_random(&mut self, seed: &mut u64) {
+        for _ in 0..8 {
+            let mut w: Vec<f64> = (0..self.n)
+                .map(|_| {
+                    *seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                })
+                .collect();
+            let start = self.m_norm(&w);
+            self.orthogonalise(&mut w);
+            let norm = self.m_norm(&w);
+            if norm > 1e-8 * start {
+                self.push_normalised(w, norm);
+                return;
+            }
+        }
+    }
+
+    /// Rayleigh–Ritz on the first `j` basis vectors: the `count` largest θ,
+    /// converged when `‖T x − θ x‖_M ≤ 1e-12 θ` for each.
+    fn ritz(&self, j: usize, count: usize) -> Result<Ritz> {
+        // Column c has entries for the q that existed when it was made; the
+        // later ones are zero (T q_c lies in that span).
+        let at = |c: usize, r: usize| self.h[c].get(r).copied().unwrap_or(0.0);
+        let h = Mat::from_fn(j, j, |r, c| 0.5 * (at(c, r) + at(r, c)));
+        let evd = h
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| Error::Eigen(format!("Lanczos Ritz values: {e:?}")))?;
+        let s = evd.S().column_vector();
+        let u = evd.U();
+        let mut theta = Vec::with_capacity(count);
+        let mut vectors = Vec::with_capacity(count);
+        let mut converged = true;
+        for c in (0..j).rev().take(count) {
+            let y: Vec<f64> = (0..j).map(|r| u[(r, c)]).collect();
+            // Components of T Q y outside span(q_1..q_j).
+            let mut outside = vec![0.0; self.q.len().saturating_sub(j)];
+            for (col, yc) in self.h.iter().take(j).zip(&y) {
+                for (o, hv) in outside.iter_mut().zip(col.iter().skip(j)) {
+                    *o += hv * yc;
+                }
+            }
+            let residual = outside.iter().map(|v| v * v).sum::<f64>().sqrt();
+            converged &= residual <= 1e-12 * s[c].abs();
+            theta.push(s[c]);
+            vectors.push(y);
+        }
+        Ok(Ritz {
+            theta,
+            vectors,
+            converged,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 1-D chain of 4-dof nodes coupled to neighbours (the shell's band
+    /// structure): K from random SPD element blocks, M diagonally dominant.
+    fn chain(nodes: usize, seed: u64, rigid: bool) -> (Banded, Banded) {
+        let mut s = seed;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = 4 * nodes;
+        let (mut k, mut m) = (Banded::zeros(n, 7), Banded::zeros(n, 7));
+        for e in 0..nodes - 1 {
+            let b: Vec<f64> = (0..64).map(|_| rnd()).collect();
+            let c: Vec<f64> = (0..64).map(|_| rnd()).collect();
+            for i in 0..8 {
+                for j in 0..8 {
+                    // K_e = Bᵀ B (rank 6 when rigid: two null vectors per element
+                    // block are removed by the chain's coupling except globally).
+                    let kij: f64 = (0..if rigid { 6 } else { 8 }).map(|r| b[r * 8 + i] * b[r * 8 + j]).sum();
+                    let mij: f64 = (0..8).map(|r| c[r * 8 + i] * c[r * 8 + j]).sum::<f64>()
+                        + if i == j { 8.0 } else { 0.0 };
+                    k.add(4 * e + i, 4 * e + j, kij);
+                    m.add(4 * e + i, 4 * e + j, mij);
+                }
+            }
+        }
+        (k, m)
+    }
+
+    #[test]
+    fn lowest_pairs_match_the_dense_solver() {
+        // 200 dofs, 12 pairs: eigenvalues within 1e-10 relative of the dense
+        // shift-and-invert solver, residuals and M-orthonormality at round-off.
+        let (k, m) = chain(50, 11, false);
+        let dense = symmetric_generalized_eigen(k.to_dense().as_ref(), m.to_dense().as_ref()).unwrap();
+        let banded = lowest_eigenpairs(&k, &m, 12).unwrap();
+        for (i, (a, b)) in banded.values.iter().zip(&dense.values).enumerate() {
+            assert!((a - b).abs() <= 1e-10 * b.abs(), "λ_{i}: {a} vs {b}");
+        }
+        let (kd, md) = (k.to_dense(), m.to_dense());
+        let x = &banded.vectors;
+        let g = x.transpose() * &md * x;
+        assert!((g - Mat::<f64>::identity(12, 12)).norm_max() < 1e-10);
+        for (j, &lam) in banded.values.iter().enumerate() {
+            let r = &kd * x.col(j) - (&md * x.col(j)) * lam;
+            let res = r.norm_l2() / (kd.norm_l2() * x.col(j).norm_l2());
+            assert!(res < 1e-12, "mode {j}: residual {res:e}");
+        }
+    }
+}
