@@ -1,5 +1,6 @@
 //! Kernel benches (one core, faer sequential): element matrices, a modes job and
-//! a flutter job for the seed's shell at n = 23 with 20 elements.
+//! a flutter job for the seed's shell at n = 23 with 20 to 160 elements, on
+//! the banded Lanczos path and on the dense oracle.
 //!
 //! `cargo bench --bench kernel` (divan prints median and mean per benchmark).
 
@@ -30,29 +31,53 @@ fn element_matrices() -> ElementMatrices {
         .0
 }
 
-/// A whole modes job: build and assemble (uniform mesh: one element computed),
-/// end conditions, shift-invert eigen, frequencies.
-#[divan::bench(args = [20, 80])]
+/// A whole lone modes job: build and assemble (uniform mesh: one element
+/// computed), end conditions, banded shift-invert Lanczos, the ten lowest
+/// frequencies.
+#[divan::bench(args = [20, 80, 160])]
 fn modes_job(elements: usize) -> Vec<f64> {
     system(divan::black_box(elements))
-        .frequencies_hz(Prestress::new(0.5, 0.0))
+        .lowest_frequencies_hz(Prestress::new(0.5, 0.0), 10)
         .unwrap()
 }
 
-/// A whole flutter job: modes job + modal projection + onset search (10 modes).
-#[divan::bench(args = [20, 80])]
-fn flutter_job(elements: usize) -> Option<f64> {
+/// A modes job inside a study: the structural system of its n is shared by
+/// every (pm, px) job, so a job is the eigen solve.
+#[divan::bench(args = [20, 80, 160])]
+fn modes_job_in_study(bencher: divan::Bencher, elements: usize) {
+    let sys = system(elements);
+    bencher.bench(|| {
+        sys.lowest_frequencies_hz(Prestress::new(0.5, 0.0), 10)
+            .unwrap()
+    });
+}
+
+/// The dense oracle (every eigenpair) on the same systems, for comparison.
+#[divan::bench(args = [20, 80, 160])]
+fn modes_dense_oracle(bencher: divan::Bencher, elements: usize) {
+    let sys = system(elements);
+    bencher.bench(|| sys.frequencies_hz(Prestress::new(0.5, 0.0)).unwrap());
+}
+
+/// A whole flutter job: build, the lowest `modes` modes, modal projection and
+/// onset search.
+#[divan::bench(args = [(20, 10), (80, 10), (160, 20)])]
+fn flutter_job(args: (usize, usize)) -> Option<f64> {
+    let (elements, modes) = args;
     let sys = system(divan::black_box(elements));
     let aero = AeroelasticSystem::new(
         &sys,
         Prestress::new(0.5, 0.0),
         &Flow::classical(3.0, 8400.0),
-        10,
+        modes,
     )
     .unwrap();
-    aero.critical_p_inf(&FlutterOptions::default())
-        .unwrap()
-        .p_inf_crit
+    aero.critical_p_inf(&FlutterOptions {
+        modes,
+        ..FlutterOptions::default()
+    })
+    .unwrap()
+    .p_inf_crit
 }
 
 /// The onset search alone on a prebuilt modal system (counts the eigen solves).

@@ -190,6 +190,44 @@ impl std::ops::Index<(usize, usize)> for Banded {
     }
 }
 
+/// Number of negative eigenvalues of a symmetric banded matrix (its
+/// inertia, Sylvester): the negative pivots of `A = L D Lᵀ` without pivoting,
+/// as FE eigen solvers' Sturm sequence checks count them. `None` if a pivot
+/// vanishes (A is singular to round-off: shift it a little and ask again).
+///
+/// ```text
+/// d_j = a_jj − Σ_k l_jk² d_k,   l_ij = (a_ij − Σ_k l_ik l_jk d_k) / d_j,   k ∈ [max(i,j) − b, j)
+/// ```
+pub fn negative_eigenvalues(a: &Banded) -> Option<usize> {
+    let (n, b) = (a.n, a.b);
+    let w = b + 1;
+    let mut l = vec![0.0; n * w];
+    let mut d = vec![0.0; n];
+    let mut negative = 0;
+    let scale = (0..n).map(|i| a.get(i, i).abs()).fold(0.0, f64::max);
+    for i in 0..n {
+        let lo = i.saturating_sub(b);
+        for j in lo..=i {
+            let k0 = lo.max(j.saturating_sub(b));
+            let mut s = a.get(i, j);
+            for k in k0..j {
+                s -= l[i * w + (k + b - i)] * l[j * w + (k + b - j)] * d[k];
+            }
+            if i == j {
+                if !(s.is_finite() && s.abs() > 1e-14 * scale) {
+                    return None;
+                }
+                d[i] = s;
+                negative += usize::from(s < 0.0);
+                l[i * w + b] = 1.0;
+            } else {
+                l[i * w + (j + b - i)] = s / d[j];
+            }
+        }
+    }
+    Some(negative)
+}
+
 /// Cholesky factor `A = L Lᵀ` of a symmetric positive definite banded matrix
 /// (only its lower band is read).
 #[derive(Debug, Clone)]
@@ -303,6 +341,21 @@ mod tests {
         let mut a = random_spd(20, 3, 5);
         a.add(11, 11, -100.0);
         assert_eq!(BandCholesky::factor(&a).unwrap_err(), 11);
+    }
+
+    #[test]
+    fn inertia_counts_the_eigenvalues_below_a_shift() {
+        // Sylvester's law against the dense eigenvalues of A − μI.
+        let a = random_spd(40, 5, 13);
+        let ev = a.to_dense().self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        for mu in [ev[0] - 1.0, 0.5 * (ev[3] + ev[4]), 0.5 * (ev[20] + ev[21]), ev[39] + 1.0] {
+            let mut shifted = a.clone();
+            for i in 0..40 {
+                shifted.add(i, i, -mu);
+            }
+            let below = ev.iter().filter(|v| **v < mu).count();
+            assert_eq!(negative_eigenvalues(&shifted), Some(below), "μ = {mu}");
+        }
     }
 
     #[test]

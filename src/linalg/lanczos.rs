@@ -18,13 +18,13 @@
 //! shell at n = 0 or 1). Cost per column: one banded solve (`4Nb`) and the
 //! reorthogonalisation (`4NJ`); a dense solve would be `N³`.
 
-use super::banded::{BandCholesky, Banded};
+use super::banded::{BandCholesky, Banded, negative_eigenvalues};
 use super::dense::{SymmetricEigen, lowest_eigenvalue, symmetric_generalized_eigen};
 use crate::error::{Error, Result};
 use faer::{Mat, Side};
 
 /// Start block size: the largest multiplicity found reliably.
-const BLOCK: usize = 3;
+const BLOCK: usize = 1;
 
 /// Systems this small (or asked for this large a share of their spectrum) go
 /// to the dense solver, which is then as cheap.
@@ -59,7 +59,7 @@ pub fn lowest_eigenpairs(k: &Banded, m: &Banded, count: usize) -> Result<Symmetr
             lowest: lowest_eigenvalue(&ks.to_dense(), &ms.to_dense())?,
         });
     };
-    let (mut values, mut vectors) = shift_invert(&ks, &ms, &chol, count)?;
+    let (mut values, mut vectors) = shift_invert(&ks, &ms, &chol, shift, shift, count)?;
     // Rigid-body modes (λ ≈ 0, θ = 1/σ) beside elastic ones (λ ≫ σ) leave the
     // elastic θ resolved to only ε λ/σ of θ_max and their vectors contaminated
     // at that level. Then solve again about half the lowest elastic λ: K + σM
@@ -75,7 +75,7 @@ pub fn lowest_eigenpairs(k: &Banded, m: &Banded, count: usize) -> Result<Symmetr
         let chol = BandCholesky::factor(&a).map_err(|pivot| {
             Error::Eigen(format!("K + σM lost definiteness at pivot {pivot} for σ = {better:e}"))
         })?;
-        (values, vectors) = shift_invert(&ks, &ms, &chol, count)?;
+        (values, vectors) = shift_invert(&ks, &ms, &chol, better, shift, count)?;
     }
     for c in 0..vectors.ncols() {
         for (i, sc) in scale.iter().enumerate() {
@@ -96,6 +96,8 @@ fn shift_invert(
     ks: &Banded,
     ms: &Banded,
     chol: &BandCholesky,
+    shift: f64,
+    floor: f64,
     count: usize,
 ) -> Result<(Vec<f64>, Mat<f64>)> {
     let n = ks.dim();
@@ -105,17 +107,19 @@ fn shift_invert(
         krylov.push_random(&mut seed);
     }
     let mut processed = 0;
+    // Pairs sought: `count`, or more when the Sturm check finds eigenvalues
+    // below the last one that the Krylov space has not reached yet.
+    let mut wanted = count;
     let ritz = loop {
         // T q_j, orthogonalised against the basis: column j of H, and the next q.
-        let mut w = ms.times(&krylov.q[processed]);
+        let mut w = krylov.mq[processed].clone();
         chol.solve_in_place(&mut w);
-        let mut coeffs = krylov.orthogonalise(&mut w);
+        let (mut coeffs, mw, beta) = krylov.orthogonalise(&mut w);
         let before = coeffs.iter().map(|c| c * c).sum::<f64>().sqrt();
-        let beta = krylov.m_norm(&w);
         if krylov.q.len() < n {
             if beta > 1e-10 * before {
                 coeffs.push(beta);
-                krylov.push_normalised(w, beta);
+                krylov.push_normalised(w, mw, beta);
             } else {
                 // T q_j lies in the basis already (an invariant subspace): go
                 // on from a fresh direction; its H entry is round-off zero.
@@ -126,10 +130,33 @@ fn shift_invert(
         krylov.h.push(coeffs);
         processed += 1;
         let complete = processed == krylov.q.len();
-        if complete || (processed >= count + BLOCK && processed % BLOCK == 0) {
-            let ritz = krylov.ritz(processed, count)?;
-            if complete || ritz.converged {
+        if complete || (processed >= wanted + BLOCK && processed % BLOCK == 0) {
+            let ritz = krylov.ritz(processed, wanted)?;
+            if complete {
                 break ritz;
+            }
+            if ritz.converged {
+                // Sturm check: as many eigenvalues below (just above) the
+                // highest pair as pairs found, else Lanczos missed some
+                // (a cluster, or a multiple eigenvalue, that a single start
+                // vector reaches late): seek them too, from a fresh direction.
+                let highest = 1.0 / ritz.theta[wanted - 1] - shift;
+                let mut mu = highest + 1e-6 * highest.abs().max(floor);
+                let below = loop {
+                    let a = Banded::combination(&[(1.0, ks), (-mu, ms)]);
+                    match negative_eigenvalues(&a) {
+                        Some(below) => break below,
+                        None => mu += 1e-6 * highest.abs().max(floor),
+                    }
+                };
+                if std::env::var_os("LANCZOS_DEBUG").is_some() { eprintln!("lanczos: n={n} count={count} columns={processed} wanted={wanted} below={below}"); }
+                if below <= wanted {
+                    break ritz;
+                }
+                wanted = below.min(n);
+                if krylov.q.len() < n {
+                    krylov.push_random(&mut seed);
+                }
             }
         }
     };
@@ -144,13 +171,29 @@ fn shift_invert(
     // Rayleigh–Ritz of the pencil itself on the Ritz vectors (M-orthonormal):
     // the eigenvalues to the square of the vectors' error, not the θ's.
     let kr = ks.project(vectors.as_ref());
+    let count_out = count;
     let count = vectors.ncols();
     let kr = Mat::from_fn(count, count, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
     let evd = kr
         .self_adjoint_eigen(Side::Lower)
         .map_err(|e| Error::Eigen(format!("Rayleigh–Ritz of the Lanczos vectors: {e:?}")))?;
-    let values: Vec<f64> = evd.S().column_vector().iter().copied().collect();
-    Ok((values, &vectors * evd.U()))
+    let values: Vec<f64> = evd.S().column_vector().iter().take(count_out).copied().collect();
+    Ok((values, &vectors * evd.U().subcols(0, count_out)))
+}
+
+/// `aᵀ b` with four partial sums (vectorises; the order is fixed, so
+/// results are reproducible).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// The M-orthonormal Krylov basis and the columns of H computed so far.
@@ -181,30 +224,41 @@ impl<'a> Krylov<'a> {
         }
     }
 
-    fn m_norm(&self, w: &[f64]) -> f64 {
-        self.m.bilinear(w, w).max(0.0).sqrt()
-    }
-
-    /// `w ← w − Q Qᵀ M w`, twice; returns the summed coefficients `Qᵀ M w`.
-    fn orthogonalise(&self, w: &mut [f64]) -> Vec<f64> {
+    /// `w ← w − Q Qᵀ M w`, repeated once if the first pass cancelled more
+    /// than half of w ("twice is enough", Parlett & Kahan; `‖w‖²` before a
+    /// pass is `‖w‖²` after it plus the squared coefficients); returns the
+    /// summed coefficients `Qᵀ M w`, `M w` (recomputed from w, never updated:
+    /// once w has shrunk by cancellation an updated `M w` would carry the
+    /// round-off of the large original) and `‖w‖_M` of the result.
+    fn orthogonalise(&self, w: &mut [f64]) -> (Vec<f64>, Vec<f64>, f64) {
         let mut coeffs = vec![0.0; self.q.len()];
-        for _ in 0..2 {
-            for (c, (q, mq)) in coeffs.iter_mut().zip(self.q.iter().zip(&self.mq)) {
-                let d: f64 = mq.iter().zip(w.iter()).map(|(a, b)| a * b).sum();
+        let mut mw = vec![0.0; w.len()];
+        let mut norm = 0.0;
+        for pass in 0..2 {
+            let d: Vec<f64> = self.mq.iter().map(|mq| dot(mq, w)).collect();
+            for ((c, di), q) in coeffs.iter_mut().zip(&d).zip(&self.q) {
+                *c += di;
                 for (wi, qi) in w.iter_mut().zip(q) {
-                    *wi -= d * qi;
+                    *wi -= di * qi;
                 }
-                *c += d;
+            }
+            self.m.mul_vec(w, &mut mw);
+            norm = dot(w, &mw).max(0.0).sqrt();
+            let removed: f64 = d.iter().map(|v| v * v).sum();
+            let before = (norm * norm + removed).sqrt();
+            if pass == 0 && norm > 0.5 * before {
+                break;
             }
         }
-        coeffs
+        (coeffs, mw, norm)
     }
 
-    fn push_normalised(&mut self, mut w: Vec<f64>, norm: f64) {
-        for v in w.iter_mut() {
+    fn push_normalised(&mut self, mut w: Vec<f64>, mut mw: Vec<f64>, norm: f64) {
+        for (v, mv) in w.iter_mut().zip(mw.iter_mut()) {
             *v /= norm;
+            *mv /= norm;
         }
-        self.mq.push(self.m.times(&w));
+        self.mq.push(mw);
         self.q.push(w);
     }
 
@@ -220,11 +274,10 @@ impl<'a> Krylov<'a> {
                     (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
                 })
                 .collect();
-            let start = self.m_norm(&w);
-            self.orthogonalise(&mut w);
-            let norm = self.m_norm(&w);
+            let start = self.m.bilinear(&w, &w).max(0.0).sqrt();
+            let (_, mw, norm) = self.orthogonalise(&mut w);
             if norm > 1e-8 * start {
-                self.push_normalised(w, norm);
+                self.push_normalised(w, mw, norm);
                 return;
             }
         }
@@ -255,7 +308,7 @@ impl<'a> Krylov<'a> {
                 }
             }
             let residual = outside.iter().map(|v| v * v).sum::<f64>().sqrt();
-            converged &= residual <= 1e-12 * s[c].abs();
+            converged &= residual <= 1e-10 * s[c].abs();
             theta.push(s[c]);
             vectors.push(y);
         }
@@ -302,7 +355,7 @@ mod tests {
     #[test]
     fn lowest_pairs_match_the_dense_solver() {
         // 200 dofs, 12 pairs: eigenvalues within 1e-10 relative of the dense
-        // shift-and-invert solver, residuals and M-orthonormality at round-off.
+        // shift-and-invert solver, M-orthonormal to 1e-10, residuals below 1e-10.
         let (k, m) = chain(50, 11, false);
         let dense = symmetric_generalized_eigen(k.to_dense().as_ref(), m.to_dense().as_ref()).unwrap();
         let banded = lowest_eigenpairs(&k, &m, 12).unwrap();
@@ -316,7 +369,9 @@ mod tests {
         for (j, &lam) in banded.values.iter().enumerate() {
             let r = &kd * x.col(j) - (&md * x.col(j)) * lam;
             let res = r.norm_l2() / (kd.norm_l2() * x.col(j).norm_l2());
-            assert!(res < 1e-12, "mode {j}: residual {res:e}");
+            // The Ritz residual tolerance is 1e-10 θ (the values, refined by
+            // Rayleigh–Ritz of (K, M), are exact to its square).
+            assert!(res < 1e-10, "mode {j}: residual {res:e}");
         }
     }
 }
