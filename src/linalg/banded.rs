@@ -65,15 +65,16 @@ impl Banded {
     /// `y = A x`.
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
         let (n, b, w) = (self.n, self.b, 2 * self.b + 1);
-        for i in 0..n {
-            let lo = i.saturating_sub(b);
-            let hi = (i + b).min(n - 1);
-            let row = &self.data[i * w..(i + 1) * w];
-            let mut acc = 0.0;
-            for j in lo..=hi {
-                acc += row[j + b - i] * x[j];
-            }
-            y[i] = acc;
+        assert!(x.len() == n && y.len() == n);
+        for (i, (yi, row)) in y.iter_mut().zip(self.data.chunks_exact(w)).enumerate() {
+            *yi = if i >= b && i + b < n {
+                // Interior row: the whole band, no bounds to test.
+                row.iter().zip(&x[i - b..=i + b]).map(|(a, v)| a * v).sum()
+            } else {
+                let lo = i.saturating_sub(b);
+                let hi = (i + b).min(n - 1);
+                (lo..=hi).map(|j| row[j + b - i] * x[j]).sum()
+            };
         }
     }
 
@@ -274,22 +275,19 @@ impl BandCholesky {
     /// `x ← A⁻¹ x`: forward `L y = x`, back `Lᵀ x = y`.
     pub fn solve_in_place(&self, x: &mut [f64]) {
         let (n, b, w) = (self.n, self.b, self.b + 1);
-        for i in 0..n {
+        assert_eq!(x.len(), n);
+        for (i, row) in self.l.chunks_exact(w).enumerate() {
             let lo = i.saturating_sub(b);
-            let row = &self.l[i * w..(i + 1) * w];
-            let mut s = x[i];
-            for k in lo..i {
-                s -= row[k + b - i] * x[k];
-            }
-            x[i] = s / row[b];
+            let band = &row[lo + b - i..b];
+            let s: f64 = band.iter().zip(&x[lo..i]).map(|(l, v)| l * v).sum();
+            x[i] = (x[i] - s) / row[b];
         }
-        for i in (0..n).rev() {
-            x[i] /= self.l[i * w + b];
+        for (i, row) in self.l.chunks_exact(w).enumerate().rev() {
+            x[i] /= row[b];
             let xi = x[i];
             let lo = i.saturating_sub(b);
-            let row = &self.l[i * w..(i + 1) * w];
-            for k in lo..i {
-                x[k] -= row[k + b - i] * xi;
+            for (xk, l) in x[lo..i].iter_mut().zip(&row[lo + b - i..b]) {
+                *xk -= l * xi;
             }
         }
     }

@@ -21,7 +21,7 @@
 use super::banded::{BandCholesky, Banded, negative_eigenvalues};
 use super::dense::{SymmetricEigen, lowest_eigenvalue, symmetric_generalized_eigen};
 use crate::error::{Error, Result};
-use faer::{Mat, Side};
+use faer::{ColMut, ColRef, Mat, Side};
 
 /// Start block size: the largest multiplicity found reliably.
 const BLOCK: usize = 1;
@@ -110,16 +110,18 @@ fn shift_invert(
     // Pairs sought: `count`, or more when the Sturm check finds eigenvalues
     // below the last one that the Krylov space has not reached yet.
     let mut wanted = count;
+    // Convergence takes 2–3 columns per wanted pair: the first check at two.
+    let mut next_check = 2 * count + BLOCK;
     let ritz = loop {
         // T q_j, orthogonalised against the basis: column j of H, and the next q.
-        let mut w = krylov.mq[processed].clone();
+        let mut w = ms.times(&krylov.column(processed));
         chol.solve_in_place(&mut w);
-        let (mut coeffs, mw, beta) = krylov.orthogonalise(&mut w);
+        let (mut coeffs, beta) = krylov.orthogonalise(&mut w);
         let before = coeffs.iter().map(|c| c * c).sum::<f64>().sqrt();
-        if krylov.q.len() < n {
+        if krylov.len < n {
             if beta > 1e-10 * before {
                 coeffs.push(beta);
-                krylov.push_normalised(w, mw, beta);
+                krylov.push_normalised(&w, beta);
             } else {
                 // T q_j lies in the basis already (an invariant subspace): go
                 // on from a fresh direction; its H entry is round-off zero.
@@ -129,8 +131,10 @@ fn shift_invert(
         }
         krylov.h.push(coeffs);
         processed += 1;
-        let complete = processed == krylov.q.len();
-        if complete || (processed >= wanted + BLOCK && processed % BLOCK == 0) {
+        let complete = processed == krylov.len;
+        // Ritz checks (a dense eigen of H each) every few columns, not every one.
+        if complete || (processed >= next_check && processed % BLOCK == 0) {
+            next_check = processed + (processed / 8).max(2);
             let ritz = krylov.ritz(processed, wanted)?;
             if complete {
                 break ritz;
@@ -154,20 +158,16 @@ fn shift_invert(
                     break ritz;
                 }
                 wanted = below.min(n);
-                if krylov.q.len() < n {
+                next_check = next_check.max(2 * wanted + BLOCK);
+                if krylov.len < n {
                     krylov.push_random(&mut seed);
                 }
             }
         }
     };
-    let mut vectors = Mat::<f64>::zeros(n, ritz.theta.len());
-    for (c, s) in ritz.vectors.iter().enumerate() {
-        for (qj, sj) in krylov.q.iter().zip(s) {
-            for (i, v) in qj.iter().enumerate() {
-                vectors[(i, c)] += sj * v;
-            }
-        }
-    }
+    let j = ritz.vectors.first().map_or(0, Vec::len);
+    let coords = Mat::from_fn(j, ritz.vectors.len(), |r, c| ritz.vectors[c][r]);
+    let vectors = krylov.q.subcols(0, j) * &coords;
     // Rayleigh–Ritz of the pencil itself on the Ritz vectors (M-orthonormal):
     // the eigenvalues to the square of the vectors' error, not the θ's.
     let kr = ks.project(vectors.as_ref());
@@ -200,8 +200,10 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 struct Krylov<'a> {
     m: &'a Banded,
     n: usize,
-    q: Vec<Vec<f64>>,
-    mq: Vec<Vec<f64>>,
+    /// `q_1 … q_len` in the first columns (capacity grows by doubling), so
+    /// that the reorthogonalisation is two matrix–vector products of faer.
+    q: Mat<f64>,
+    len: usize,
     /// `h[j][i] = q_iᵀ M T q_j` for every q_i that existed when column j was made.
     h: Vec<Vec<f64>>,
 }
@@ -218,48 +220,59 @@ impl<'a> Krylov<'a> {
         Self {
             m,
             n,
-            q: Vec::new(),
-            mq: Vec::new(),
+            q: Mat::zeros(n, 32.min(n)),
+            len: 0,
             h: Vec::new(),
         }
+    }
+
+    fn column(&self, j: usize) -> Vec<f64> {
+        self.q.col(j).iter().copied().collect()
     }
 
     /// `w ← w − Q Qᵀ M w`, repeated once if the first pass cancelled more
     /// than half of w ("twice is enough", Parlett & Kahan; `‖w‖²` before a
     /// pass is `‖w‖²` after it plus the squared coefficients); returns the
-    /// summed coefficients `Qᵀ M w`, `M w` (recomputed from w, never updated:
-    /// once w has shrunk by cancellation an updated `M w` would carry the
-    /// round-off of the large original) and `‖w‖_M` of the result.
-    fn orthogonalise(&self, w: &mut [f64]) -> (Vec<f64>, Vec<f64>, f64) {
-        let mut coeffs = vec![0.0; self.q.len()];
-        let mut mw = vec![0.0; w.len()];
-        let mut norm = 0.0;
-        for pass in 0..2 {
-            let d: Vec<f64> = self.mq.iter().map(|mq| dot(mq, w)).collect();
-            for ((c, di), q) in coeffs.iter_mut().zip(&d).zip(&self.q) {
+    /// summed coefficients `Qᵀ M w` and `‖w‖_M` of the result (with `M w`
+    /// recomputed from w each pass, never updated: once w has shrunk by
+    /// cancellation an updated `M w` would carry the round-off of the original).
+    fn orthogonalise(&self, w: &mut [f64]) -> (Vec<f64>, f64) {
+        let mut coeffs = vec![0.0; self.len];
+        let mut mw = self.m.times(w);
+        let mut norm = dot(w, &mw).max(0.0).sqrt();
+        if self.len == 0 {
+            return (coeffs, norm);
+        }
+        let basis = self.q.subcols(0, self.len);
+        for _ in 0..2 {
+            let before = norm;
+            let d = basis.transpose() * ColRef::from_slice(&mw);
+            {
+                let mut wc = ColMut::from_slice_mut(w);
+                wc -= basis * &d;
+            }
+            for (c, di) in coeffs.iter_mut().zip(d.iter()) {
                 *c += di;
-                for (wi, qi) in w.iter_mut().zip(q) {
-                    *wi -= di * qi;
-                }
             }
             self.m.mul_vec(w, &mut mw);
             norm = dot(w, &mw).max(0.0).sqrt();
-            let removed: f64 = d.iter().map(|v| v * v).sum();
-            let before = (norm * norm + removed).sqrt();
-            if pass == 0 && norm > 0.5 * before {
+            if norm > 0.5 * before {
                 break;
             }
         }
-        (coeffs, mw, norm)
+        (coeffs, norm)
     }
 
-    fn push_normalised(&mut self, mut w: Vec<f64>, mut mw: Vec<f64>, norm: f64) {
-        for (v, mv) in w.iter_mut().zip(mw.iter_mut()) {
-            *v /= norm;
-            *mv /= norm;
+    fn push_normalised(&mut self, w: &[f64], norm: f64) {
+        if self.len == self.q.ncols() {
+            let cap = (2 * self.len).min(self.n).max(self.len + 1);
+            let old = std::mem::replace(&mut self.q, Mat::zeros(self.n, cap));
+            self.q.subcols_mut(0, self.len).copy_from(old.subcols(0, self.len));
         }
-        self.mq.push(mw);
-        self.q.push(w);
+        for (i, v) in w.iter().enumerate() {
+            self.q[(i, self.len)] = v / norm;
+        }
+        self.len += 1;
     }
 
     /// A pseudo-random direction (fixed seed: runs are reproducible), made
@@ -275,9 +288,9 @@ impl<'a> Krylov<'a> {
                 })
                 .collect();
             let start = self.m.bilinear(&w, &w).max(0.0).sqrt();
-            let (_, mw, norm) = self.orthogonalise(&mut w);
+            let (_, norm) = self.orthogonalise(&mut w);
             if norm > 1e-8 * start {
-                self.push_normalised(w, mw, norm);
+                self.push_normalised(&w, norm);
                 return;
             }
         }
@@ -301,7 +314,7 @@ impl<'a> Krylov<'a> {
         for c in (0..j).rev().take(count) {
             let y: Vec<f64> = (0..j).map(|r| u[(r, c)]).collect();
             // Components of T Q y outside span(q_1..q_j).
-            let mut outside = vec![0.0; self.q.len().saturating_sub(j)];
+            let mut outside = vec![0.0; self.len.saturating_sub(j)];
             for (col, yc) in self.h.iter().take(j).zip(&y) {
                 for (o, hv) in outside.iter_mut().zip(col.iter().skip(j)) {
                     *o += hv * yc;

@@ -205,12 +205,12 @@ impl AeroelasticSystem {
     /// 5 modes or more) is such an artifact: it is reported, not taken as onset.
     pub fn trusted_growth_rate(&self, p_inf: f64) -> Result<(f64, Option<usize>)> {
         let noise = self.noise();
-        let raw = self.growth_rate(p_inf)?;
+        let values = self.eigenvalues(p_inf)?;
+        let raw = values.iter().map(|s| s.re).fold(f64::NEG_INFINITY, f64::max);
         let size = self.basis_size();
         if raw <= noise || size < 5 {
             return Ok((raw, None));
         }
-        let values = self.eigenvalues(p_inf)?;
         let a = self.state_matrix(p_inf);
         let mut trusted = f64::NEG_INFINITY;
         let mut artifact = None;
