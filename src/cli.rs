@@ -2,13 +2,15 @@
 //! options here, before any job runs.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
+use shellflutter::study::interrupt::{Interrupt, catch_file_size_signal};
 use shellflutter::study::plan::{Plan, Shard};
-use shellflutter::study::runner::{self, RunOptions};
+use shellflutter::study::runner::{self, MetaAction, RunOptions};
 use shellflutter::study::spec::Study;
 use shellflutter::study::{MAX_JOBS_WITHOUT_FORCE, plot, results, table};
 
@@ -81,7 +83,7 @@ pub enum TableFormat {
 /// the crash-and-resume tests can kill a run part-way through.
 const JOB_DELAY_ENV: &str = "SHELLFLUTTER_TEST_JOB_DELAY_MS";
 
-pub fn run(cli: Cli) -> Result<()> {
+pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run {
             study,
@@ -99,6 +101,10 @@ pub fn run(cli: Cli) -> Result<()> {
                 .ok()
                 .and_then(|v| v.parse::<u64>().ok())
                 .map(Duration::from_millis);
+            // Ctrl-C and Slurm's SIGTERM stop the run cleanly (study::interrupt);
+            // a write past `ulimit -f` fails with EFBIG instead of killing it.
+            let interrupt = Interrupt::on_signals().context("installing signal handlers")?;
+            catch_file_size_signal().context("installing signal handlers")?;
             let opts = RunOptions {
                 out,
                 threads: threads.map(|t| t as usize),
@@ -107,6 +113,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 force,
                 progress: true,
                 job_delay,
+                interrupt: Some(interrupt),
             };
             let summary = runner::run(&study, &file, &opts)?;
             if summary.truncated_bytes > 0 {
@@ -116,15 +123,33 @@ pub fn run(cli: Cli) -> Result<()> {
                     summary.out.display()
                 );
             }
+            if summary.meta == MetaAction::Adopted {
+                eprintln!(
+                    "note: {} had no meta (an older shellflutter wrote it); its records are all jobs of this plan: wrote {}",
+                    summary.out.display(),
+                    shellflutter::study::provenance::meta_path(&summary.out).display()
+                );
+            }
             if summary.foreign > 0 {
                 eprintln!(
-                    "warning: {} records in {} are not jobs of this plan (another study or shard wrote there)",
+                    "note: {} records in {} are jobs of other shards of this plan",
                     summary.foreign,
                     summary.out.display()
                 );
             }
             eprintln!("{}: {}", study.name, summary.one_line());
-            Ok(())
+            if let Some(i) = summary.interrupted {
+                if i.dropped_in_flight {
+                    eprintln!("interrupted again: the jobs in flight were dropped (they rerun on resume)");
+                }
+                eprintln!(
+                    "interrupted: {} done, {} left; rerun the same command to resume",
+                    summary.done(),
+                    summary.left()
+                );
+                return Ok(ExitCode::from(i.exit_code));
+            }
+            Ok(ExitCode::SUCCESS)
         }
         Command::Plan { study, shard } => {
             let file = study.display().to_string();
@@ -133,7 +158,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 "{}",
                 describe_plan(&study, &file, shard.unwrap_or(Shard::ALL))?
             );
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Table { results, format } => {
             let res = results::read_results(&results)?;
@@ -146,7 +171,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 TableFormat::Csv => table::Format::Csv,
             };
             print!("{}", table::render(&res, format));
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Plot { results, out } => {
             let res = results::read_results(&results)?;
@@ -159,7 +184,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 fig.curves.len(),
                 fig.title
             );
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
     }
 }

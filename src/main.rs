@@ -1,5 +1,7 @@
 //! `shellflutter`: the binary. Exit codes (SPEC §3): 0 success (even if some
-//! jobs recorded an error), 2 bad study file or arguments, 1 otherwise.
+//! jobs recorded an error), 2 bad study file or arguments (a changed plan
+//! on an existing output included), 1 otherwise; a run stopped by SIGINT or
+//! SIGTERM exits with 130 or 143 after writing out what it did.
 
 mod cli;
 
@@ -12,7 +14,7 @@ fn main() -> ExitCode {
     // clap itself exits with 2 on bad arguments.
     let args = cli::Cli::parse();
     match cli::run(args) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             let bad_input = e.chain().any(|c| {

@@ -1,18 +1,25 @@
 //! The collector: the one writer of a result file.
 //!
-//! - [`OutputLock`]: `<out>.lock` holds the writer's pid, so two runs never
-//!   append to the same file; a lock left by a dead process is taken over.
+//! - [`OutputLock`]: an OS advisory lock (`flock`, through std's
+//!   `File::try_lock`) on `<out>.lock`, held for the whole run, so two runs
+//!   never append to the same file. The OS releases it when its process
+//!   ends, however it ends: no stale locks. The file's text (pid, host) is
+//!   for people; the lock is the kernel's.
 //! - [`scan_existing`]: the ids already in a file (streaming: memory is the
 //!   set of ids), after cutting a truncated last line.
 //! - [`Collector`]: a thread that receives records through a bounded channel,
-//!   appends one line each, and flushes whenever the channel is momentarily
-//!   empty (so a kill -9 loses at most the jobs in flight), with an fsync
-//!   about every second against power loss.
+//!   appends one line each (with the short plan hash), and writes whenever
+//!   the channel is momentarily empty (so a kill -9 loses at most the jobs in
+//!   flight), with an fsync about every second against power loss. A failed
+//!   write (disk full, file-size limit) cuts the file after its last complete
+//!   line and stops the run: what is on file stays resumable.
 
 use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, BufWriter, Seek, SeekFrom, Write};
+use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -30,62 +37,61 @@ pub fn lock_path(out: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Exclusive right to write one result file; released on drop.
+/// Exclusive right to write one result file: an OS lock on `<out>.lock`,
+/// released on drop (and by the OS when the process dies).
 #[derive(Debug)]
 pub struct OutputLock {
     path: PathBuf,
+    /// Holds the lock; closed (unlocked) after the file is removed.
+    _file: File,
 }
 
 impl OutputLock {
+    /// Takes the lock, or fails at once with [`StudyError::Locked`] naming
+    /// the lock file and what its holder wrote there.
     pub fn acquire(out: &Path) -> Result<OutputLock, StudyError> {
         let path = lock_path(out);
-        let me = std::process::id();
-        // A few rounds: a stale lock is removed and the creation retried; a
-        // lock being written right now (empty) is given a moment.
-        for _ in 0..50 {
-            match OpenOptions::new().write(true).create_new(true).open(&path) {
-                Ok(mut f) => {
-                    writeln!(f, "{me}")
-                        .and_then(|_| f.sync_all())
-                        .map_err(|e| StudyError::io(format!("writing {}", path.display()), e))?;
-                    return Ok(OutputLock { path });
+        let io = |what: &str, e| StudyError::io(format!("{what} {}", path.display()), e);
+        // A holder removes the file before it unlocks: a run that opened
+        // the old file just then locks an unlinked file, sees it, and retries.
+        for _ in 0..100 {
+            let mut file = OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&path)
+                .map_err(|e| io("creating", e))?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                    return Err(StudyError::Locked {
+                        out: out.to_path_buf(),
+                        lock: path,
+                        holder: holder.trim().to_string(),
+                    });
                 }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let content = std::fs::read_to_string(&path).unwrap_or_default();
-                    match content.trim().parse::<u32>() {
-                        Ok(pid) if pid == me || process_alive(pid) => {
-                            return Err(StudyError::Locked {
-                                out: out.to_path_buf(),
-                                lock: path,
-                                pid,
-                            });
-                        }
-                        Ok(_) => {
-                            // Stale: its writer died (kill -9, power loss).
-                            let _ = std::fs::remove_file(&path);
-                        }
-                        Err(_) => {
-                            let age = std::fs::metadata(&path)
-                                .and_then(|m| m.modified())
-                                .ok()
-                                .and_then(|t| t.elapsed().ok())
-                                .unwrap_or_default();
-                            if age > Duration::from_secs(2) {
-                                let _ = std::fs::remove_file(&path);
-                            } else {
-                                std::thread::sleep(Duration::from_millis(50));
-                            }
-                        }
-                    }
-                }
-                Err(e) => {
-                    return Err(StudyError::io(format!("creating {}", path.display()), e));
-                }
+                Err(std::fs::TryLockError::Error(e)) => return Err(io("locking", e)),
             }
+            if !still_linked(&file, &path) {
+                continue;
+            }
+            // For people only, so a failure to write it (disk full) is no error.
+            let _ = file.set_len(0).and_then(|_| {
+                writeln!(
+                    file,
+                    "pid {} on host {}, since {} (an OS lock, held while that process runs)",
+                    std::process::id(),
+                    hostname(),
+                    crate::study::provenance::utc_now()
+                )
+            });
+            return Ok(OutputLock { path, _file: file });
         }
-        Err(StudyError::io(
-            format!("acquiring {}", path.display()),
-            std::io::Error::other("lock file keeps changing"),
+        Err(io(
+            "locking",
+            std::io::Error::other("the lock file keeps being replaced"),
         ))
     }
 
@@ -96,27 +102,33 @@ impl OutputLock {
 
 impl Drop for OutputLock {
     fn drop(&mut self) {
+        // Removed while still locked; the lock goes with the descriptor.
         let _ = std::fs::remove_file(&self.path);
     }
 }
 
-/// Whether a process with this pid runs (a zombie does not count).
-#[cfg(target_os = "linux")]
-fn process_alive(pid: u32) -> bool {
-    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
-        // Field 3, after the parenthesised command name, is the state.
-        Ok(stat) => stat
-            .rsplit_once(')')
-            .and_then(|(_, rest)| rest.split_whitespace().next())
-            .is_none_or(|state| state != "Z" && state != "X"),
-        Err(_) => false,
+/// Whether the locked file is still the one at `path`.
+#[cfg(unix)]
+fn still_linked(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
     }
 }
 
-/// Without /proc, a lock is assumed live: delete it by hand if it is not.
-#[cfg(not(target_os = "linux"))]
-fn process_alive(_pid: u32) -> bool {
-    true
+#[cfg(not(unix))]
+fn still_linked(_file: &File, path: &Path) -> bool {
+    path.exists()
+}
+
+fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .map(|h| h.trim().to_string())
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "unknown".to_string())
 }
 
 /// What [`scan_existing`] found in a result file.
@@ -211,19 +223,25 @@ pub struct Written {
 pub struct Collector {
     sender: Option<SyncSender<Record>>,
     handle: Option<JoinHandle<Result<Written, StudyError>>>,
+    stop: Arc<AtomicBool>,
 }
 
 /// Records waiting in the channel at most: memory stays flat whatever the
 /// plan size, and workers wait if the disk is slow.
 const CHANNEL_CAPACITY: usize = 4096;
 
+/// Bytes gathered before a write even while records keep coming.
+const BATCH_BYTES: usize = 1 << 16;
+
 impl Collector {
     /// Opens `out` for appending (creating it; `truncate` empties it) and
-    /// starts the writer. `on_record` runs on the writer thread after each
-    /// line (progress).
+    /// starts the writer. Each line gets `plan` (the short plan hash) after
+    /// its id. `on_record` runs on the writer thread after each line
+    /// (progress).
     pub fn start(
         out: &Path,
         truncate: bool,
+        plan: Option<String>,
         on_record: impl Fn(&Record) + Send + 'static,
     ) -> Result<Collector, StudyError> {
         let mut file = OpenOptions::new()
@@ -236,23 +254,49 @@ impl Collector {
             file.set_len(0)
                 .map_err(|e| StudyError::io(format!("truncating {}", out.display()), e))?;
         }
-        file.seek(SeekFrom::End(0))
+        let len = file
+            .seek(SeekFrom::End(0))
             .map_err(|e| StudyError::io(format!("seeking {}", out.display()), e))?;
         let (sender, receiver) = sync_channel::<Record>(CHANNEL_CAPACITY);
-        let name = out.display().to_string();
+        let stop = Arc::new(AtomicBool::new(false));
+        let writer = LineWriter {
+            file,
+            buf: Vec::with_capacity(BATCH_BYTES * 2),
+            len,
+            lines: 0,
+        };
+        let path = out.to_path_buf();
+        let stop_in_writer = stop.clone();
         let handle = std::thread::Builder::new()
             .name("shellflutter-collector".into())
-            .spawn(move || write_loop(file, &name, receiver, on_record))
+            .spawn(move || {
+                write_loop(
+                    writer,
+                    &path,
+                    plan.as_deref(),
+                    receiver,
+                    &stop_in_writer,
+                    on_record,
+                )
+            })
             .map_err(|e| StudyError::io("starting the collector thread", e))?;
         Ok(Collector {
             sender: Some(sender),
             handle: Some(handle),
+            stop,
         })
     }
 
     /// A sender for the workers (clone it freely).
     pub fn sender(&self) -> SyncSender<Record> {
         self.sender.clone().expect("collector not finished")
+    }
+
+    /// Makes the writer stop after the line it is writing, dropping the
+    /// records still in the channel ([`Collector::finish`] then writes out
+    /// and syncs what it took).
+    pub fn stop(&self) {
+        self.stop.store(true, Ordering::Relaxed);
     }
 
     /// Closes the channel, waits for the last line to be written and synced.
@@ -277,28 +321,95 @@ impl Drop for Collector {
     }
 }
 
-fn write_loop(
+/// Appends complete lines, gathered in a batch; knows exactly how many
+/// bytes reached the file, so that a failed write can be cut back to the
+/// last complete line.
+struct LineWriter {
     file: File,
-    name: &str,
+    buf: Vec<u8>,
+    /// Bytes on file: whole lines only.
+    len: u64,
+    /// Lines this writer put on file.
+    lines: u64,
+}
+
+impl LineWriter {
+    fn push(&mut self, line: &[u8]) -> std::io::Result<()> {
+        self.buf.extend_from_slice(line);
+        if self.buf.len() >= BATCH_BYTES {
+            self.write_out()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the batch. On an error (ENOSPC, EFBIG, EIO) part of it may be
+    /// on file: the file is cut after the last complete line of that part.
+    fn write_out(&mut self) -> std::io::Result<()> {
+        let mut done = 0;
+        while done < self.buf.len() {
+            match self.file.write(&self.buf[done..]) {
+                Ok(0) => return Err(self.cut(done, std::io::ErrorKind::WriteZero.into())),
+                Ok(k) => done += k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.cut(done, e)),
+            }
+        }
+        self.lines += self.buf.iter().filter(|&&b| b == b'\n').count() as u64;
+        self.len += done as u64;
+        self.buf.clear();
+        Ok(())
+    }
+
+    fn cut(&mut self, done: usize, e: std::io::Error) -> std::io::Error {
+        let part = &self.buf[..done];
+        let keep = part.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        self.lines += part[..keep].iter().filter(|&&b| b == b'\n').count() as u64;
+        self.len += keep as u64;
+        self.buf.clear();
+        match self.file.set_len(self.len) {
+            Ok(()) => e,
+            Err(t) => std::io::Error::new(
+                e.kind(),
+                format!("{e}; cutting the torn line also failed ({t}): the next run cuts it"),
+            ),
+        }
+    }
+
+    fn sync(&mut self) -> std::io::Result<()> {
+        self.file.sync_data()
+    }
+}
+
+fn write_loop(
+    mut out: LineWriter,
+    path: &Path,
+    plan: Option<&str>,
     receiver: Receiver<Record>,
+    stop: &AtomicBool,
     on_record: impl Fn(&Record),
 ) -> Result<Written, StudyError> {
-    let io = |e| StudyError::io(format!("writing {name}"), e);
-    let mut out = BufWriter::with_capacity(1 << 16, file);
     let mut written = Written::default();
+    let io = |out: &LineWriter, e| StudyError::Write {
+        out: path.to_path_buf(),
+        lines: out.lines,
+        source: e,
+    };
     let mut last_sync = Instant::now();
     let mut dirty = false;
     loop {
-        // Flush as soon as nothing more is waiting: one line per write under
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        // Write as soon as nothing more is waiting: one line per write under
         // light load, batches under heavy load.
         let next = if dirty {
             match receiver.try_recv() {
                 Ok(r) => Some(r),
                 Err(std::sync::mpsc::TryRecvError::Empty) => {
-                    out.flush().map_err(io)?;
+                    out.write_out().map_err(|e| io(&out, e))?;
                     dirty = false;
                     if last_sync.elapsed() > Duration::from_secs(1) {
-                        out.get_ref().sync_data().map_err(io)?;
+                        out.sync().map_err(|e| io(&out, e))?;
                         last_sync = Instant::now();
                     }
                     continue;
@@ -306,16 +417,19 @@ fn write_loop(
                 Err(std::sync::mpsc::TryRecvError::Disconnected) => None,
             }
         } else {
-            match receiver.recv_timeout(Duration::from_millis(500)) {
+            match receiver.recv_timeout(Duration::from_millis(100)) {
                 Ok(r) => Some(r),
                 Err(RecvTimeoutError::Timeout) => continue,
                 Err(RecvTimeoutError::Disconnected) => None,
             }
         };
         let Some(record) = next else { break };
-        let mut line = record.to_json();
+        let mut line = match plan {
+            Some(p) => record.to_json_in_plan(p),
+            None => record.to_json(),
+        };
         line.push(b'\n');
-        out.write_all(&line).map_err(io)?;
+        out.push(&line).map_err(|e| io(&out, e))?;
         dirty = true;
         if record.is_ok() {
             written.ok += 1;
@@ -324,8 +438,8 @@ fn write_loop(
         }
         on_record(&record);
     }
-    out.flush().map_err(io)?;
-    out.get_ref().sync_data().map_err(io)?;
+    out.write_out().map_err(|e| io(&out, e))?;
+    out.sync().map_err(|e| io(&out, e))?;
     Ok(written)
 }
 
@@ -371,26 +485,51 @@ mod tests {
     }
 
     #[test]
-    fn lock_excludes_and_stale_lock_is_taken_over() {
+    fn lock_excludes_and_a_left_lock_file_is_no_lock() {
         let out = tmp("lock.jsonl");
         let lock = OutputLock::acquire(&out).unwrap();
-        assert!(matches!(
-            OutputLock::acquire(&out),
-            Err(StudyError::Locked { .. })
-        ));
+        // flock locks belong to the open file: a second open in this
+        // process is refused like another process.
+        match OutputLock::acquire(&out) {
+            Err(StudyError::Locked { holder, .. }) => {
+                assert!(holder.contains(&format!("pid {}", std::process::id())), "{holder}")
+            }
+            other => panic!("{other:?}"),
+        }
         drop(lock);
         assert!(!lock_path(&out).exists());
-        // pid 0x7fff_fff0 does not exist.
-        std::fs::write(lock_path(&out), "2147483632\n").unwrap();
+        // A lock file left by a killed run (any content) holds no lock.
+        std::fs::write(lock_path(&out), "pid 1 on host elsewhere\n").unwrap();
         let lock = OutputLock::acquire(&out).unwrap();
         let content = std::fs::read_to_string(lock.path()).unwrap();
-        assert_eq!(content.trim(), std::process::id().to_string());
+        assert!(content.starts_with(&format!("pid {} on host ", std::process::id())), "{content}");
+    }
+
+    #[test]
+    fn a_failed_write_is_cut_after_the_last_complete_line() {
+        let out = tmp("cut.jsonl");
+        std::fs::write(&out, "a\n").unwrap();
+        let file = OpenOptions::new().write(true).open(&out).unwrap();
+        let mut w = LineWriter {
+            file,
+            buf: Vec::new(),
+            len: 2,
+            lines: 0,
+        };
+        w.file.seek(SeekFrom::End(0)).unwrap();
+        w.buf.extend_from_slice(b"bb\ncc\ndd\n");
+        // As if the disk filled after 7 of the 9 bytes: "bb\ncc\nd".
+        w.file.write_all(&w.buf[..7]).unwrap();
+        let e = w.cut(7, std::io::Error::from_raw_os_error(28));
+        assert_eq!(e.raw_os_error(), Some(28));
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "a\nbb\ncc\n");
+        assert_eq!((w.len, w.lines), (8, 2));
     }
 
     #[test]
     fn writes_lines_and_resume_cuts_truncated_tail() {
         let out = tmp("resume.jsonl");
-        let c = Collector::start(&out, true, |_| {}).unwrap();
+        let c = Collector::start(&out, true, None, |_| {}).unwrap();
         let tx = c.sender();
         for id in 0..10 {
             tx.send(record(id)).unwrap();

@@ -43,13 +43,55 @@ pub enum StudyError {
     Shard { value: String, reason: String },
 
     #[error(
-        "{out} is being written by another run (process {pid}, lock file {lock}); \
-         wait for it, or delete the lock file if that process is not a shellflutter run"
+        "{out} is being written by another run: the lock on {lock} is held ({holder}); \
+         wait for that run to end, or write elsewhere with --out"
     )]
     Locked {
         out: PathBuf,
         lock: PathBuf,
-        pid: u32,
+        /// What the lock file says about its holder (pid, host), for people.
+        holder: String,
+    },
+
+    /// `run` on an output whose meta names another plan.
+    #[error(
+        "{out} holds records of another plan ({meta}: plan {old}; this study: plan {new}); \
+         what changed:\n{}\nrefusing to mix them: rerun with --fresh to start over, \
+         or choose another --out", indent(changes)
+    )]
+    PlanChanged {
+        out: PathBuf,
+        meta: PathBuf,
+        old: String,
+        new: String,
+        changes: Vec<String>,
+    },
+
+    /// `run` on an output without a meta (an older version wrote it) that
+    /// holds records of no job of this plan.
+    #[error(
+        "{out} has no {meta} (written by an older shellflutter?) and {foreign} of its {records} \
+         records are not jobs of this study's plan (another study, or the study changed); \
+         refusing to mix them: rerun with --fresh to start over, or choose another --out"
+    )]
+    ForeignRecords {
+        out: PathBuf,
+        meta: PathBuf,
+        records: u64,
+        foreign: u64,
+    },
+
+    /// A write of the result file failed (disk full, file-size limit, I/O
+    /// error); the file was cut after its last complete line.
+    #[error(
+        "writing {out}: {source}; the records on file are complete ({lines} written by this run, \
+         the last one cut if it was torn): free space or raise the limit, then rerun the same \
+         command to resume"
+    )]
+    Write {
+        out: PathBuf,
+        lines: u64,
+        source: std::io::Error,
     },
 
     #[error("{context}: {source}")]
@@ -75,6 +117,8 @@ impl StudyError {
                 | Self::TooManyJobs { .. }
                 | Self::ReadStudy { .. }
                 | Self::Shard { .. }
+                | Self::PlanChanged { .. }
+                | Self::ForeignRecords { .. }
         )
     }
 
@@ -84,6 +128,14 @@ impl StudyError {
             source,
         }
     }
+}
+
+fn indent(lines: &[String]) -> String {
+    lines
+        .iter()
+        .map(|l| format!("  {l}"))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 fn key_prefix(key: &Option<String>) -> String {

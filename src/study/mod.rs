@@ -7,8 +7,10 @@
 
 pub mod collector;
 pub mod error;
+pub mod interrupt;
 pub mod plan;
 pub mod plot;
+pub mod provenance;
 pub mod record;
 pub mod results;
 pub mod runner;

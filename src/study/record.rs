@@ -62,6 +62,23 @@ impl Record {
     pub fn to_json(&self) -> Vec<u8> {
         serde_json::to_vec(self).expect("a record always serializes")
     }
+
+    /// The line as a result file holds it: `plan` (the short plan hash)
+    /// right after `id`, which stays first so that resume reads a line's
+    /// id at a fixed place.
+    pub fn to_json_in_plan(&self, plan: &str) -> Vec<u8> {
+        let line = self.to_json();
+        // `{"id":"` + 16 hex digits + `"`.
+        const ID_END: usize = 24;
+        debug_assert!(line.starts_with(br#"{"id":""#) && line[ID_END - 1] == b'"');
+        let plan = serde_json::to_string(plan).expect("a string serializes");
+        let mut out = Vec::with_capacity(line.len() + plan.len() + 8);
+        out.extend_from_slice(&line[..ID_END]);
+        out.extend_from_slice(b",\"plan\":");
+        out.extend_from_slice(plan.as_bytes());
+        out.extend_from_slice(&line[ID_END..]);
+        out
+    }
 }
 
 impl Serialize for Record {
@@ -189,6 +206,23 @@ mod tests {
         assert_eq!(
             line,
             r#"{"id":"00000000000000ab","analysis":"flutter","n":12,"pm":0.5,"px":0.0,"mach":3.0,"status":"ok","p_inf_crit":null,"flutter_freq_hz":null,"participating_modes":[],"basis_size":10,"note":"no flutter for p_inf <= 20"}"#
+        );
+    }
+
+    #[test]
+    fn plan_follows_the_id() {
+        let r = Record {
+            job: job(),
+            analysis: Analysis::Modes,
+            model: None,
+            outcome: Outcome::Modes {
+                freqs_hz: vec![1.5],
+            },
+        };
+        let line = String::from_utf8(r.to_json_in_plan("1a2b3c4d")).unwrap();
+        assert_eq!(
+            line,
+            r#"{"id":"00000000000000ab","plan":"1a2b3c4d","analysis":"modes","n":12,"pm":0.5,"px":0.0,"mach":3.0,"status":"ok","freqs_hz":[1.5]}"#
         );
     }
 

@@ -15,6 +15,9 @@ use crate::study::spec::Analysis;
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 pub struct ResultLine {
     pub id: String,
+    /// Short plan hash; `None` in files written before provenance.
+    #[serde(default)]
+    pub plan: Option<String>,
     pub analysis: Analysis,
     pub n: usize,
     pub pm: f64,

@@ -8,10 +8,11 @@
 //! indices, split by rayon: nothing is materialised, and only the systems
 //! of the groups in flight are in memory.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::SyncSender;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -22,9 +23,13 @@ use crate::nonlinear::NonlinearModalSystem;
 use crate::shell::{Mesh, Prestress, StructuralSystem};
 use crate::solve::flutter::AeroelasticSystem;
 use crate::study::MAX_JOBS_WITHOUT_FORCE;
-use crate::study::collector::{Collector, OutputLock, scan_existing};
+use crate::study::collector::{Collector, Existing, OutputLock, scan_existing};
 use crate::study::error::StudyError;
-use crate::study::plan::{Job, Plan, Shard};
+use crate::study::interrupt::Interrupt;
+use crate::study::plan::{Job, JobId, Plan, Shard};
+use crate::study::provenance::{
+    self, Meta, MetaFile, RunInfo, meta_path, plan_changes, read_meta, write_meta,
+};
 use crate::study::record::{MODES_KEPT, Outcome, Record};
 use crate::study::spec::{Analysis, Study};
 
@@ -45,6 +50,8 @@ pub struct RunOptions {
     /// Test hook: sleep this long in every job, so that crash-and-resume
     /// tests can kill a run part-way through whatever the kernel's speed.
     pub job_delay: Option<Duration>,
+    /// Signals that stop the run early (`None`: it runs to the end).
+    pub interrupt: Option<Arc<Interrupt>>,
 }
 
 impl RunOptions {
@@ -57,8 +64,31 @@ impl RunOptions {
             force: false,
             progress: false,
             job_delay: None,
+            interrupt: None,
         }
     }
+}
+
+/// How the run found the output's meta (`<out>.meta.json`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MetaAction {
+    /// A new output (or `--fresh`, or one without records): a new meta.
+    New,
+    /// The meta names this plan: the run is added to its `runs`.
+    Resumed,
+    /// An output of an older version, without a meta, whose records are
+    /// all jobs of this plan: a meta was written for it.
+    Adopted,
+}
+
+/// A run stopped by a signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Interrupted {
+    pub signal: i32,
+    /// 128 + signal (130 for SIGINT, 143 for SIGTERM).
+    pub exit_code: u8,
+    /// A second signal dropped the jobs in flight.
+    pub dropped_in_flight: bool,
 }
 
 /// What a run did.
@@ -71,16 +101,30 @@ pub struct RunSummary {
     pub errors: u64,
     /// Jobs already in the file.
     pub skipped: u64,
-    /// Records in the file that belong to no job of this plan (another
-    /// study or shard wrote there).
+    /// Records in the file that belong to no job of this shard (another
+    /// shard of the plan wrote there).
     pub foreign: u64,
     /// Bytes of a truncated last line cut off before resuming.
     pub truncated_bytes: u64,
     pub threads: usize,
     pub wall: Duration,
+    /// Short plan hash (the records' `plan`).
+    pub plan: String,
+    pub meta: MetaAction,
+    pub interrupted: Option<Interrupted>,
 }
 
 impl RunSummary {
+    /// Jobs of this shard in the file now.
+    pub fn done(&self) -> u64 {
+        self.skipped + self.ok + self.errors
+    }
+
+    /// Jobs of this shard still to run.
+    pub fn left(&self) -> u64 {
+        self.planned.saturating_sub(self.done())
+    }
+
     pub fn one_line(&self) -> String {
         let secs = self.wall.as_secs_f64();
         let done = self.ok + self.errors;
@@ -97,6 +141,81 @@ impl RunSummary {
             self.out.display()
         )
     }
+}
+
+/// Refuses an output that exists but is not a regular file (`/dev/full`, a
+/// directory): it can be neither resumed nor cut.
+fn check_regular(out: &Path) -> Result<(), StudyError> {
+    match std::fs::metadata(out) {
+        Ok(m) if !m.is_file() => Err(StudyError::io(
+            format!("output {}", out.display()),
+            std::io::Error::other("not a regular file"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Checks the output's meta against this study's plan and writes the meta
+/// (new, or with this run added) before any record (module doc of
+/// [`crate::study::provenance`]). Records of another plan are refused:
+/// named by the meta, or, without a meta (older versions), found by their
+/// ids. An output without records takes any plan.
+fn settle_meta(
+    plan: &Plan,
+    out: &Path,
+    existing: &Existing,
+    run: RunInfo,
+    fresh: bool,
+) -> Result<(Meta, MetaAction), StudyError> {
+    let new = Meta::new(plan.study(), run.clone());
+    let (meta, action) = if fresh || existing.ids.is_empty() {
+        (new, MetaAction::New)
+    } else {
+        match read_meta(out)? {
+            MetaFile::Found(mut old) if old.plan_hash == new.plan_hash => {
+                old.runs.push(run);
+                (*old, MetaAction::Resumed)
+            }
+            MetaFile::Found(old) => {
+                return Err(StudyError::PlanChanged {
+                    out: out.to_path_buf(),
+                    meta: meta_path(out),
+                    old: old.plan.clone(),
+                    new: new.plan.clone(),
+                    changes: plan_changes(&old.study, &new.study),
+                });
+            }
+            MetaFile::Missing | MetaFile::Unreadable(_) => {
+                let mine = plan
+                    .jobs(Shard::ALL)
+                    .filter(|j| existing.ids.contains(&j.id))
+                    .count() as u64;
+                let records = existing.ids.len() as u64;
+                if mine < records {
+                    return Err(StudyError::ForeignRecords {
+                        out: out.to_path_buf(),
+                        meta: meta_path(out),
+                        records,
+                        foreign: records - mine,
+                    });
+                }
+                (new, MetaAction::Adopted)
+            }
+        }
+    };
+    write_meta(out, &meta)?;
+    Ok((meta, action))
+}
+
+/// What the worker thread owns.
+struct Work {
+    study: Study,
+    file: String,
+    shard: Shard,
+    ids: HashSet<JobId>,
+    job_delay: Option<Duration>,
+    interrupt: Option<Arc<Interrupt>>,
+    skipped: AtomicU64,
 }
 
 /// Runs (or resumes) a study into `opts.out`.
@@ -125,12 +244,20 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
         std::fs::create_dir_all(dir)
             .map_err(|e| StudyError::io(format!("creating {}", dir.display()), e))?;
     }
-    let _lock = OutputLock::acquire(&opts.out)?;
+    check_regular(&opts.out)?;
+    let lock = OutputLock::acquire(&opts.out)?;
     let existing = if opts.fresh {
         Default::default()
     } else {
         scan_existing(&opts.out)?
     };
+    let (meta, meta_action) = settle_meta(
+        &plan,
+        &opts.out,
+        &existing,
+        provenance::this_run(file, opts.shard),
+        opts.fresh,
+    )?;
 
     let planned = plan.shard_len(opts.shard);
     let bar = progress_bar(opts.progress);
@@ -147,52 +274,73 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
         bar.set_length(planned - done);
     }
     let bar_in_collector = bar.clone();
-    let collector = Collector::start(&opts.out, opts.fresh, move |_| bar_in_collector.inc(1))?;
-    let ctx = JobContext::new(study, opts.job_delay);
-    let abort = AtomicBool::new(false);
-    let skipped = AtomicU64::new(0);
-    let sender = collector.sender();
-    let groups = plan.n_groups();
-    pool.install(|| {
-        // Outer parallelism over n, inner over the jobs of one n: many n
-        // spread over the threads, a single n with many jobs too, and each
-        // structural system is built once, by the task that owns its n.
-        (0..groups)
-            .into_par_iter()
-            .for_each_with(sender, |tx, group| {
-                let positions = plan.group_positions(group, opts.shard);
-                let pending = |p: &u64| {
-                    let job = plan.job(plan.shard_index(opts.shard, *p));
-                    !existing.ids.contains(&job.id)
-                };
-                let todo = positions.clone().filter(pending).count() as u64;
-                skipped.fetch_add(positions.end - positions.start - todo, Ordering::Relaxed);
-                // A finished n (resume) costs no assembly.
-                if todo == 0 || abort.load(Ordering::Relaxed) {
-                    return;
-                }
-                let n = plan.job(plan.shard_index(opts.shard, positions.start)).n;
-                let group_ctx = ctx.group(n);
-                positions
-                    .into_par_iter()
-                    .filter(pending)
-                    .for_each_with(tx.clone(), |tx, p| {
-                        if abort.load(Ordering::Relaxed) {
-                            return;
-                        }
-                        let job = plan.job(plan.shard_index(opts.shard, p));
-                        let record = evaluate_guarded(&group_ctx, &job);
-                        if tx.send(record).is_err() {
-                            // The writer stopped (disk full, …): finish() reports why.
-                            abort.store(true, Ordering::Relaxed);
-                        }
-                    });
-            });
+    let collector = Collector::start(
+        &opts.out,
+        opts.fresh,
+        Some(meta.plan.clone()),
+        move |_| bar_in_collector.inc(1),
+    )?;
+    let existing_records = existing.ids.len() as u64;
+    let work = Arc::new(Work {
+        study: study.clone(),
+        file: file.to_string(),
+        shard: opts.shard,
+        ids: existing.ids,
+        job_delay: opts.job_delay,
+        interrupt: opts.interrupt.clone(),
+        skipped: AtomicU64::new(0),
     });
+    // The jobs run on a thread of their own, so that a second signal can
+    // stop waiting for the ones in flight: that thread is then left to
+    // end with the process.
+    let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
+    let sender = collector.sender();
+    let in_worker = work.clone();
+    let worker = std::thread::Builder::new()
+        .name("shellflutter-run".into())
+        .spawn(move || {
+            run_jobs(&in_worker, &pool, sender);
+            let _ = done_tx.send(());
+        })
+        .map_err(|e| StudyError::io("starting the run thread", e))?;
+    let mut dropped_in_flight = false;
+    loop {
+        match done_rx.recv_timeout(Duration::from_millis(20)) {
+            Ok(()) | Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                if opts.interrupt.as_ref().is_some_and(|i| i.drop_in_flight()) {
+                    dropped_in_flight = true;
+                    break;
+                }
+            }
+        }
+    }
+    let skipped = if dropped_in_flight {
+        collector.stop();
+        // The groups not yet visited have not counted their jobs.
+        plan.jobs(opts.shard)
+            .filter(|j| work.ids.contains(&j.id))
+            .count() as u64
+    } else {
+        if worker.join().is_err() {
+            return Err(StudyError::io(
+                "running the jobs",
+                std::io::Error::other("the run thread panicked"),
+            ));
+        }
+        work.skipped.load(Ordering::Relaxed)
+    };
     let written = collector.finish()?;
     bar.finish_and_clear();
-    let skipped = skipped.into_inner();
-    let foreign = (existing.ids.len() as u64).saturating_sub(skipped);
+    drop(lock);
+    let foreign = existing_records.saturating_sub(skipped);
+    let interrupted = opts.interrupt.as_ref().and_then(|i| {
+        Some(Interrupted {
+            signal: i.signal()?,
+            exit_code: i.exit_code()?,
+            dropped_in_flight,
+        })
+    });
     Ok(RunSummary {
         out: opts.out.clone(),
         planned,
@@ -203,7 +351,64 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
         truncated_bytes: existing.truncated_bytes,
         threads,
         wall: start.elapsed(),
+        plan: meta.plan,
+        meta: meta_action,
+        interrupted,
     })
+}
+
+/// Evaluates the pending jobs of a shard on the pool and sends their
+/// records; stops taking jobs when the collector stops or a signal comes.
+fn run_jobs(work: &Work, pool: &rayon::ThreadPool, sender: SyncSender<Record>) {
+    let study = &work.study;
+    let plan = match Plan::new(study, &work.file) {
+        Ok(p) => p,
+        Err(_) => return, // planned once already by the caller
+    };
+    let shard = work.shard;
+    let ctx = JobContext::new(study, work.job_delay);
+    let abort = AtomicBool::new(false);
+    let stop = || {
+        abort.load(Ordering::Relaxed) || work.interrupt.as_ref().is_some_and(|i| i.requested())
+    };
+    let groups = plan.n_groups();
+    pool.install(|| {
+        // Outer parallelism over n, inner over the jobs of one n: many n
+        // spread over the threads, a single n with many jobs too, and each
+        // structural system is built once, by the task that owns its n.
+        (0..groups)
+            .into_par_iter()
+            .for_each_with(sender, |tx, group| {
+                let positions = plan.group_positions(group, shard);
+                let pending = |p: &u64| {
+                    let job = plan.job(plan.shard_index(shard, *p));
+                    !work.ids.contains(&job.id)
+                };
+                let todo = positions.clone().filter(pending).count() as u64;
+                work.skipped
+                    .fetch_add(positions.end - positions.start - todo, Ordering::Relaxed);
+                // A finished n (resume) costs no assembly.
+                if todo == 0 || stop() {
+                    return;
+                }
+                let n = plan.job(plan.shard_index(shard, positions.start)).n;
+                let group_ctx = ctx.group(n);
+                positions
+                    .into_par_iter()
+                    .filter(pending)
+                    .for_each_with(tx.clone(), |tx, p| {
+                        if stop() {
+                            return;
+                        }
+                        let job = plan.job(plan.shard_index(shard, p));
+                        let record = evaluate_guarded(&group_ctx, &job);
+                        if tx.send(record).is_err() {
+                            // The writer stopped (disk full, …): finish() reports why.
+                            abort.store(true, Ordering::Relaxed);
+                        }
+                    });
+            });
+    });
 }
 
 fn progress_bar(wanted: bool) -> ProgressBar {
