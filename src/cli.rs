@@ -198,6 +198,16 @@ fn list(paths: &[PathBuf]) -> String {
 }
 
 fn warn_unreadable(res: &results::Results) {
+    let plans = res.plans();
+    if plans.len() > 1 {
+        eprintln!(
+            "note: records of {} plans in these files, shown apart (never merged):",
+            plans.len()
+        );
+        for p in &plans {
+            eprintln!("  {}", res.describe_plan(p));
+        }
+    }
     if res.unreadable > 0 {
         eprintln!(
             "warning: skipped {} lines that are not records (a truncated last line of an interrupted run?)",

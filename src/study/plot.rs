@@ -38,8 +38,38 @@ pub struct Figure {
     pub curves: Vec<Curve>,
 }
 
-/// Chooses and builds the figure for the results.
+/// Chooses and builds the figure for the results. Records of several plans
+/// are never merged into one curve: each plan's curves are drawn apart,
+/// their labels led by the plan (only the plans whose records give the
+/// figure of the first plan are drawn).
 pub fn figure(results: &Results) -> Result<Figure, StudyError> {
+    let plans = results.plans();
+    if plans.len() <= 1 {
+        return figure_of_plan(results);
+    }
+    let mut figures = plans.iter().map(|p| (p, figure_of_plan(&results.of_plan(p))));
+    let (first_plan, first) = figures.next().expect("several plans");
+    let mut fig = first?;
+    let label = |p: &Option<String>, l: &str| {
+        format!("plan {}: {l}", p.as_deref().unwrap_or("(none)"))
+    };
+    for c in &mut fig.curves {
+        c.label = label(first_plan, &c.label);
+    }
+    for (p, f) in figures {
+        if let Some(f) = f.ok().filter(|f| f.title == fig.title) {
+            fig.curves
+                .extend(f.curves.into_iter().map(|c| Curve {
+                    label: label(p, &c.label),
+                    points: c.points,
+                }));
+        }
+    }
+    fig.title = format!("{} ({} plans)", fig.title, plans.len());
+    Ok(fig)
+}
+
+fn figure_of_plan(results: &Results) -> Result<Figure, StudyError> {
     if results.has(Analysis::Flutter) {
         Ok(stability_map(results))
     } else if results.lines.iter().any(|l| l.lco_status.is_some()) {

@@ -1,7 +1,7 @@
 //! Reading result files back (for `table` and `plot`): every JSON line of
 //! one or more files (the shards of a study), one record per job id.
 
-use std::collections::HashSet;
+use std::collections::{BTreeMap, HashSet};
 use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::study::error::StudyError;
+use crate::study::provenance::{Meta, MetaFile, read_meta};
 use crate::study::spec::Analysis;
 
 /// One line as read; fields an analysis does not write are `None`.
@@ -71,6 +72,8 @@ pub struct Results {
     /// Lines whose id was already read (the first one is kept).
     pub duplicates: u64,
     pub files: Vec<PathBuf>,
+    /// The metas found beside the files, by short plan hash.
+    pub metas: BTreeMap<String, Meta>,
 }
 
 impl Results {
@@ -80,6 +83,46 @@ impl Results {
 
     pub fn has(&self, analysis: Analysis) -> bool {
         self.of(analysis).next().is_some()
+    }
+
+    /// The plans of the records, in the order they first appear (`None`:
+    /// records written before provenance, without `plan`).
+    pub fn plans(&self) -> Vec<Option<String>> {
+        let mut plans: Vec<Option<String>> = Vec::new();
+        for l in &self.lines {
+            if !plans.contains(&l.plan) {
+                plans.push(l.plan.clone());
+            }
+        }
+        plans
+    }
+
+    /// The records of one plan.
+    pub fn of_plan(&self, plan: &Option<String>) -> Results {
+        Results {
+            lines: self.lines.iter().filter(|l| l.plan == *plan).cloned().collect(),
+            unreadable: 0,
+            duplicates: 0,
+            files: self.files.clone(),
+            metas: self.metas.clone(),
+        }
+    }
+
+    /// One line naming a plan and its shell, from its meta.
+    pub fn describe_plan(&self, plan: &Option<String>) -> String {
+        match plan {
+            None => "records without a plan (written before shellflutter recorded provenance): \
+                     their shell is not known"
+                .to_string(),
+            Some(p) => match self.metas.get(p) {
+                Some(m) => {
+                    let name = m.study["name"].as_str().unwrap_or("?");
+                    let analysis = m.study["analysis"].as_str().unwrap_or("?");
+                    format!("plan {p} ({name}, {analysis}): {}", m.shell_summary())
+                }
+                None => format!("plan {p}: no meta file beside the results, the shell is not known"),
+            },
+        }
     }
 }
 
@@ -108,6 +151,10 @@ pub fn read_results(paths: &[impl AsRef<Path>]) -> Result<Results, StudyError> {
                 }
                 Err(_) => results.unreadable += 1,
             }
+        }
+        // A meta that is missing or unreadable only costs the table its header.
+        if let Ok(MetaFile::Found(m)) = read_meta(path) {
+            results.metas.insert(m.plan.clone(), *m);
         }
         results.files.push(path.to_path_buf());
     }

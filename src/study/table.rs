@@ -24,8 +24,75 @@ pub enum Format {
 /// Frequencies shown per n in a modes table.
 const MODES_SHOWN: usize = 6;
 
-/// All tables for the analyses present in `results`.
+/// All tables for the analyses present in `results`, one set per plan:
+/// records of different plans (another shell, mesh, flow or grid) are
+/// never merged into one table. Markdown names each plan's shell above its
+/// tables; CSV gets a first column `plan` when there are several.
 pub fn render(results: &Results, format: Format) -> String {
+    let plans = results.plans();
+    let mut out = String::new();
+    if plans.len() > 1 && format == Format::Markdown {
+        let _ = writeln!(
+            out,
+            "Records of {} plans: each has its own tables, never merged.\n",
+            plans.len()
+        );
+    }
+    for (i, plan) in plans.iter().enumerate() {
+        let part = if plans.len() > 1 {
+            render_plan(&results.of_plan(plan), format)
+        } else {
+            render_plan(results, format)
+        };
+        if i > 0 {
+            out.push('\n');
+        }
+        match format {
+            Format::Markdown => {
+                let _ = writeln!(out, "**{}**\n", md_cell(&results.describe_plan(plan)));
+                out.push_str(&part);
+            }
+            Format::Csv if plans.len() > 1 => {
+                out.push_str(&csv_with_plan(&part, plan.as_deref().unwrap_or("")))
+            }
+            Format::Csv => out.push_str(&part),
+        }
+    }
+    out
+}
+
+/// Puts a first column `plan` in CSV text: `plan` on the header line of
+/// each block (the first line, or the one after an empty line), the value
+/// on the others; a quoted field may hold a newline.
+fn csv_with_plan(text: &str, plan: &str) -> String {
+    let mut out = String::with_capacity(text.len() + text.len() / 8);
+    let (mut at_start, mut header, mut quoted) = (true, true, false);
+    for c in text.chars() {
+        if at_start {
+            if c == '\n' {
+                out.push(c);
+                header = true;
+                continue;
+            }
+            out.push_str(if header { "plan," } else { plan });
+            if !header {
+                out.push(',');
+            }
+            at_start = false;
+            header = false;
+        }
+        out.push(c);
+        match c {
+            '"' => quoted = !quoted,
+            '\n' if !quoted => at_start = true,
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The tables of the records of one plan.
+fn render_plan(results: &Results, format: Format) -> String {
     let mut out = String::new();
     for analysis in [Analysis::Flutter, Analysis::Modes, Analysis::Nonlinear] {
         if !results.has(analysis) {
@@ -470,6 +537,41 @@ mod tests {
         assert_eq!(rows[1], "0,0,3,10,ok,3,300,false,");
         assert_eq!(rows[2], "0,0,3,11,ok,1.25,125,true,");
         assert_eq!(rows[4], "0.5,0,3,10,ok,,,false,");
+    }
+
+    #[test]
+    fn plans_are_never_merged() {
+        let mut lines = vec![line(10, 0.0, Some(3.0)), line(11, 0.0, Some(1.25))];
+        let mut other = vec![line(10, 0.0, Some(0.5)), line(11, 0.0, Some(2.0))];
+        for l in &mut lines {
+            l.plan = Some("aaaaaaaa".into());
+        }
+        for l in &mut other {
+            l.plan = Some("bbbbbbbb".into());
+            l.id.push('b');
+            l.note = Some("a, \"quoted\"\nnote".into());
+        }
+        lines.extend(other);
+        let results = Results {
+            lines,
+            ..Default::default()
+        };
+        let md = render(&results, Format::Markdown);
+        assert!(md.starts_with("Records of 2 plans"), "{md}");
+        assert!(md.contains("**plan aaaaaaaa: no meta file"), "{md}");
+        assert!(md.contains("Critical n = 11: p_inf_crit = 1.25"), "{md}");
+        assert!(md.contains("Critical n = 10: p_inf_crit = 0.5"), "{md}");
+        let csv = render(&results, Format::Csv);
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            rows[0],
+            "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note"
+        );
+        assert_eq!(rows[2], "aaaaaaaa,0,0,3,11,ok,1.25,125,true,");
+        assert_eq!(rows[4], "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note");
+        assert_eq!(rows[5], "bbbbbbbb,0,0,3,10,ok,0.5,50,true,\"a, \"\"quoted\"\"");
+        assert_eq!(rows[6], "note\"");
+        assert!(rows[7].starts_with("bbbbbbbb,0,0,3,11,"), "{csv}");
     }
 
     #[test]
