@@ -16,7 +16,15 @@ fn main() -> ExitCode {
     match cli::run(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // The chain, each cause once (a message may already quote its source).
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg = format!("{msg}: {c}");
+                }
+            }
+            eprintln!("error: {msg}");
             let bad_input = e.chain().any(|c| {
                 c.downcast_ref::<StudyError>()
                     .is_some_and(StudyError::is_bad_input)
