@@ -84,9 +84,9 @@ pub enum StudyError {
     /// A write of the result file failed (disk full, file-size limit, I/O
     /// error); the file was cut after its last complete line.
     #[error(
-        "writing {out}: {source}; the records on file are complete ({lines} written by this run, \
-         the last one cut if it was torn): free space or raise the limit, then rerun the same \
-         command to resume"
+        "writing {out}: {source}; the records on file are whole ({lines} written by this run; \
+         a line torn by the failed write was cut): free space or raise the limit, then rerun \
+         the same command to resume"
     )]
     Write {
         out: PathBuf,
