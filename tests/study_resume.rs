@@ -1,8 +1,10 @@
 //! Crash and resume through the real binary: a run killed with SIGKILL at
-//! several points, each time resumed, ends with every job exactly once and
-//! the same values as an uninterrupted run; a torn last line is cut; a lock
-//! keeps a second run off a file being written, and a dead run's lock is
-//! taken over.
+//! several points (a modes study at 4, a flutter study at 20 random ones),
+//! each time resumed, ends with every job exactly once and the same values
+//! as an uninterrupted run; a torn last line is cut; a lock keeps a second
+//! run off a file being written, and a dead run's lock (an OS lock, gone
+//! with its process) does not stop the next run. Exact comparisons: the
+//! records are deterministic, so no tolerance.
 
 mod study_support;
 
@@ -68,7 +70,7 @@ fn killed_runs_resume_to_the_uninterrupted_result() {
     let mut seen = Vec::new();
     for (round, lines) in [0usize, 8, 20, 35].into_iter().enumerate() {
         kill_after(spawn_slow(&study, &out, 15), &out, lines);
-        // A dead run's lock stays behind, and is taken over on resume.
+        // A dead run's lock file stays behind and locks nothing.
         let so_far = line_count(&out);
         seen.push(so_far);
         if round == 2 {
@@ -120,6 +122,92 @@ fn killed_runs_resume_to_the_uninterrupted_result() {
     assert_eq!(records(&[&out]), expected);
 }
 
+/// A flutter study on a coarse mesh: 40 jobs of a few ms each.
+fn small_flutter(name: &str) -> String {
+    let shell =
+        shellflutter::samples::seed_shell_section(["simply-supported", "simply-supported"], 4);
+    format!(
+        r#"name = "{name}"
+analysis = "flutter"
+
+{shell}
+[flow]
+a_inf = 8400.0
+
+[grid]
+n = {{ from = 10, to = 29, step = 1 }}
+pm = [0.0, 0.5]
+mach = [3.0]
+"#
+    )
+}
+
+#[test]
+fn a_flutter_run_killed_at_20_random_points_resumes_to_the_uninterrupted_result() {
+    let dir = tmpdir("resume-flutter");
+    let study = write(&dir, "s.toml", &small_flutter("kill20"));
+    let s = study.to_str().unwrap();
+    let reference = dir.join("ref.jsonl");
+    run_ok(&["run", s, "--out", reference.to_str().unwrap()]);
+    let expected = records(&[&reference]);
+    assert_eq!(expected.len(), 40);
+    assert!(expected.values().all(|r| r["analysis"] == "flutter"));
+
+    // 20 distinct kill points (lines on file) in 0..40, in random order of
+    // drawing but visited in increasing order; SplitMix64, fixed seed.
+    let mut state = 0x0010_c0de_u64;
+    let mut next = move || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    let mut points: Vec<usize> = (0..40).collect();
+    for i in (1..points.len()).rev() {
+        points.swap(i, (next() % (i as u64 + 1)) as usize);
+    }
+    let mut points: Vec<usize> = points[..20].to_vec();
+    points.sort();
+
+    let out = dir.join("out.jsonl");
+    let mut torn_rounds = 0;
+    for (round, &lines) in points.iter().enumerate() {
+        let child = spawn_slow(&study, &out, 10);
+        // A random moment inside the next job, not just after a write.
+        let jitter = Duration::from_micros(next() % 8000);
+        let t0 = Instant::now();
+        let mut child = child;
+        while line_count(&out) < lines && child.try_wait().unwrap().is_none() {
+            assert!(t0.elapsed() < Duration::from_secs(30), "round {round}: no progress");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        std::thread::sleep(jitter);
+        let _ = child.kill();
+        child.wait().unwrap();
+        let on_file = line_count(&out);
+        assert!(on_file < 40 || round == points.len() - 1, "round {round}: finished early");
+        if next() % 4 == 0 {
+            // As if the kill tore a write: half a record, no newline.
+            let mut f = std::fs::OpenOptions::new().append(true).open(&out).unwrap();
+            std::io::Write::write_all(&mut f, br#"{"id":"0123456789abcdef","plan":"0"#).unwrap();
+            torn_rounds += 1;
+        } else {
+            let got = records(&[&out]);
+            assert_eq!(got.len(), on_file, "round {round}: a job twice");
+            assert!(
+                got.iter().all(|(id, v)| expected[id] == *v),
+                "round {round}"
+            );
+        }
+    }
+    assert!(torn_rounds > 0 && torn_rounds < 20, "{torn_rounds}");
+    let o = run_ok(&["run", s, "--out", out.to_str().unwrap()]);
+    assert!(stderr(&o).contains("skipped"), "{}", stderr(&o));
+    assert_eq!(records(&[&out]), expected);
+    assert!(!dir.join("out.jsonl.lock").exists());
+}
+
 #[test]
 fn torn_last_line_is_cut_before_appending() {
     let dir = tmpdir("torn");
@@ -169,7 +257,7 @@ fn a_running_study_locks_its_output() {
     first.wait().unwrap();
     assert!(
         dir.join("out.jsonl.lock").exists(),
-        "a killed run leaves its lock"
+        "a killed run leaves its lock file (not its lock)"
     );
     run_ok(&["run", s, "--out", out.to_str().unwrap()]);
     assert_eq!(records(&[&out]).len(), 8);
