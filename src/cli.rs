@@ -140,7 +140,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             eprintln!("{}: {}", study.name, summary.one_line());
             if let Some(i) = summary.interrupted {
                 if i.dropped_in_flight {
-                    eprintln!("interrupted again: the jobs in flight were dropped (they rerun on resume)");
+                    eprintln!(
+                        "interrupted again: the jobs in flight were dropped (they rerun on resume)"
+                    );
                 }
                 eprintln!(
                     "interrupted: {} done, {} left; rerun the same command to resume",

@@ -93,11 +93,23 @@ fn missing_output_directories_are_created_unless_they_cannot_be() {
 
     std::fs::write(dir.join("plain"), "a file").unwrap();
     let under_file = dir.join("plain/sub/out.jsonl");
-    let o = run(&["run", s.to_str().unwrap(), "--out", under_file.to_str().unwrap()]);
+    let o = run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        under_file.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("creating") && err.contains("Not a directory"), "{err}");
-    assert_eq!(err.matches("Not a directory").count(), 1, "said once: {err}");
+    assert!(
+        err.contains("creating") && err.contains("Not a directory"),
+        "{err}"
+    );
+    assert_eq!(
+        err.matches("Not a directory").count(),
+        1,
+        "said once: {err}"
+    );
 }
 
 #[test]
@@ -195,11 +207,19 @@ fn a_read_only_file_system_is_a_clear_error_and_the_output_stays() {
     for target in [o.to_string(), fs.0.join("new.jsonl").display().to_string()] {
         let r = run(&["run", s.to_str().unwrap(), "--out", &target]);
         assert_eq!(r.status.code(), Some(1), "{}", stderr(&r));
-        assert!(stderr(&r).contains("Read-only file system"), "{}", stderr(&r));
+        assert!(
+            stderr(&r).contains("Read-only file system"),
+            "{}",
+            stderr(&r)
+        );
     }
     assert_eq!(std::fs::read(&out).unwrap(), before);
     fs.remount("rw");
     let r = run_ok(&["run", s.to_str().unwrap(), "--out", o]);
-    assert!(stderr(&r).contains("48 ok, 0 errors, 48 skipped"), "{}", stderr(&r));
+    assert!(
+        stderr(&r).contains("48 ok, 0 errors, 48 skipped"),
+        "{}",
+        stderr(&r)
+    );
     assert_eq!(records(&[&out]), expected);
 }

@@ -29,7 +29,11 @@ fn meta_path(out: &Path) -> std::path::PathBuf {
 #[test]
 fn meta_names_the_plan_and_every_record_carries_it() {
     let dir = tmpdir("prov-meta");
-    let study = write(&dir, "s.toml", &small_modes("prov", "[2, 3, 4]", "[0.0, 0.5]"));
+    let study = write(
+        &dir,
+        "s.toml",
+        &small_modes("prov", "[2, 3, 4]", "[0.0, 0.5]"),
+    );
     let out = dir.join("out.jsonl");
     let o = out.to_str().unwrap();
     run_ok(&["run", study.to_str().unwrap(), "--out", o]);
@@ -93,7 +97,11 @@ fn a_changed_plan_is_refused_naming_the_change() {
     let before = std::fs::read(&out).unwrap();
     let meta_before = std::fs::read(meta_path(&out)).unwrap();
 
-    write(&dir, "s.toml", &text.replace("elements = 4", "elements = 5"));
+    write(
+        &dir,
+        "s.toml",
+        &text.replace("elements = 4", "elements = 5"),
+    );
     let r = run(&["run", s, "--out", o]);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
     let err = stderr(&r);
@@ -114,7 +122,10 @@ fn a_changed_plan_is_refused_naming_the_change() {
     );
     let err = stderr(&run(&["run", s, "--out", o]));
     assert!(err.contains("shell.h: 0.004 -> 0.005"), "{err}");
-    assert!(err.contains("grid.n: [2.0, 3.0] -> [2.0, 3.0, 4.0]"), "{err}");
+    assert!(
+        err.contains("grid.n: [2.0, 3.0] -> [2.0, 3.0, 4.0]"),
+        "{err}"
+    );
 
     // The two ways on: another output, or --fresh.
     let other = dir.join("other.jsonl");
@@ -133,7 +144,11 @@ fn a_changed_plan_is_refused_naming_the_change() {
             .replace("name = \"prov\"", "name = \"renamed\""),
     );
     let o3 = run_ok(&["run", s, "--out", o]);
-    assert!(stderr(&o3).contains("0 ok, 0 errors, 3 skipped"), "{}", stderr(&o3));
+    assert!(
+        stderr(&o3).contains("0 ok, 0 errors, 3 skipped"),
+        "{}",
+        stderr(&o3)
+    );
 }
 
 #[test]
@@ -192,7 +207,11 @@ fn an_output_without_meta_is_adopted_only_if_its_records_are_of_the_plan() {
 
     // Another study's records and no meta: refused.
     make_old(&out);
-    write(&dir, "s.toml", &text.replace("elements = 4", "elements = 6"));
+    write(
+        &dir,
+        "s.toml",
+        &text.replace("elements = 4", "elements = 6"),
+    );
     let r = run(&["run", s, "--out", o]);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
     let err = stderr(&r);
@@ -208,7 +227,11 @@ fn table_and_plot_keep_plans_apart() {
     let study = write(&dir, "s.toml", &text);
     let a = dir.join("a.jsonl");
     run_ok(&["run", study.to_str().unwrap(), "--out", a.to_str().unwrap()]);
-    write(&dir, "s.toml", &text.replace("elements = 4", "elements = 5"));
+    write(
+        &dir,
+        "s.toml",
+        &text.replace("elements = 4", "elements = 5"),
+    );
     let b = dir.join("b.jsonl");
     run_ok(&["run", study.to_str().unwrap(), "--out", b.to_str().unwrap()]);
     let (pa, pb) = (meta(&a)["plan"].clone(), meta(&b)["plan"].clone());
@@ -216,7 +239,10 @@ fn table_and_plot_keep_plans_apart() {
     let one = run_ok(&["table", a.to_str().unwrap()]);
     let md = stdout(&one);
     assert!(
-        md.starts_with(&format!("**plan {} (prov, modes): E = ", pa.as_str().unwrap())),
+        md.starts_with(&format!(
+            "**plan {} (prov, modes): E = ",
+            pa.as_str().unwrap()
+        )),
         "{md}"
     );
     assert!(md.contains("elements = 4"), "{md}");
@@ -225,9 +251,16 @@ fn table_and_plot_keep_plans_apart() {
     let both = run_ok(&["table", a.to_str().unwrap(), b.to_str().unwrap()]);
     let md = stdout(&both);
     assert!(md.starts_with("Records of 2 plans"), "{md}");
-    assert!(md.contains("elements = 4**") && md.contains("elements = 5**"), "{md}");
+    assert!(
+        md.contains("elements = 4**") && md.contains("elements = 5**"),
+        "{md}"
+    );
     assert_eq!(md.matches("# Natural frequencies").count(), 2, "{md}");
-    assert!(stderr(&both).contains("records of 2 plans"), "{}", stderr(&both));
+    assert!(
+        stderr(&both).contains("records of 2 plans"),
+        "{}",
+        stderr(&both)
+    );
 
     let csv = stdout(&run_ok(&[
         "table",

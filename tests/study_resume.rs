@@ -179,14 +179,20 @@ fn a_flutter_run_killed_at_20_random_points_resumes_to_the_uninterrupted_result(
         let t0 = Instant::now();
         let mut child = child;
         while line_count(&out) < lines && child.try_wait().unwrap().is_none() {
-            assert!(t0.elapsed() < Duration::from_secs(30), "round {round}: no progress");
+            assert!(
+                t0.elapsed() < Duration::from_secs(30),
+                "round {round}: no progress"
+            );
             std::thread::sleep(Duration::from_millis(1));
         }
         std::thread::sleep(jitter);
         let _ = child.kill();
         child.wait().unwrap();
         let on_file = line_count(&out);
-        assert!(on_file < 40 || round == points.len() - 1, "round {round}: finished early");
+        assert!(
+            on_file < 40 || round == points.len() - 1,
+            "round {round}: finished early"
+        );
         if next() % 4 == 0 {
             // As if the kill tore a write: half a record, no newline.
             let mut f = std::fs::OpenOptions::new().append(true).open(&out).unwrap();

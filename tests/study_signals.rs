@@ -58,7 +58,10 @@ fn signal(child: &Child, sig: i32) {
 
 fn finish(child: Child) -> (Option<i32>, String) {
     let o = child.wait_with_output().unwrap();
-    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
 }
 
 /// The numbers of `interrupted: N done, M left; ...`.
@@ -120,7 +123,10 @@ fn a_killed_writers_lock_is_free_at_once() {
     let lock = dir.join("out.jsonl.lock");
     assert!(lock.exists(), "a killed run cannot remove its lock file");
     let text = std::fs::read_to_string(&lock).unwrap();
-    assert!(text.starts_with(&format!("pid {} on host ", a.id())), "{text}");
+    assert!(
+        text.starts_with(&format!("pid {} on host ", a.id())),
+        "{text}"
+    );
     // No waiting, no stale-lock rule: the next run takes it right away.
     let t0 = Instant::now();
     let o = run_ok(&["run", s.to_str().unwrap(), "--out", out.to_str().unwrap()]);
@@ -134,7 +140,12 @@ fn interrupt_once(sig: i32, code: i32, tag: &str) {
     let dir = tmpdir(tag);
     let s = study(&dir, tag);
     let reference = dir.join("ref.jsonl");
-    run_ok(&["run", s.to_str().unwrap(), "--out", reference.to_str().unwrap()]);
+    run_ok(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        reference.to_str().unwrap(),
+    ]);
     let expected = records(&[&reference]);
 
     let out = dir.join("out.jsonl");
@@ -150,7 +161,10 @@ fn interrupt_once(sig: i32, code: i32, tag: &str) {
     assert_eq!(status, Some(code), "{err}");
     // The jobs in flight were finished (and written), no new one taken.
     let after = line_count(&out);
-    assert!(after > at_signal && after <= at_signal + 2, "{at_signal} -> {after}: {err}");
+    assert!(
+        after > at_signal && after <= at_signal + 2,
+        "{at_signal} -> {after}: {err}"
+    );
     assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
     let (done, left) = interrupted_line(&err);
     assert_eq!((done, done + left), (after, 24), "{err}");
@@ -186,7 +200,9 @@ fn a_second_signal_drops_the_jobs_in_flight() {
     // Jobs of 20 s: only dropping them ends the run in time.
     let child = spawn_slow(&s, &out, 20_000);
     let meta = dir.join("out.jsonl.meta.json");
-    wait_for("the run to start", Duration::from_secs(20), || meta.exists());
+    wait_for("the run to start", Duration::from_secs(20), || {
+        meta.exists()
+    });
     std::thread::sleep(Duration::from_millis(200));
     let t0 = Instant::now();
     signal(&child, libc::SIGINT);

@@ -15,7 +15,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::{Duration, Instant};
 
 use shellflutter::study::provenance::{canonical_study, plan_hash};
-use shellflutter::study::{Plan, StudyError, Study};
+use shellflutter::study::{Plan, Study, StudyError};
 use toml::{Table, Value};
 
 /// SplitMix64 (Steele, Lea & Flood 2014).
@@ -73,20 +73,72 @@ fn odd_value(rng: &mut Rng, old: Option<&Value>) -> Value {
                 ("step", Value::Float(1.0)),
                 ("count", Value::Integer(5)),
             ],
-            &[("from", Value::Float(5.0)), ("to", Value::Float(1.0)), ("step", Value::Float(1.0))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(5.0)), ("step", Value::Float(0.0))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(5.0)), ("step", Value::Float(-1.0))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(5.0)), ("step", Value::Float(1e-300))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(5.0)), ("count", Value::Integer(0))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(5.0)), ("count", Value::Integer(-3))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(5.0)), ("count", Value::Integer(i64::MAX))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(1.0)), ("count", Value::Integer(4))],
-            &[("from", Value::Float(f64::NAN)), ("to", Value::Float(5.0)), ("step", Value::Float(1.0))],
-            &[("from", Value::Float(0.0)), ("to", Value::Float(f64::INFINITY)), ("count", Value::Integer(3))],
-            &[("from", Value::String("1".into())), ("to", Value::Float(5.0)), ("step", Value::Float(1.0))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(5.0)), ("count", Value::Float(2.5))],
+            &[
+                ("from", Value::Float(5.0)),
+                ("to", Value::Float(1.0)),
+                ("step", Value::Float(1.0)),
+            ],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(5.0)),
+                ("step", Value::Float(0.0)),
+            ],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(5.0)),
+                ("step", Value::Float(-1.0)),
+            ],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(5.0)),
+                ("step", Value::Float(1e-300)),
+            ],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(5.0)),
+                ("count", Value::Integer(0)),
+            ],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(5.0)),
+                ("count", Value::Integer(-3)),
+            ],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(5.0)),
+                ("count", Value::Integer(i64::MAX)),
+            ],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(1.0)),
+                ("count", Value::Integer(4)),
+            ],
+            &[
+                ("from", Value::Float(f64::NAN)),
+                ("to", Value::Float(5.0)),
+                ("step", Value::Float(1.0)),
+            ],
+            &[
+                ("from", Value::Float(0.0)),
+                ("to", Value::Float(f64::INFINITY)),
+                ("count", Value::Integer(3)),
+            ],
+            &[
+                ("from", Value::String("1".into())),
+                ("to", Value::Float(5.0)),
+                ("step", Value::Float(1.0)),
+            ],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(5.0)),
+                ("count", Value::Float(2.5)),
+            ],
             &[("to", Value::Float(5.0)), ("step", Value::Float(1.0))],
-            &[("from", Value::Float(1.0)), ("to", Value::Float(5.0)), ("stride", Value::Float(1.0))],
+            &[
+                ("from", Value::Float(1.0)),
+                ("to", Value::Float(5.0)),
+                ("stride", Value::Float(1.0)),
+            ],
         ];
         for (k, v) in *rng.pick(forms) {
             t.insert(k.to_string(), v.clone());
@@ -123,7 +175,9 @@ fn mutate(rng: &mut Rng, doc: &mut Table, dup_lines: &mut Vec<usize>) {
     }
     let path = rng.pick(&all).clone();
     let last = path.last().unwrap().clone();
-    let Some(parent) = parent_mut(doc, &path) else { return };
+    let Some(parent) = parent_mut(doc, &path) else {
+        return;
+    };
     match rng.below(7) {
         0 => {
             parent.remove(&last);
@@ -154,7 +208,9 @@ fn mutate(rng: &mut Rng, doc: &mut Table, dup_lines: &mut Vec<usize>) {
         _ => {
             // A list of odd values in place of a grid key or a scalar.
             let old = parent.get(&last).cloned();
-            let v = (0..rng.below(3)).map(|_| odd_value(rng, old.as_ref())).collect();
+            let v = (0..rng.below(3))
+                .map(|_| odd_value(rng, old.as_ref()))
+                .collect();
             parent.insert(last, Value::Array(v));
         }
     }
@@ -249,6 +305,9 @@ fn ten_thousand_mutated_studies_validate_without_panic_and_errors_name_a_key() {
     }
     let dt = t0.elapsed();
     eprintln!("{valid} valid, {invalid} refused in {dt:?}");
-    assert!(valid > 100 && invalid > 5000, "{valid} valid, {invalid} refused");
+    assert!(
+        valid > 100 && invalid > 5000,
+        "{valid} valid, {invalid} refused"
+    );
     assert!(dt < Duration::from_secs(30), "{dt:?}");
 }

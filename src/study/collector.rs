@@ -492,7 +492,10 @@ mod tests {
         // process is refused like another process.
         match OutputLock::acquire(&out) {
             Err(StudyError::Locked { holder, .. }) => {
-                assert!(holder.contains(&format!("pid {}", std::process::id())), "{holder}")
+                assert!(
+                    holder.contains(&format!("pid {}", std::process::id())),
+                    "{holder}"
+                )
             }
             other => panic!("{other:?}"),
         }
@@ -502,7 +505,10 @@ mod tests {
         std::fs::write(lock_path(&out), "pid 1 on host elsewhere\n").unwrap();
         let lock = OutputLock::acquire(&out).unwrap();
         let content = std::fs::read_to_string(lock.path()).unwrap();
-        assert!(content.starts_with(&format!("pid {} on host ", std::process::id())), "{content}");
+        assert!(
+            content.starts_with(&format!("pid {} on host ", std::process::id())),
+            "{content}"
+        );
     }
 
     #[test]

@@ -57,7 +57,8 @@ pub enum StudyError {
     #[error(
         "{out} holds records of another plan ({meta}: plan {old}; this study: plan {new}); \
          what changed:\n{}\nrefusing to mix them: rerun with --fresh to start over, \
-         or choose another --out", indent(changes)
+         or choose another --out",
+        indent(changes)
     )]
     PlanChanged {
         out: PathBuf,

@@ -47,22 +47,22 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
     if plans.len() <= 1 {
         return figure_of_plan(results);
     }
-    let mut figures = plans.iter().map(|p| (p, figure_of_plan(&results.of_plan(p))));
+    let mut figures = plans
+        .iter()
+        .map(|p| (p, figure_of_plan(&results.of_plan(p))));
     let (first_plan, first) = figures.next().expect("several plans");
     let mut fig = first?;
-    let label = |p: &Option<String>, l: &str| {
-        format!("plan {}: {l}", p.as_deref().unwrap_or("(none)"))
-    };
+    let label =
+        |p: &Option<String>, l: &str| format!("plan {}: {l}", p.as_deref().unwrap_or("(none)"));
     for c in &mut fig.curves {
         c.label = label(first_plan, &c.label);
     }
     for (p, f) in figures {
         if let Some(f) = f.ok().filter(|f| f.title == fig.title) {
-            fig.curves
-                .extend(f.curves.into_iter().map(|c| Curve {
-                    label: label(p, &c.label),
-                    points: c.points,
-                }));
+            fig.curves.extend(f.curves.into_iter().map(|c| Curve {
+                label: label(p, &c.label),
+                points: c.points,
+            }));
         }
     }
     fig.title = format!("{} ({} plans)", fig.title, plans.len());

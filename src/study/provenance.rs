@@ -387,7 +387,10 @@ pub fn write_meta(out: &Path, meta: &Meta) -> Result<(), StudyError> {
     }
     std::fs::rename(&tmp, &path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        StudyError::io(format!("renaming {} to {}", tmp.display(), path.display()), e)
+        StudyError::io(
+            format!("renaming {} to {}", tmp.display(), path.display()),
+            e,
+        )
     })?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         // Makes the rename durable; not every file system can sync a directory.
@@ -536,7 +539,10 @@ mach = 3
         let s = study(FLUTTER);
         let meta = Meta::new(&s, this_run("t.toml", crate::study::plan::Shard::ALL));
         write_meta(&out, &meta).unwrap();
-        assert_eq!(read_meta(&out).unwrap(), MetaFile::Found(Box::new(meta.clone())));
+        assert_eq!(
+            read_meta(&out).unwrap(),
+            MetaFile::Found(Box::new(meta.clone()))
+        );
         assert_eq!(meta.plan, plan_hash(&s).short());
         let leftovers: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()

@@ -100,7 +100,12 @@ impl Results {
     /// The records of one plan.
     pub fn of_plan(&self, plan: &Option<String>) -> Results {
         Results {
-            lines: self.lines.iter().filter(|l| l.plan == *plan).cloned().collect(),
+            lines: self
+                .lines
+                .iter()
+                .filter(|l| l.plan == *plan)
+                .cloned()
+                .collect(),
             unreadable: 0,
             duplicates: 0,
             files: self.files.clone(),
@@ -120,7 +125,9 @@ impl Results {
                     let analysis = m.study["analysis"].as_str().unwrap_or("?");
                     format!("plan {p} ({name}, {analysis}): {}", m.shell_summary())
                 }
-                None => format!("plan {p}: no meta file beside the results, the shell is not known"),
+                None => {
+                    format!("plan {p}: no meta file beside the results, the shell is not known")
+                }
             },
         }
     }

@@ -274,12 +274,9 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
         bar.set_length(planned - done);
     }
     let bar_in_collector = bar.clone();
-    let collector = Collector::start(
-        &opts.out,
-        opts.fresh,
-        Some(meta.plan.clone()),
-        move |_| bar_in_collector.inc(1),
-    )?;
+    let collector = Collector::start(&opts.out, opts.fresh, Some(meta.plan.clone()), move |_| {
+        bar_in_collector.inc(1)
+    })?;
     let existing_records = existing.ids.len() as u64;
     let work = Arc::new(Work {
         study: study.clone(),
@@ -368,9 +365,8 @@ fn run_jobs(work: &Work, pool: &rayon::ThreadPool, sender: SyncSender<Record>) {
     let shard = work.shard;
     let ctx = JobContext::new(study, work.job_delay);
     let abort = AtomicBool::new(false);
-    let stop = || {
-        abort.load(Ordering::Relaxed) || work.interrupt.as_ref().is_some_and(|i| i.requested())
-    };
+    let stop =
+        || abort.load(Ordering::Relaxed) || work.interrupt.as_ref().is_some_and(|i| i.requested());
     let groups = plan.n_groups();
     pool.install(|| {
         // Outer parallelism over n, inner over the jobs of one n: many n

@@ -568,8 +568,14 @@ mod tests {
             "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note"
         );
         assert_eq!(rows[2], "aaaaaaaa,0,0,3,11,ok,1.25,125,true,");
-        assert_eq!(rows[4], "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note");
-        assert_eq!(rows[5], "bbbbbbbb,0,0,3,10,ok,0.5,50,true,\"a, \"\"quoted\"\"");
+        assert_eq!(
+            rows[4],
+            "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note"
+        );
+        assert_eq!(
+            rows[5],
+            "bbbbbbbb,0,0,3,10,ok,0.5,50,true,\"a, \"\"quoted\"\""
+        );
         assert_eq!(rows[6], "note\"");
         assert!(rows[7].starts_with("bbbbbbbb,0,0,3,11,"), "{csv}");
     }
