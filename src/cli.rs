@@ -262,6 +262,11 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
     for (key, axis) in plan.axes() {
         writeln!(o, "  {:<10} {}", key.name(), axis.describe())?;
     }
+    writeln!(
+        o,
+        "plan: {} (the records' `plan`; shards of this study share it)",
+        shellflutter::study::provenance::plan_hash(study).short()
+    )?;
     let jobs = plan.shard_len(shard);
     if shard == Shard::ALL {
         writeln!(o, "jobs: {}", plan.total())?;

@@ -61,6 +61,9 @@ fn meta_names_the_plan_and_every_record_carries_it() {
     assert_eq!(s["shell"]["ends"][1], "simply-supported");
     assert_eq!(s["grid"]["pm"], serde_json::json!([0.0, 0.5]));
     assert_eq!(s["grid"]["px"], serde_json::json!([0.0]));
+    // `plan` shows the same hash before any run.
+    let shown = stdout(&run_ok(&["plan", study.to_str().unwrap()]));
+    assert!(shown.contains(&format!("plan: {plan} ")), "{shown}");
     let recs = records(&[&out]);
     assert_eq!(recs.len(), 6);
     assert!(recs.values().all(|r| r["plan"] == plan.as_str()));

@@ -159,10 +159,12 @@ fn interrupt_once(sig: i32, code: i32, tag: &str) {
     signal(&child, sig);
     let (status, err) = finish(child);
     assert_eq!(status, Some(code), "{err}");
-    // The jobs in flight were finished (and written), no new one taken.
+    // The jobs in flight were finished (and written), no new one taken: at
+    // most the two in flight, and one that may have ended between reading
+    // the count and the signal.
     let after = line_count(&out);
     assert!(
-        after > at_signal && after <= at_signal + 2,
+        after > at_signal && after <= at_signal + 3,
         "{at_signal} -> {after}: {err}"
     );
     assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
