@@ -281,6 +281,23 @@ fn table_and_plot_keep_plans_apart() {
         "{csv}"
     );
 
+    // A plot names the plan and its shell under its title.
+    let one_svg = dir.join("one.svg");
+    run_ok(&[
+        "plot",
+        a.to_str().unwrap(),
+        "--out",
+        one_svg.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&one_svg).unwrap();
+    assert!(
+        text.contains(&format!(
+            "plan {} (prov, modes): E = ",
+            pa.as_str().unwrap()
+        )),
+        "{text}"
+    );
+
     let svg = dir.join("f.svg");
     let p = run_ok(&[
         "plot",

@@ -36,6 +36,8 @@ pub struct Figure {
     /// The x axis is n: label whole numbers only.
     pub x_is_n: bool,
     pub curves: Vec<Curve>,
+    /// One line per plan of the records, naming its shell (under the title).
+    pub plans: Vec<String>,
 }
 
 /// Chooses and builds the figure for the results. Records of several plans
@@ -44,8 +46,9 @@ pub struct Figure {
 /// figure of the first plan are drawn).
 pub fn figure(results: &Results) -> Result<Figure, StudyError> {
     let plans = results.plans();
+    let named: Vec<String> = plans.iter().map(|p| results.describe_plan(p)).collect();
     if plans.len() <= 1 {
-        return figure_of_plan(results);
+        return figure_of_plan(results).map(|f| Figure { plans: named, ..f });
     }
     let mut figures = plans
         .iter()
@@ -66,6 +69,7 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
         }
     }
     fig.title = format!("{} ({} plans)", fig.title, plans.len());
+    fig.plans = named;
     Ok(fig)
 }
 
@@ -161,6 +165,7 @@ fn stability_map(results: &Results) -> Figure {
         y_label: "p_inf_crit".into(),
         x_is_n: true,
         curves,
+        plans: Vec::new(),
     }
 }
 
@@ -193,6 +198,7 @@ fn frequency_amplitude(results: &Results) -> Figure {
         y_label: "omega_NL / omega - 1".into(),
         x_is_n: false,
         curves,
+        plans: Vec::new(),
     }
 }
 
@@ -227,6 +233,7 @@ fn bifurcation(results: &Results) -> Figure {
         y_label: "limit-cycle amplitude A/h".into(),
         x_is_n: false,
         curves,
+        plans: Vec::new(),
     }
 }
 
@@ -249,6 +256,7 @@ fn lowest_frequency(results: &Results) -> Figure {
         y_label: "frequency (Hz)".into(),
         x_is_n: true,
         curves,
+        plans: Vec::new(),
     }
 }
 
@@ -279,10 +287,25 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
     let (x0, x1) = padded(points().map(|p| p.0));
     let (y0, y1) = padded(points().map(|p| p.1));
 
-    let root = SVGBackend::new(path, (960, 640)).into_drawing_area();
+    // The title, and under it one line per plan naming its shell.
+    let header = 40 + 16 * fig.plans.len() as u32;
+    let root = SVGBackend::new(path, (960, 640 + header - 40)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&fig.title, ("sans-serif", 22))
+    let (top, body) = root.split_vertically(header);
+    let centred = TextStyle::from(("sans-serif", 22).into_font()).pos(
+        plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Top,
+        ),
+    );
+    top.draw(&Text::new(fig.title.as_str(), (480, 10), centred))
+        .map_err(|e| err(&e))?;
+    for (i, line) in fig.plans.iter().enumerate() {
+        let y = 38 + 16 * i as i32;
+        top.draw(&Text::new(line.as_str(), (16, y), ("sans-serif", 12)))
+            .map_err(|e| err(&e))?;
+    }
+    let mut chart = ChartBuilder::on(&body)
         .margin(16)
         .x_label_area_size(44)
         .y_label_area_size(72)
