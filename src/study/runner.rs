@@ -391,7 +391,7 @@ fn run_jobs(work: &Work, pool: &rayon::ThreadPool, sender: SyncSender<Record>) {
                 let group_ctx = ctx.group(n);
                 positions
                     .into_par_iter()
-                    .filter(pending)
+                    .filter(|p| !stop() && pending(p))
                     .for_each_with(tx.clone(), |tx, p| {
                         if stop() {
                             return;
