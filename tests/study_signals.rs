@@ -171,6 +171,17 @@ fn interrupt_once(sig: i32, code: i32, tag: &str) {
     let (done, left) = interrupted_line(&err);
     assert_eq!((done, done + left), (after, 24), "{err}");
     assert!(!err.contains("dropped"), "{err}");
+    let name = if sig == libc::SIGINT {
+        "SIGINT"
+    } else {
+        "SIGTERM"
+    };
+    assert!(
+        err.contains(&format!(
+            "{name}: taking no more jobs, finishing those in flight"
+        )),
+        "{err}"
+    );
     assert!(!dir.join("out.jsonl.lock").exists(), "lock released");
     let got = records(&[&out]);
     assert!(got.iter().all(|(id, v)| expected[id] == *v));

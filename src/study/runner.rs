@@ -301,13 +301,32 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
         })
         .map_err(|e| StudyError::io("starting the run thread", e))?;
     let mut dropped_in_flight = false;
+    let mut announced = false;
     loop {
         match done_rx.recv_timeout(Duration::from_millis(20)) {
             Ok(()) | Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break,
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                if opts.interrupt.as_ref().is_some_and(|i| i.drop_in_flight()) {
+                let Some(i) = opts.interrupt.as_ref() else {
+                    continue;
+                };
+                if i.drop_in_flight() {
                     dropped_in_flight = true;
                     break;
+                }
+                if i.requested() && !announced && opts.progress {
+                    // Jobs can take minutes: say at once that the signal was heard.
+                    let name = match i.signal() {
+                        Some(2) => "SIGINT",
+                        Some(15) => "SIGTERM",
+                        _ => "a signal",
+                    };
+                    bar.suspend(|| {
+                        eprintln!(
+                            "{name}: taking no more jobs, finishing those in flight \
+                             (signal again to drop them)"
+                        )
+                    });
+                    announced = true;
                 }
             }
         }
