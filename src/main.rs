@@ -1,5 +1,7 @@
 //! `shellflutter`: the binary. Exit codes (SPEC §3): 0 success (even if some
-//! jobs recorded an error), 2 bad study file or arguments, 1 otherwise.
+//! jobs recorded an error), 2 bad study file or arguments (a changed plan
+//! on an existing output included), 1 otherwise; a run stopped by SIGINT or
+//! SIGTERM exits with 130 or 143 after writing out what it did.
 
 mod cli;
 
@@ -12,9 +14,17 @@ fn main() -> ExitCode {
     // clap itself exits with 2 on bad arguments.
     let args = cli::Cli::parse();
     match cli::run(args) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // The chain, each cause once (a message may already quote its source).
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg = format!("{msg}: {c}");
+                }
+            }
+            eprintln!("error: {msg}");
             let bad_input = e.chain().any(|c| {
                 c.downcast_ref::<StudyError>()
                     .is_some_and(StudyError::is_bad_input)
