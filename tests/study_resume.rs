@@ -290,6 +290,7 @@ fn resuming_a_finished_100k_line_file_takes_under_a_second() {
             job,
             analysis: study.analysis,
             model: None,
+            mesh: None,
             outcome: Outcome::Modes {
                 freqs_hz: (1..=10).map(|k| 100.0 * k as f64 + job.pm).collect(),
             },

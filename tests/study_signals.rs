@@ -91,8 +91,10 @@ fn two_writers_started_together_one_is_refused_naming_the_lock() {
     let dir = tmpdir("lock-two");
     let s = study(&dir, "two");
     let out = dir.join("out.jsonl");
-    let a = spawn_slow(&s, &out, 30);
-    let b = spawn_slow(&s, &out, 30);
+    // 24 jobs of 150 ms on 2 threads: the first writer holds the lock for
+    // ~2 s, far longer than the second takes to start even on a loaded machine.
+    let a = spawn_slow(&s, &out, 150);
+    let b = spawn_slow(&s, &out, 150);
     let (ca, ea) = finish(a);
     let (cb, eb) = finish(b);
     let mut codes = [ca, cb];

@@ -5,14 +5,17 @@
 //! q̈ + C_q q̇ + (Ω² + K_q) q = 0,   K_q = Φᵀ KA Φ,  C_q = Φᵀ CA Φ
 //! ```
 //!
+//! With modal viscous damping `D = diag(2 ζ_i ω_i)` (`[shell] damping_ratio`),
+//! `q̈ + (C_q + D) q̇ + (Ω² + K_q) q = 0`.
+//!
 //! State `y = (S q, q̇)`, `S = diag(ω_i)`, so that the state matrix
-//! `[[0, S], [−(Ω² + K_q) S⁻¹, −C_q]]` has norm ~ω_max and its eigenvalues
+//! `[[0, S], [−(Ω² + K_q) S⁻¹, −C_q − D]]` has norm ~ω_max and its eigenvalues
 //! `s` are accurate to ~ε ω_max. Flutter onset: the lowest p∞ > 0 at which some
 //! `Re s > 0`; the flutter frequency is `|Im s| / 2π` of that eigenvalue.
 
 use crate::aero::Flow;
 use crate::error::{Error, Result};
-use crate::linalg::Banded;
+use crate::linalg::{Banded, SymmetricEigen};
 use crate::shell::{Prestress, StructuralSystem, invalid};
 use faer::Mat;
 use num_complex::Complex64 as C64;
@@ -101,6 +104,8 @@ pub struct AeroelasticSystem {
     k_aero: Mat<f64>,
     /// `Φᵀ (γ c_t/a∞ ∫∫N_wᵀN_w) Φ`: aerodynamic damping per unit p∞.
     c_aero: Mat<f64>,
+    /// `2 ζ_i ω_i`: modal viscous damping (zero unless [`Self::with_damping`]).
+    damping: Vec<f64>,
     /// Eigen solves since the last search started (atomic: the system is Sync).
     solves: AtomicUsize,
 }
@@ -114,15 +119,35 @@ impl AeroelasticSystem {
         flow: &Flow,
         modes: usize,
     ) -> Result<Self> {
-        flow.validate()?;
-        // A basis of the lowest modes comes from the banded Lanczos solver;
-        // `modes = 0` (the full FE system) from the dense one.
-        let eig = if modes == 0 {
-            sys.in_vacuo_eigen(prestress)?
+        let eig = Self::in_vacuo_basis(sys, prestress, modes)?;
+        Self::from_eigen(sys, &eig, modes, flow)
+    }
+
+    /// The in-vacuo eigenpairs of a basis of `modes`: the lowest ones from the
+    /// banded Lanczos solver; `modes = 0` (the full FE system) from the dense one.
+    pub fn in_vacuo_basis(
+        sys: &StructuralSystem,
+        prestress: Prestress,
+        modes: usize,
+    ) -> Result<SymmetricEigen> {
+        if modes == 0 {
+            sys.in_vacuo_eigen(prestress)
         } else {
-            sys.in_vacuo_eigen_lowest(prestress, modes)?
-        };
-        let count = eig.values.len();
+            sys.in_vacuo_eigen_lowest(prestress, modes)
+        }
+    }
+
+    /// The aeroelastic system on the lowest `modes` of `eig` (all if 0 or
+    /// more than there are): one eigen solve serves several basis sizes.
+    pub fn from_eigen(
+        sys: &StructuralSystem,
+        eig: &SymmetricEigen,
+        modes: usize,
+        flow: &Flow,
+    ) -> Result<Self> {
+        flow.validate()?;
+        let total = eig.values.len();
+        let count = if modes == 0 { total } else { modes.min(total) };
         let phi = eig.vectors.subcols(0, count);
         let (cx, ct, cw) = flow.linear_coefficients(sys.shell.radius);
         let g = flow.gamma;
@@ -140,12 +165,26 @@ impl AeroelasticSystem {
             .map(|&w| if w > 1e-6 * top { w } else { 1.0 })
             .collect();
         Ok(Self {
+            damping: vec![0.0; count],
             omega,
             scale,
             k_aero,
             c_aero,
             solves: AtomicUsize::new(0),
         })
+    }
+
+    /// Modal viscous damping: `q̈_i + 2 ζ_i ω_i q̇_i + …`, ζ_i = `zeta(i)` for
+    /// the basis' modes (0-based), as flutter codes take structural damping
+    /// (Nastran's modal damping tables).
+    pub fn with_damping(mut self, zeta: impl Fn(usize) -> f64) -> Self {
+        self.damping = self
+            .omega
+            .iter()
+            .enumerate()
+            .map(|(i, w)| 2.0 * zeta(i) * w)
+            .collect();
+        self
     }
 
     pub fn basis_size(&self) -> usize {
@@ -173,7 +212,10 @@ impl AeroelasticSystem {
                 };
                 -(diag + p_inf * self.k_aero[(r, j)]) / s[j]
             }
-            (false, false) => -p_inf * self.c_aero[(i - m, j - m)],
+            (false, false) => {
+                let d = if i == j { self.damping[i - m] } else { 0.0 };
+                -p_inf * self.c_aero[(i - m, j - m)] - d
+            }
         })
     }
 

@@ -28,7 +28,7 @@ use serde_json::{Map, Value, json};
 use crate::shell::{Ends, Shell};
 use crate::study::error::StudyError;
 use crate::study::spec::{
-    Analysis, Axis, Flow, FlutterOptions, Grid, GridKey, NonlinearOptions, Study,
+    Analysis, Axis, Flow, FlutterOptions, Grid, GridKey, MeshChoice, NonlinearOptions, Study,
 };
 
 /// The version of this program, as recorded in the meta.
@@ -87,6 +87,7 @@ pub fn canonical_study(study: &Study) -> Value {
         ends,
         end_names: _, // the same conditions as `ends`, as written
         elements,
+        damping,
         flow,
         flutter,
         nonlinear,
@@ -106,10 +107,24 @@ pub fn canonical_study(study: &Study) -> Value {
         "analysis": analysis.as_str(),
         "shell": {
             "E": num(e), "nu": num(nu), "h": num(h), "L": num(length), "R": num(radius),
-            "rho": num(rho), "ends": [start.name(), end.name()], "elements": elements,
+            "rho": num(rho), "ends": [start.name(), end.name()],
+            "elements": match elements {
+                MeshChoice::Elements(e) => json!(e),
+                MeshChoice::Auto { .. } => json!("auto"),
+            },
         },
         "grid": grid(g),
     });
+    if let MeshChoice::Auto { tolerance } = elements {
+        doc["shell"]["mesh_tolerance"] = num(*tolerance);
+    }
+    if *analysis != Analysis::Modes {
+        doc["shell"]["damping_ratio"] = match damping.as_slice() {
+            [] => num(0.0),
+            [z] => num(*z),
+            list => Value::Array(list.iter().map(|z| num(*z)).collect()),
+        };
+    }
     if *analysis != Analysis::Modes {
         if let Some(Flow {
             a_inf,
@@ -126,8 +141,12 @@ pub fn canonical_study(study: &Study) -> Value {
         let FlutterOptions {
             flutter_modes,
             p_inf_max,
+            check_modes,
         } = *flutter;
         doc["flutter"] = json!({ "flutter_modes": flutter_modes, "p_inf_max": num(p_inf_max) });
+        if *analysis == Analysis::Flutter {
+            doc["flutter"]["check_modes"] = json!(check_modes);
+        }
     }
     if *analysis == Analysis::Nonlinear {
         let NonlinearOptions {

@@ -28,6 +28,10 @@ pub enum Outcome {
         participating_modes: Vec<usize>,
         /// Modes in the search basis.
         basis_size: usize,
+        /// The same search in the larger check basis (`check_modes`).
+        check: Option<FlutterCheck>,
+        /// False where the mesh error or the basis change exceeds the tolerance.
+        converged: bool,
     },
     Nonlinear {
         /// The p∞ used (the job's, or the linear flutter onset).
@@ -43,6 +47,25 @@ pub enum Outcome {
     LimitCycle(LimitCycle),
 }
 
+/// The onset in the check basis of a flutter job.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlutterCheck {
+    pub basis_size: usize,
+    pub p_inf_crit: Option<f64>,
+    /// `|p_check − p| / p`; `None` unless both bases flutter.
+    pub basis_change: Option<f64>,
+}
+
+/// The mesh a job ran on: `elements_used`, and under "auto" `mesh_error`
+/// (estimated relative error of the reported quantities).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshUsed {
+    pub elements: usize,
+    pub error: Option<f64>,
+    /// False when "auto" reached its finest mesh before the tolerance.
+    pub converged: bool,
+}
+
 /// One job's line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Record {
@@ -50,6 +73,8 @@ pub struct Record {
     pub analysis: Analysis,
     /// Nonlinear studies only.
     pub model: Option<NonlinearModel>,
+    /// Successful jobs: the mesh they ran on.
+    pub mesh: Option<MeshUsed>,
     pub outcome: Outcome,
 }
 
@@ -126,12 +151,20 @@ impl Serialize for Record {
                 note,
                 participating_modes,
                 basis_size,
+                check,
+                converged,
             } => {
                 m.serialize_entry("status", "ok")?;
                 m.serialize_entry("p_inf_crit", p_inf_crit)?;
                 m.serialize_entry("flutter_freq_hz", flutter_freq_hz)?;
                 m.serialize_entry("participating_modes", participating_modes)?;
                 m.serialize_entry("basis_size", basis_size)?;
+                if let Some(c) = check {
+                    m.serialize_entry("check_basis_size", &c.basis_size)?;
+                    m.serialize_entry("check_p_inf_crit", &c.p_inf_crit)?;
+                    m.serialize_entry("basis_change", &c.basis_change)?;
+                }
+                m.serialize_entry("converged", converged)?;
                 if let Some(note) = note {
                     m.serialize_entry("note", note)?;
                 }
@@ -166,6 +199,10 @@ impl Serialize for Record {
                 m.serialize_entry("peak_coordinates", &c.peak_coordinates)?;
             }
         }
+        if let (Some(mesh), true) = (&self.mesh, self.is_ok()) {
+            m.serialize_entry("elements_used", &mesh.elements)?;
+            m.serialize_entry("mesh_error", &mesh.error)?;
+        }
         m.end()
     }
 }
@@ -194,18 +231,21 @@ mod tests {
             job: job(),
             analysis: Analysis::Flutter,
             model: None,
+            mesh: None,
             outcome: Outcome::Flutter {
                 p_inf_crit: None,
                 flutter_freq_hz: None,
                 note: Some("no flutter for p_inf <= 20".into()),
                 participating_modes: vec![],
                 basis_size: 10,
+                check: None,
+                converged: true,
             },
         };
         let line = String::from_utf8(r.to_json()).unwrap();
         assert_eq!(
             line,
-            r#"{"id":"00000000000000ab","analysis":"flutter","n":12,"pm":0.5,"px":0.0,"mach":3.0,"status":"ok","p_inf_crit":null,"flutter_freq_hz":null,"participating_modes":[],"basis_size":10,"note":"no flutter for p_inf <= 20"}"#
+            r#"{"id":"00000000000000ab","analysis":"flutter","n":12,"pm":0.5,"px":0.0,"mach":3.0,"status":"ok","p_inf_crit":null,"flutter_freq_hz":null,"participating_modes":[],"basis_size":10,"converged":true,"note":"no flutter for p_inf <= 20"}"#
         );
     }
 
@@ -215,6 +255,7 @@ mod tests {
             job: job(),
             analysis: Analysis::Modes,
             model: None,
+            mesh: None,
             outcome: Outcome::Modes {
                 freqs_hz: vec![1.5],
             },
@@ -233,6 +274,7 @@ mod tests {
             job: job(),
             analysis: Analysis::Modes,
             model: None,
+            mesh: None,
             outcome: Outcome::Modes {
                 freqs_hz: f.clone(),
             },

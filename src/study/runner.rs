@@ -30,8 +30,9 @@ use crate::study::plan::{Job, JobId, Plan, Shard};
 use crate::study::provenance::{
     self, Meta, MetaFile, RunInfo, meta_path, plan_changes, read_meta, write_meta,
 };
-use crate::study::record::{MODES_KEPT, Outcome, Record};
-use crate::study::spec::{Analysis, Study};
+use crate::solve::mesh::{MeshRefinement, refine_mesh};
+use crate::study::record::{FlutterCheck, MODES_KEPT, MeshUsed, Outcome, Record};
+use crate::study::spec::{Analysis, MeshChoice, Study};
 
 /// How a study is run.
 #[derive(Debug, Clone)]
@@ -450,47 +451,100 @@ fn progress_bar(wanted: bool) -> ProgressBar {
 /// What every job of a study shares.
 pub struct JobContext<'a> {
     pub study: &'a Study,
-    mesh: Result<Mesh, String>,
     job_delay: Option<Duration>,
 }
 
 impl<'a> JobContext<'a> {
     pub fn new(study: &'a Study, job_delay: Option<Duration>) -> Self {
-        Self {
-            study,
-            mesh: Mesh::uniform(study.shell.length, study.elements).map_err(|e| e.to_string()),
-            job_delay,
-        }
+        Self { study, job_delay }
     }
 
-    /// Builds what the jobs of wave number n share: the structural system
-    /// (a failure, or a panic, becomes every job's error message).
+    /// What the jobs of wave number n share: the structural system of each
+    /// mesh they use (the study's fixed mesh, built here, or those that
+    /// `elements = "auto"` refines through, built on first use).
     pub fn group(&self, n: usize) -> GroupContext<'_> {
-        let build = || {
-            let mesh = self.mesh.as_ref().map_err(Clone::clone)?;
-            StructuralSystem::new(&self.study.shell, self.study.ends, mesh, n)
-                .map(Arc::new)
-                .map_err(|e| e.to_string())
-        };
-        let system = catch_unwind(AssertUnwindSafe(build))
-            .unwrap_or_else(|payload| Err(panic_message(payload.as_ref())));
-        GroupContext {
+        let g = GroupContext {
             ctx: self,
             n,
-            system,
+            systems: Mutex::new(HashMap::new()),
             nonlinear: Mutex::new(HashMap::new()),
+        };
+        if let Some(e) = self.study.elements.fixed() {
+            // Built now: a failure becomes every job's error message.
+            let _ = g.system_at(e);
         }
+        g
     }
 }
+
+type SharedSystem = Result<Arc<StructuralSystem>, String>;
 
 /// The shared work of the jobs of one n.
 pub struct GroupContext<'a> {
     pub ctx: &'a JobContext<'a>,
     pub n: usize,
-    pub system: Result<Arc<StructuralSystem>, String>,
+    /// Structural systems by element count, each built once (a failure, or a
+    /// panic, becomes the message of every job that needs it).
+    systems: Mutex<HashMap<usize, Arc<OnceLock<SharedSystem>>>>,
     /// Nonlinear modal systems (modes, tensors, onset) per (pm, px, mach), built
     /// by the first job that needs one and reused by every amplitude and p∞.
     nonlinear: Mutex<HashMap<[u64; 3], Arc<OnceLock<SharedNonlinear>>>>,
+}
+
+impl GroupContext<'_> {
+    /// The structural system of n on `elements` equal elements.
+    pub fn system_at(&self, elements: usize) -> SharedSystem {
+        let cell = {
+            let mut map = self.systems.lock().unwrap_or_else(|e| e.into_inner());
+            map.entry(elements).or_default().clone()
+        };
+        cell.get_or_init(|| {
+            let study = self.ctx.study;
+            let build = || {
+                let mesh = Mesh::uniform(study.shell.length, elements).map_err(|e| e.to_string())?;
+                StructuralSystem::new(&study.shell, study.ends, &mesh, self.n)
+                    .map(Arc::new)
+                    .map_err(|e| e.to_string())
+            };
+            let built = catch_unwind(AssertUnwindSafe(build))
+                .unwrap_or_else(|payload| Err(panic_message(payload.as_ref())));
+            match (built, study.elements.fixed()) {
+                (Err(e), None) => Err(format!("{elements} elements: {e}")),
+                (other, _) => other,
+            }
+        })
+        .clone()
+    }
+
+    /// Runs `eval` on the study's mesh: the fixed one, or under "auto" the
+    /// meshes doubled from 20 until the quantities it returns beside its value
+    /// have converged (see [`crate::solve::mesh`]). Returns the value of the
+    /// mesh used and what to record of it.
+    fn on_mesh<T>(
+        &self,
+        mut eval: impl FnMut(&StructuralSystem) -> Result<(T, Vec<f64>), String>,
+    ) -> Result<(T, MeshUsed, Arc<StructuralSystem>), String> {
+        match self.study().elements {
+            MeshChoice::Elements(e) => {
+                let sys = self.system_at(e)?;
+                let (value, _) = eval(&sys)?;
+                Ok((value, MeshUsed { elements: e, error: None, converged: true }, sys))
+            }
+            MeshChoice::Auto { tolerance } => {
+                let r = refine_mesh(&MeshRefinement::new(tolerance), |e| {
+                    let sys = self.system_at(e)?;
+                    eval(&sys)
+                })?;
+                let sys = self.system_at(r.elements)?;
+                let used = MeshUsed {
+                    elements: r.elements,
+                    error: Some(r.error).filter(|e| e.is_finite()),
+                    converged: r.converged,
+                };
+                Ok((r.value, used, sys))
+            }
+        }
+    }
 }
 
 type SharedNonlinear = Result<Arc<NonlinearShared>, String>;
@@ -500,6 +554,7 @@ pub struct NonlinearShared {
     pub system: NonlinearModalSystem,
     /// Linear flutter onset of the basis, for jobs without their own p∞.
     pub onset: Option<Result<f64, String>>,
+    pub mesh: MeshUsed,
 }
 
 impl GroupContext<'_> {
@@ -529,12 +584,18 @@ pub fn evaluate_guarded(g: &GroupContext, job: &Job) -> Record {
 
 /// Evaluates one job: the dispatch on the study's analysis.
 pub fn evaluate(g: &GroupContext, job: &Job) -> Record {
-    let outcome = match g.study().analysis {
+    let result = match g.study().analysis {
         Analysis::Modes => evaluate_modes(g, job),
         Analysis::Flutter => evaluate_flutter(g, job),
         Analysis::Nonlinear => evaluate_nonlinear(g, job),
     };
-    record(g, job, outcome)
+    match result {
+        Ok((outcome, mesh)) => Record {
+            mesh: Some(mesh),
+            ..record(g, job, outcome)
+        },
+        Err(e) => record(g, job, Outcome::Error(e)),
+    }
 }
 
 fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
@@ -543,20 +604,20 @@ fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
         job: *job,
         analysis: study.analysis,
         model: (study.analysis == Analysis::Nonlinear).then_some(study.nonlinear.model),
+        mesh: None,
         outcome,
     }
 }
 
-/// Natural frequencies of the prestressed shell for the job's n.
-fn evaluate_modes(g: &GroupContext, job: &Job) -> Outcome {
-    let freqs = g.system.clone().and_then(|sys| {
-        sys.lowest_frequencies_hz(Prestress::new(job.pm, job.px), MODES_KEPT)
-            .map_err(|e| e.to_string())
-    });
-    match freqs {
-        Ok(f) => Outcome::Modes { freqs_hz: f },
-        Err(e) => Outcome::Error(e),
-    }
+/// Natural frequencies of the prestressed shell for the job's n: the
+/// [`MODES_KEPT`] lowest, which are also what "auto" converges.
+fn evaluate_modes(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), String> {
+    let p = Prestress::new(job.pm, job.px);
+    let (freqs_hz, mesh, _) = g.on_mesh(|sys| {
+        let f = sys.lowest_frequencies_hz(p, MODES_KEPT).map_err(|e| e.to_string())?;
+        Ok((f.clone(), f))
+    })?;
+    Ok((Outcome::Modes { freqs_hz }, mesh))
 }
 
 /// The kernel's flow for a job: the study's [flow] at the job's Mach number.
@@ -572,30 +633,78 @@ fn kernel_flow(study: &Study, job: &Job) -> Result<crate::aero::Flow, String> {
 }
 
 /// Linear flutter onset of the job's (n, pm, px, M) in the basis of the lowest
-/// `flutter_modes` in-vacuo modes.
-fn evaluate_flutter(g: &GroupContext, job: &Job) -> Outcome {
+/// `flutter_modes` in-vacuo modes, checked against a basis of `check_modes`.
+///
+/// Under "auto" the mesh converges the onset and its frequency (or, without
+/// flutter in range, the lowest in-vacuo frequency); the basis check runs on
+/// the mesh chosen.
+fn evaluate_flutter(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), String> {
     let study = g.study();
-    let run = || -> Result<Outcome, String> {
-        let sys = g.system.clone()?;
-        let flow = kernel_flow(study, job)?;
-        let modes = study.flutter.flutter_modes;
-        let aero = AeroelasticSystem::new(&sys, Prestress::new(job.pm, job.px), &flow, modes)
-            .map_err(|e| e.to_string())?;
-        let opts = crate::solve::flutter::FlutterOptions {
-            modes,
-            p_inf_max: study.flutter.p_inf_max,
-            ..Default::default()
+    let flow = kernel_flow(study, job)?;
+    let prestress = Prestress::new(job.pm, job.px);
+    let f = &study.flutter;
+    let opts = |modes| crate::solve::flutter::FlutterOptions {
+        modes,
+        p_inf_max: f.p_inf_max,
+        ..Default::default()
+    };
+    let onset = |sys: &StructuralSystem, eig: &crate::linalg::SymmetricEigen, modes: usize| {
+        AeroelasticSystem::from_eigen(sys, eig, modes, &flow)
+            .map(|a| a.with_damping(|i| study.damping_ratio(i)))
+            .and_then(|a| a.critical_p_inf(&opts(modes)))
+            .map_err(|e| e.to_string())
+    };
+    let wanted = f.flutter_modes.max(f.check_modes);
+    let basis = |sys: &StructuralSystem, modes: usize| {
+        AeroelasticSystem::in_vacuo_basis(sys, prestress, modes).map_err(|e| e.to_string())
+    };
+    let ((r, eig), mesh, sys) = g.on_mesh(|sys| {
+        // Under "auto" only the search basis on the coarser meshes.
+        let modes = if study.elements.fixed().is_some() { wanted } else { f.flutter_modes };
+        let eig = basis(sys, if f.flutter_modes == 0 { 0 } else { modes })?;
+        let r = onset(sys, &eig, f.flutter_modes)?;
+        let q = match (r.p_inf_crit, r.flutter_freq_hz) {
+            (Some(p), Some(fr)) => vec![p, fr],
+            _ => vec![eig.values[0].max(0.0).sqrt()],
         };
-        let r = aero.critical_p_inf(&opts).map_err(|e| e.to_string())?;
-        Ok(Outcome::Flutter {
+        Ok(((r, eig), q))
+    })?;
+    let tolerance = study.elements.tolerance();
+    let check = if f.check_modes == 0 {
+        None
+    } else {
+        let eig = if eig.values.len() >= f.check_modes { eig } else { basis(&sys, f.check_modes)? };
+        Some(onset(&sys, &eig, f.check_modes)?)
+    };
+    let basis_change = match (&check, r.p_inf_crit) {
+        (Some(c), Some(p)) => c.p_inf_crit.map(|pc| (pc - p).abs() / p),
+        _ => None,
+    };
+    let basis_agrees = match &check {
+        None => true,
+        Some(c) => match (r.p_inf_crit, c.p_inf_crit) {
+            (None, None) => true,
+            (Some(_), Some(_)) => basis_change.is_some_and(|b| b <= tolerance),
+            _ => false, // flutter in one basis only
+        },
+    };
+    let converged = mesh.converged && mesh.error.is_none_or(|e| e <= tolerance) && basis_agrees;
+    Ok((
+        Outcome::Flutter {
             p_inf_crit: r.p_inf_crit,
             flutter_freq_hz: r.flutter_freq_hz,
             note: r.note,
             participating_modes: r.participating_modes,
             basis_size: r.basis_size,
-        })
-    };
-    run().unwrap_or_else(Outcome::Error)
+            check: check.map(|c| FlutterCheck {
+                basis_size: c.basis_size,
+                p_inf_crit: c.p_inf_crit,
+                basis_change,
+            }),
+            converged,
+        },
+        mesh,
+    ))
 }
 
 /// The kernel's options for the study's `[nonlinear]` and `[flutter]` sections.
@@ -639,7 +748,7 @@ impl GroupContext<'_> {
         };
         cell.get_or_init(|| {
             let study = self.study();
-            let sys = self.system.clone()?;
+            let sys = self.nonlinear_system(job)?;
             let flow = kernel_flow(study, job)?;
             let prestress = Prestress::new(job.pm, job.px);
             let opts = kernel_nonlinear_options(study);
@@ -650,50 +759,79 @@ impl GroupContext<'_> {
                 crate::nonlinear::linear_onset(&sys, prestress, &flow, &opts.flutter)
                     .map_err(|e| e.to_string())
             });
-            Ok(Arc::new(NonlinearShared { system, onset }))
+            let mesh = self.nonlinear_mesh(&sys);
+            Ok(Arc::new(NonlinearShared {
+                system,
+                onset,
+                mesh,
+            }))
         })
         .clone()
     }
 }
 
+impl GroupContext<'_> {
+    /// The system of a nonlinear job: the fixed mesh, or under "auto" the mesh
+    /// that converges the lowest in-vacuo frequencies of n at the job's
+    /// prestress (the basis' own; its modal tensors are not refined).
+    fn nonlinear_system(&self, job: &Job) -> SharedSystem {
+        let p = Prestress::new(job.pm, job.px);
+        let (_, _, sys) = self.on_mesh(|sys| {
+            let f = sys.lowest_frequencies_hz(p, MODES_KEPT).map_err(|e| e.to_string())?;
+            Ok(((), f))
+        })?;
+        Ok(sys)
+    }
+
+    /// What a nonlinear job records of its mesh.
+    fn nonlinear_mesh(&self, sys: &StructuralSystem) -> MeshUsed {
+        MeshUsed {
+            elements: sys.mesh.elements(),
+            error: None,
+            converged: true,
+        }
+    }
+}
+
 /// A frequency–amplitude point (omega_NL/omega at A/h), or with `lco = true`
 /// a limit-cycle run, at the job's p∞ or at its own linear onset.
-fn evaluate_nonlinear(g: &GroupContext, job: &Job) -> Outcome {
-    let run = || -> Result<Outcome, String> {
-        let shared = g.nonlinear_shared(job)?;
-        let p_inf = match (job.p_inf, &shared.onset) {
-            (Some(p), _) => p,
-            (None, Some(onset)) => onset.clone()?,
-            (None, None) => return Err("no p_inf and no onset".to_string()),
+fn evaluate_nonlinear(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), String> {
+    let shared = g.nonlinear_shared(job)?;
+    let mesh = shared.mesh;
+    let p_inf = match (job.p_inf, &shared.onset) {
+        (Some(p), _) => p,
+        (None, Some(onset)) => onset.clone()?,
+        (None, None) => return Err("no p_inf and no onset".to_string()),
+    };
+    if g.study().nonlinear.lco {
+        let opts = crate::nonlinear::LcoOptions {
+            disturbance_over_h: job
+                .amplitude
+                .unwrap_or(crate::nonlinear::LcoOptions::default().disturbance_over_h),
+            ..Default::default()
         };
-        if g.study().nonlinear.lco {
-            let opts = crate::nonlinear::LcoOptions {
-                disturbance_over_h: job
-                    .amplitude
-                    .unwrap_or(crate::nonlinear::LcoOptions::default().disturbance_over_h),
-                ..Default::default()
-            };
-            let cycle = shared
-                .system
-                .limit_cycle(p_inf, &opts)
-                .map_err(|e| e.to_string())?;
-            return Ok(Outcome::LimitCycle(cycle));
-        }
-        let amplitude = job.amplitude.ok_or("the job has no amplitude")?;
-        let point = shared
+        let cycle = shared
             .system
-            .frequency_point(p_inf, amplitude)
+            .limit_cycle(p_inf, &opts)
             .map_err(|e| e.to_string())?;
-        Ok(Outcome::Nonlinear {
+        return Ok((Outcome::LimitCycle(cycle), mesh));
+    }
+    let amplitude = job.amplitude.ok_or("the job has no amplitude")?;
+    let point = shared
+        .system
+        .frequency_point(p_inf, amplitude)
+        .map_err(|e| e.to_string())?;
+    Ok((
+        Outcome::Nonlinear {
             p_inf: point.p_inf,
             omega_linear_hz: point.omega_linear_hz,
             omega_ratio: point.omega_ratio,
             omega_nl_hz: point.omega_nl_hz,
             basis_size: point.basis_size,
             coefficients: point.coefficients,
-        })
-    };
-    run().unwrap_or_else(Outcome::Error)
+        },
+        mesh,
+    ))
 }
 
 /// Estimated cost of a plan, for `shellflutter plan`: a rough model, good
@@ -723,7 +861,7 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
         Analysis::Flutter => 3.0 * solve + 5e-3,
         Analysis::Nonlinear => 3.0 * solve + 5e-2,
     };
-    let assembly = 5e-4 * study.elements as f64;
+    let assembly = 5e-4 * study.elements.typical() as f64;
     WorkEstimate {
         systems,
         solves: jobs,

@@ -78,7 +78,11 @@ struct ShellSection {
     radius: f64,
     rho: f64,
     ends: Vec<String>,
-    elements: i64,
+    /// A whole number, or "auto" (mesh by tolerance).
+    elements: toml::Value,
+    mesh_tolerance: Option<f64>,
+    /// One ζ, or a list per mode.
+    damping_ratio: Option<toml::Value>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -106,6 +110,7 @@ struct GridSection {
 struct FlutterSection {
     flutter_modes: Option<i64>,
     p_inf_max: Option<f64>,
+    check_modes: Option<i64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -354,6 +359,16 @@ pub struct FlutterOptions {
     pub flutter_modes: usize,
     /// Upper bound of the p∞ search range.
     pub p_inf_max: f64,
+    /// Modes of the larger basis that checks every onset (`basis_change`);
+    /// 0 = no check. Default ⌈1.5 flutter_modes⌉ (0 for the full system).
+    pub check_modes: usize,
+}
+
+impl FlutterOptions {
+    /// The default check basis for a search basis of `modes`.
+    pub fn default_check_modes(modes: usize) -> usize {
+        if modes == 0 { 0 } else { (3 * modes).div_ceil(2) }
+    }
 }
 
 impl Default for FlutterOptions {
@@ -361,6 +376,7 @@ impl Default for FlutterOptions {
         Self {
             flutter_modes: 10,
             p_inf_max: 20.0,
+            check_modes: 15,
         }
     }
 }
@@ -399,12 +415,71 @@ pub struct Study {
     pub ends: Ends,
     /// The end conditions as written (canonical names), for the job ids.
     pub end_names: [String; 2],
-    pub elements: usize,
+    pub elements: MeshChoice,
+    /// Modal viscous damping ζ of the in-vacuo modes (flutter and nonlinear
+    /// analyses): mode i (0-based) takes `damping[min(i, len − 1)]`; empty = none.
+    pub damping: Vec<f64>,
     /// Present (and required) for flutter and nonlinear studies.
     pub flow: Option<Flow>,
     pub flutter: FlutterOptions,
     pub nonlinear: NonlinearOptions,
     pub grid: Grid,
+}
+
+/// The mesh of a study: a fixed number of equal elements, or the engine's
+/// choice per job (`elements = "auto"`): refined until the job's reported
+/// quantities have converged to `tolerance` (relative).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MeshChoice {
+    Elements(usize),
+    Auto { tolerance: f64 },
+}
+
+impl MeshChoice {
+    /// The default `mesh_tolerance`.
+    pub const DEFAULT_TOLERANCE: f64 = 1e-4;
+
+    /// The fixed element count, if any.
+    pub fn fixed(&self) -> Option<usize> {
+        match self {
+            MeshChoice::Elements(e) => Some(*e),
+            MeshChoice::Auto { .. } => None,
+        }
+    }
+
+    /// The relative tolerance that `converged` judges by: `mesh_tolerance`
+    /// (its default for fixed meshes).
+    pub fn tolerance(&self) -> f64 {
+        match self {
+            MeshChoice::Elements(_) => Self::DEFAULT_TOLERANCE,
+            MeshChoice::Auto { tolerance } => *tolerance,
+        }
+    }
+
+    /// Elements of a typical job (for plans and cost estimates): a fixed
+    /// count, or 160 under "auto".
+    pub fn typical(&self) -> usize {
+        self.fixed().unwrap_or(160)
+    }
+}
+
+impl fmt::Display for MeshChoice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MeshChoice::Elements(e) => write!(f, "{e}"),
+            MeshChoice::Auto { tolerance } => write!(f, "auto (mesh_tolerance {tolerance:e})"),
+        }
+    }
+}
+
+impl Study {
+    /// ζ of in-vacuo mode `i` (0-based) of a basis.
+    pub fn damping_ratio(&self, i: usize) -> f64 {
+        match self.damping.len() {
+            0 => 0.0,
+            len => self.damping[i.min(len - 1)],
+        }
+    }
 }
 
 /// The largest n accepted: far beyond any physical use, small enough for
@@ -439,7 +514,7 @@ impl Study {
     /// Degrees of freedom of the assembled (unconstrained) FE system:
     /// 4 per nodal circle.
     pub fn dof(&self) -> usize {
-        4 * (self.elements + 1)
+        4 * (self.elements.typical() + 1)
     }
 
     /// The canonical description of the study's physics that every job id
@@ -459,8 +534,17 @@ impl Study {
             bits(s.rho),
             self.end_names[0],
             self.end_names[1],
-            self.elements
+            match self.elements {
+                MeshChoice::Elements(e) => e.to_string(),
+                MeshChoice::Auto { tolerance } => format!("auto;mesh_tolerance={}", bits(tolerance)),
+            }
         );
+        // Written only when set, so that the ids of undamped studies are those
+        // of the versions before damping.
+        if self.damping.iter().any(|z| *z != 0.0) && self.analysis != Analysis::Modes {
+            let z: Vec<String> = self.damping.iter().map(|z| bits(*z)).collect();
+            k.push_str(&format!(";damping={}", z.join(",")));
+        }
         if self.analysis != Analysis::Modes {
             let f = self.flow.expect("validated: flow present");
             k.push_str(&format!(
@@ -472,6 +556,9 @@ impl Study {
                 self.flutter.flutter_modes,
                 bits(self.flutter.p_inf_max)
             ));
+            if self.analysis == Analysis::Flutter {
+                k.push_str(&format!(";check_modes={}", self.flutter.check_modes));
+            }
         }
         if self.analysis == Analysis::Nonlinear {
             let nl = &self.nonlinear;
@@ -527,7 +614,7 @@ impl Validator<'_> {
             ));
         }
         let analysis = raw.analysis;
-        let (shell, ends, end_names, elements) = self.shell(&raw.shell)?;
+        let (shell, ends, end_names, elements, damping) = self.shell(&raw.shell)?;
 
         let flow = match (&raw.flow, analysis) {
             (Some(f), _) => Some(self.flow(f)?),
@@ -566,6 +653,7 @@ impl Validator<'_> {
             ends,
             end_names,
             elements,
+            damping,
             flow,
             flutter,
             nonlinear,
@@ -573,7 +661,11 @@ impl Validator<'_> {
         })
     }
 
-    fn shell(&self, s: &ShellSection) -> Result<(Shell, Ends, [String; 2], usize), StudyError> {
+    #[allow(clippy::type_complexity)]
+    fn shell(
+        &self,
+        s: &ShellSection,
+    ) -> Result<(Shell, Ends, [String; 2], MeshChoice, Vec<f64>), StudyError> {
         let shell = Shell {
             e: s.e,
             nu: s.nu,
@@ -623,28 +715,88 @@ impl Validator<'_> {
             end: conditions[1],
         };
 
-        if s.elements < 1 {
-            return Err(self.invalid(
-                "shell.elements",
-                s.elements,
-                "too few elements: need at least 1",
-            ));
+        let elements = self.mesh_choice(s)?;
+        if let MeshChoice::Elements(e) = elements {
+            Mesh::uniform(s.length, e).map_err(|e| self.kernel_error("shell.elements", e))?;
         }
-        if s.elements > MAX_ELEMENTS {
-            return Err(self.invalid(
-                "shell.elements",
-                s.elements,
-                format!("too many elements: at most {MAX_ELEMENTS}"),
-            ));
-        }
-        let elements = s.elements as usize;
-        Mesh::uniform(s.length, elements).map_err(|e| self.kernel_error("shell.elements", e))?;
+        let damping = self.damping(s.damping_ratio.as_ref())?;
         Ok((
             shell,
             ends,
             [s.ends[0].clone(), s.ends[1].clone()],
             elements,
+            damping,
         ))
+    }
+
+    fn mesh_choice(&self, s: &ShellSection) -> Result<MeshChoice, StudyError> {
+        let choice = match &s.elements {
+            toml::Value::Integer(e) if *e < 1 => {
+                return Err(self.invalid("shell.elements", e, "too few elements: need at least 1"));
+            }
+            toml::Value::Integer(e) if *e > MAX_ELEMENTS => {
+                return Err(self.invalid(
+                    "shell.elements",
+                    e,
+                    format!("too many elements: at most {MAX_ELEMENTS}"),
+                ));
+            }
+            toml::Value::Integer(e) => MeshChoice::Elements(*e as usize),
+            toml::Value::String(a) if a == "auto" => MeshChoice::Auto {
+                tolerance: s.mesh_tolerance.unwrap_or(MeshChoice::DEFAULT_TOLERANCE),
+            },
+            other => {
+                return Err(self.invalid(
+                    "shell.elements",
+                    other,
+                    "expected a whole number of elements (>= 1) or \"auto\"",
+                ));
+            }
+        };
+        if let Some(t) = s.mesh_tolerance {
+            if choice.fixed().is_some() {
+                return Err(self.invalid(
+                    "shell.mesh_tolerance",
+                    t,
+                    "applies to elements = \"auto\" only (a fixed mesh has no tolerance)",
+                ));
+            }
+            if !(t.is_finite() && t >= 1e-8 && t <= 1e-2) {
+                return Err(self.invalid(
+                    "shell.mesh_tolerance",
+                    t,
+                    "must lie in [1e-8, 1e-2] (relative error of the reported quantities)",
+                ));
+            }
+        }
+        Ok(choice)
+    }
+
+    fn damping(&self, raw: Option<&toml::Value>) -> Result<Vec<f64>, StudyError> {
+        let key = "shell.damping_ratio";
+        let number = |v: &toml::Value, key: &str| -> Result<f64, StudyError> {
+            let z = match v {
+                toml::Value::Float(f) => *f,
+                toml::Value::Integer(i) => *i as f64,
+                other => return Err(self.invalid(key, other, "expected a number (ζ, e.g. 0.005 for 0.5 %)")),
+            };
+            if !(z.is_finite() && (0.0..1.0).contains(&z)) {
+                return Err(self.invalid(key, z, "modal damping ratio must lie in [0, 1)"));
+            }
+            Ok(z)
+        };
+        match raw {
+            None => Ok(Vec::new()),
+            Some(toml::Value::Array(list)) if list.is_empty() => {
+                Err(self.invalid(key, "[]", "empty list: give one ζ, or one per mode"))
+            }
+            Some(toml::Value::Array(list)) => list
+                .iter()
+                .enumerate()
+                .map(|(i, v)| number(v, &format!("{key}[{i}]")))
+                .collect(),
+            Some(v) => Ok(vec![number(v, key)?]),
+        }
     }
 
     fn kernel_error(&self, key: &str, e: crate::error::Error) -> StudyError {
@@ -691,9 +843,25 @@ impl Validator<'_> {
         if !(p_inf_max.is_finite() && p_inf_max > 0.0) {
             return Err(self.invalid("flutter.p_inf_max", p_inf_max, "must be finite and > 0"));
         }
+        let check_default = FlutterOptions::default_check_modes(flutter_modes as usize) as i64;
+        let check_modes = f.check_modes.unwrap_or(check_default);
+        if check_modes != 0 && (flutter_modes == 0 || check_modes <= flutter_modes) {
+            return Err(self.invalid(
+                "flutter.check_modes",
+                check_modes,
+                format!(
+                    "must exceed flutter_modes = {flutter_modes} (a larger basis), or be 0 (no check){}",
+                    if flutter_modes == 0 { "; the full FE system has no larger basis" } else { "" }
+                ),
+            ));
+        }
+        if check_modes < 0 {
+            return Err(self.invalid("flutter.check_modes", check_modes, "must be >= 0"));
+        }
         Ok(FlutterOptions {
             flutter_modes: flutter_modes as usize,
             p_inf_max,
+            check_modes: check_modes as usize,
         })
     }
 
@@ -1047,7 +1215,7 @@ px = [0]
         assert_eq!(s.grid.n.last(), 5.0);
         assert_eq!(s.job_count(), 8);
         assert!(s.grid.mach.is_none());
-        assert_eq!(s.elements, 4);
+        assert_eq!(s.elements, MeshChoice::Elements(4));
     }
 
     #[test]
