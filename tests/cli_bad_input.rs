@@ -89,6 +89,48 @@ const CASES: &[(&str, &str, &str, &[&str])] = &[
         &["shell.elements", "too few elements"],
     ),
     (
+        "elements neither a count nor auto",
+        "elements = 4",
+        "elements = \"fine\"",
+        &["shell.elements", "fine", "auto"],
+    ),
+    (
+        "mesh_tolerance out of range",
+        "elements = 4",
+        "elements = \"auto\"\nmesh_tolerance = 0.5",
+        &["shell.mesh_tolerance", "0.5"],
+    ),
+    (
+        "mesh_tolerance with a fixed mesh",
+        "elements = 4",
+        "elements = 4\nmesh_tolerance = 1e-4",
+        &["shell.mesh_tolerance", "auto"],
+    ),
+    (
+        "damping ratio negative",
+        "elements = 4",
+        "elements = 4\ndamping_ratio = -0.01",
+        &["shell.damping_ratio", "-0.01"],
+    ),
+    (
+        "damping list entry above 1",
+        "elements = 4",
+        "elements = 4\ndamping_ratio = [0.01, 1.5]",
+        &["shell.damping_ratio[1]", "1.5"],
+    ),
+    (
+        "damping empty list",
+        "elements = 4",
+        "elements = 4\ndamping_ratio = []",
+        &["shell.damping_ratio", "empty"],
+    ),
+    (
+        "check basis not larger",
+        "a_inf = 8400.0",
+        "a_inf = 8400.0\n\n[flutter]\nflutter_modes = 10\ncheck_modes = 8",
+        &["flutter.check_modes", "8", "flutter_modes"],
+    ),
+    (
         "unknown end",
         "ends = [\"simply-supported\", \"simply-supported\"]",
         "ends = [\"simply-supported\", \"hinged\"]",

@@ -121,29 +121,29 @@ fn flutter_boundary_table_and_stability_map() {
     assert!(stderr(&o).contains("skipped 1 lines"), "{}", stderr(&o));
     assert!(md.contains("## pm = 0, px = 0, mach = 3"), "{md}");
     assert!(
-        md.contains("| 22 | 0.75 | 400.75 |  **critical** |"),
+        md.contains("| 22 | 0.75 | 400.75 | - | - | - | - |  **critical** |"),
         "{md}"
     );
     assert!(
         md.contains("Critical n = 22: p_inf_crit = 0.75, flutter_freq_hz = 400.75"),
         "{md}"
     );
-    assert!(md.contains("| 21 | none | none |"), "{md}");
+    assert!(md.contains("| 21 | none | none | - | - | - | - |"), "{md}");
     assert!(
-        md.contains("| 24 | - | - | error: eigen solver failed: no convergence |"),
+        md.contains("| 24 | - | - | - | - | - | - | error: eigen solver failed: no convergence |"),
         "{md}"
     );
     assert!(md.contains("| 0.5 | 0 | 3 | 22 | 1.75 | 401.75 |"), "{md}");
 
     let csv = stdout(&run_ok(&["table", sa, sb, "--format", "csv"]));
-    let expected = "pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note
-0,0,3,20,ok,1.5,401.5,false,
-0,0,3,21,ok,1,401,false,
-0,0,3,22,ok,0.75,400.75,true,
-0.5,0,3,20,ok,2,402,false,
-0.5,0,3,21,ok,,,false,
-0.5,0,3,22,ok,1.75,401.75,true,
-0.5,0,3,24,error,,,false,error: eigen solver failed: no convergence
+    let expected = "pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,elements_used,mesh_error,basis_change,converged,note
+0,0,3,20,ok,1.5,401.5,false,,,,,
+0,0,3,21,ok,1,401,false,,,,,
+0,0,3,22,ok,0.75,400.75,true,,,,,
+0.5,0,3,20,ok,2,402,false,,,,,
+0.5,0,3,21,ok,,,false,,,,,
+0.5,0,3,22,ok,1.75,401.75,true,,,,,
+0.5,0,3,24,error,,,false,,,,,error: eigen solver failed: no convergence
 ";
     assert_eq!(csv, expected);
 

@@ -24,6 +24,9 @@ use crate::study::table::{opt_cmp, sig};
 pub struct Curve {
     pub label: String,
     pub points: Vec<(f64, f64)>,
+    /// Per point: drawn hollow (a flutter onset whose record says
+    /// `converged = false`: the mesh or the basis check exceeded the tolerance).
+    pub hollow: Vec<bool>,
 }
 
 /// What a figure shows: the curves and their axes.
@@ -64,7 +67,7 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
         if let Some(f) = f.ok().filter(|f| f.title == fig.title) {
             fig.curves.extend(f.curves.into_iter().map(|c| Curve {
                 label: label(p, &c.label),
-                points: c.points,
+                ..c
             }));
         }
     }
@@ -95,9 +98,9 @@ fn curves<K: PartialEq + Clone>(
     lines: Vec<&ResultLine>,
     key: impl Fn(&ResultLine) -> K,
     label_parts: impl Fn(&K) -> Vec<(String, String)>,
-    point: impl Fn(&ResultLine) -> Option<(f64, f64)>,
+    point: impl Fn(&ResultLine) -> Option<(f64, f64, bool)>,
 ) -> Vec<Curve> {
-    let mut groups: Vec<(K, Vec<(f64, f64)>)> = Vec::new();
+    let mut groups: Vec<(K, Vec<(f64, f64, bool)>)> = Vec::new();
     for l in lines {
         let k = key(l);
         let Some(p) = point(l) else { continue };
@@ -119,7 +122,8 @@ fn curves<K: PartialEq + Clone>(
                 .collect();
             Curve {
                 label: shown.join(", "),
-                points,
+                hollow: points.iter().map(|q| q.2).collect(),
+                points: points.iter().map(|q| (q.0, q.1)).collect(),
             }
         })
         .collect()
@@ -155,14 +159,19 @@ fn stability_map(results: &Results) -> Figure {
             l.is_ok()
                 .then_some(l.p_inf_crit)
                 .flatten()
-                .map(|p| (l.n as f64, p))
+                .map(|p| (l.n as f64, p, l.converged == Some(false)))
         },
     );
+    let any_hollow = curves.iter().any(|c| c.hollow.iter().any(|h| *h));
     Figure {
         analysis: Analysis::Flutter,
-        title: "Stability map: flutter onset".into(),
+        title: if any_hollow {
+            "Stability map: flutter onset (hollow: not converged in mesh or basis)".into()
+        } else {
+            "Stability map: flutter onset".into()
+        },
         x_label: "circumferential wave number n".into(),
-        y_label: "p_inf_crit".into(),
+        y_label: "flutter onset p_inf_crit (psi, or the study's pressure unit)".into(),
         x_is_n: true,
         curves,
         plans: Vec::new(),
@@ -187,15 +196,15 @@ fn frequency_amplitude(results: &Results) -> Figure {
         // omega_ratio − 1: for thin shells the nonlinear shift is ~1e-10, which
         // an axis around 1 cannot show.
         |l| match (l.is_ok(), l.amplitude, l.omega_ratio) {
-            (true, Some(a), Some(r)) => Some((a, r - 1.0)),
+            (true, Some(a), Some(r)) => Some((a, r - 1.0, false)),
             _ => None,
         },
     );
     Figure {
         analysis: Analysis::Nonlinear,
         title: "Frequency-amplitude curves".into(),
-        x_label: "A/h".into(),
-        y_label: "omega_NL / omega - 1".into(),
+        x_label: "vibration amplitude A/h (lead mode, per shell thickness)".into(),
+        y_label: "omega_NL / omega - 1 (dimensionless)".into(),
         x_is_n: false,
         curves,
         plans: Vec::new(),
@@ -221,16 +230,16 @@ fn bifurcation(results: &Results) -> Figure {
             ]
         },
         |l| match (l.is_ok(), l.p_inf, l.lco_status.as_deref(), l.lco_amplitude) {
-            (true, Some(p), Some("settled"), Some(a)) => Some((p, a)),
-            (true, Some(p), Some("decayed"), _) => Some((p, 0.0)),
+            (true, Some(p), Some("settled"), Some(a)) => Some((p, a, false)),
+            (true, Some(p), Some("decayed"), _) => Some((p, 0.0, false)),
             _ => None,
         },
     );
     Figure {
         analysis: Analysis::Nonlinear,
         title: "Limit cycles (settled and decayed runs)".into(),
-        x_label: "p_inf".into(),
-        y_label: "limit-cycle amplitude A/h".into(),
+        x_label: "freestream pressure p_inf (psi, or the study's pressure unit)".into(),
+        y_label: "limit-cycle amplitude A/h (lead mode)".into(),
         x_is_n: false,
         curves,
         plans: Vec::new(),
@@ -246,14 +255,14 @@ fn lowest_frequency(results: &Results) -> Figure {
             l.freqs_hz
                 .as_ref()
                 .and_then(|f| f.first())
-                .map(|f| (l.n as f64, *f))
+                .map(|f| (l.n as f64, *f, false))
         },
     );
     Figure {
         analysis: Analysis::Modes,
         title: "Lowest natural frequency".into(),
         x_label: "circumferential wave number n".into(),
-        y_label: "frequency (Hz)".into(),
+        y_label: "lowest natural frequency (Hz)".into(),
         x_is_n: true,
         curves,
         plans: Vec::new(),
@@ -354,7 +363,14 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
                 curve
                     .points
                     .iter()
-                    .map(|&p| Circle::new(p, 3, color.filled())),
+                    .zip(&curve.hollow)
+                    .map(|(&p, &hollow)| {
+                        if hollow {
+                            Circle::new(p, 4, color.stroke_width(2))
+                        } else {
+                            Circle::new(p, 3, color.filled())
+                        }
+                    }),
             )
             .map_err(|e| err(&e))?;
     }

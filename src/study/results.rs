@@ -32,6 +32,16 @@ pub struct ResultLine {
     pub freqs_hz: Option<Vec<f64>>,
     #[serde(default)]
     pub p_inf_crit: Option<f64>,
+    /// Flutter: relative change of p_inf_crit in the check basis, and whether
+    /// mesh and basis are converged (absent in files of older versions).
+    #[serde(default)]
+    pub basis_change: Option<f64>,
+    #[serde(default)]
+    pub converged: Option<bool>,
+    #[serde(default)]
+    pub elements_used: Option<usize>,
+    #[serde(default)]
+    pub mesh_error: Option<f64>,
     #[serde(default)]
     pub flutter_freq_hz: Option<f64>,
     #[serde(default)]

@@ -200,13 +200,13 @@ fn flutter(lines: &[&ResultLine], format: Format, out: &mut String) {
     let groups = groups(&lines, |l| (l.pm, l.px, l.mach));
     match format {
         Format::Csv => {
-            out.push_str("pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note\n");
+            out.push_str("pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,elements_used,mesh_error,basis_change,converged,note\n");
             for (_, rows) in &groups {
                 let crit = critical(rows).map(|c| c.n);
                 for l in rows {
                     let _ = writeln!(
                         out,
-                        "{},{},{},{},{},{},{},{},{}",
+                        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
                         l.pm,
                         l.px,
                         csv_num(l.mach),
@@ -215,6 +215,10 @@ fn flutter(lines: &[&ResultLine], format: Format, out: &mut String) {
                         csv_num(l.p_inf_crit),
                         csv_num(l.flutter_freq_hz),
                         crit == Some(l.n),
+                        l.elements_used.map_or(String::new(), |e| e.to_string()),
+                        csv_num(l.mesh_error),
+                        csv_num(l.basis_change),
+                        l.converged.map_or(String::new(), |c| c.to_string()),
                         csv_field(&message(l))
                     );
                 }
@@ -233,7 +237,7 @@ fn flutter(lines: &[&ResultLine], format: Format, out: &mut String) {
                     mach_s
                 );
                 out.push_str(
-                    "| n | p_inf_crit | flutter_freq_hz | note |\n|---:|---:|---:|:---|\n",
+                    "| n | p_inf_crit | flutter_freq_hz | elements | mesh_error | basis_change | converged | note |\n|---:|---:|---:|---:|---:|---:|:---:|:---|\n",
                 );
                 let crit = critical(rows);
                 for l in rows {
@@ -242,12 +246,21 @@ fn flutter(lines: &[&ResultLine], format: Format, out: &mut String) {
                     } else {
                         ""
                     };
+                    let flag = match l.converged {
+                        Some(true) => "yes",
+                        Some(false) => "**no**",
+                        None => "-",
+                    };
                     let _ = writeln!(
                         out,
-                        "| {} | {} | {} | {}{} |",
+                        "| {} | {} | {} | {} | {} | {} | {} | {}{} |",
                         l.n,
                         md_opt(l, l.p_inf_crit),
                         md_opt(l, l.flutter_freq_hz),
+                        l.elements_used.map_or("-".to_string(), |e| e.to_string()),
+                        l.mesh_error.map_or("-".to_string(), |e| format!("{e:.1e}")),
+                        l.basis_change.map_or("-".to_string(), |e| format!("{e:.1e}")),
+                        flag,
                         md_cell(&message(l)),
                         mark
                     );
@@ -532,11 +545,11 @@ mod tests {
         let rows: Vec<&str> = csv.lines().collect();
         assert_eq!(
             rows[0],
-            "pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note"
+            "pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,elements_used,mesh_error,basis_change,converged,note"
         );
-        assert_eq!(rows[1], "0,0,3,10,ok,3,300,false,");
-        assert_eq!(rows[2], "0,0,3,11,ok,1.25,125,true,");
-        assert_eq!(rows[4], "0.5,0,3,10,ok,,,false,");
+        assert_eq!(rows[1], "0,0,3,10,ok,3,300,false,,,,,");
+        assert_eq!(rows[2], "0,0,3,11,ok,1.25,125,true,,,,,");
+        assert_eq!(rows[4], "0.5,0,3,10,ok,,,false,,,,,");
     }
 
     #[test]
@@ -565,16 +578,16 @@ mod tests {
         let rows: Vec<&str> = csv.lines().collect();
         assert_eq!(
             rows[0],
-            "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note"
+            "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,elements_used,mesh_error,basis_change,converged,note"
         );
-        assert_eq!(rows[2], "aaaaaaaa,0,0,3,11,ok,1.25,125,true,");
+        assert_eq!(rows[2], "aaaaaaaa,0,0,3,11,ok,1.25,125,true,,,,,");
         assert_eq!(
             rows[4],
-            "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,note"
+            "plan,pm,px,mach,n,status,p_inf_crit,flutter_freq_hz,critical,elements_used,mesh_error,basis_change,converged,note"
         );
         assert_eq!(
             rows[5],
-            "bbbbbbbb,0,0,3,10,ok,0.5,50,true,\"a, \"\"quoted\"\""
+            "bbbbbbbb,0,0,3,10,ok,0.5,50,true,,,,,\"a, \"\"quoted\"\""
         );
         assert_eq!(rows[6], "note\"");
         assert!(rows[7].starts_with("bbbbbbbb,0,0,3,11,"), "{csv}");
