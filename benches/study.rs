@@ -63,6 +63,7 @@ fn resume_scan_100k_lines(bencher: divan::Bencher) {
             job,
             analysis: s.analysis,
             model: None,
+            mesh: None,
             outcome: Outcome::Modes {
                 freqs_hz: (1..=10).map(|k| 123.456789 * k as f64).collect(),
             },
@@ -88,6 +89,35 @@ fn modes_study_200_jobs(bencher: divan::Bencher, threads: usize) {
         opts.fresh = true;
         let summary = run(&s, "bench", &opts).unwrap();
         assert_eq!(summary.ok, 200);
+    });
+}
+
+/// Cost growth with the mesh: a 40-job modes study (n = 1..40, pm = 0, ten
+/// frequencies each) on one thread, 20 and 160 elements (issue 8: ≤ 2×).
+#[divan::bench(args = [20, 160], sample_count = 5, sample_size = 1)]
+fn modes_study_40_jobs_one_thread(bencher: divan::Bencher, elements: usize) {
+    let s = study(elements, "{ from = 1, to = 40, step = 1 }", "[0.0]");
+    let out = scratch(&format!("modes40-{elements}.jsonl"));
+    bencher.bench_local(|| {
+        let mut opts = RunOptions::new(&out);
+        opts.threads = Some(1);
+        opts.fresh = true;
+        assert_eq!(run(&s, "bench", &opts).unwrap().ok, 40);
+    });
+}
+
+/// The peer comparison of issue 8: 21 jobs (n = 10..30), 160 elements, one
+/// thread (a Python Ritz package takes 0.5 s in-process for the same
+/// frequencies).
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn modes_study_21_jobs_160_elements(bencher: divan::Bencher) {
+    let s = study(160, "{ from = 10, to = 30, step = 1 }", "[0.0]");
+    let out = scratch("modes21.jsonl");
+    bencher.bench_local(|| {
+        let mut opts = RunOptions::new(&out);
+        opts.threads = Some(1);
+        opts.fresh = true;
+        assert_eq!(run(&s, "bench", &opts).unwrap().ok, 21);
     });
 }
 
