@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use shellflutter::study::interrupt::{Interrupt, catch_file_size_signal};
 use shellflutter::study::plan::{Plan, Shard};
 use shellflutter::study::runner::{self, MetaAction, RunOptions};
-use shellflutter::study::spec::Study;
+use shellflutter::study::spec::{MeshChoice, Study};
 use shellflutter::study::{MAX_JOBS_WITHOUT_FORCE, plot, results, table};
 
 /// Vibration and supersonic flutter of thin cylindrical shells: parametric
@@ -236,7 +236,7 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
     )?;
     writeln!(
         o,
-        "shell: E = {}, nu = {}, h = {}, L = {}, R = {}, rho = {}; ends {} / {}; {} elements ({} DOF)",
+        "shell: E = {}, nu = {}, h = {}, L = {}, R = {}, rho = {}; ends {} / {}; {}",
         s.e,
         s.nu,
         s.h,
@@ -245,8 +245,13 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
         s.rho,
         study.end_names[0],
         study.end_names[1],
-        study.elements,
-        study.dof()
+        match study.elements {
+            MeshChoice::Elements(e) => format!("{e} elements ({} DOF)", study.dof()),
+            MeshChoice::Auto { tolerance } => format!(
+                "elements = auto: doubled from 20 per job until converged to {tolerance:e} (costed at 160 elements, {} DOF)",
+                study.dof()
+            ),
+        }
     )?;
     if let Some(f) = study.flow {
         writeln!(

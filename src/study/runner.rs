@@ -849,19 +849,23 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
     let dof = study.dof();
     let jobs = plan.shard_len(shard);
     let systems = plan.distinct_n().min(jobs);
-    // Measured on one core of this kind of machine (Olson & Fung's shell):
-    // a modes job (eigen solve of the reduced system) ~0.4 ms at 84 DOF,
-    // scaling as dof³; building one structural system ~0.5 ms per element.
-    // Flutter and nonlinear jobs: a modal basis plus the search or the RK4
-    // integration, guessed until their kernels are measured.
-    let d = dof as f64 / 84.0;
-    let solve = 4e-4 * d * d * d;
-    let per_job = match study.analysis {
-        Analysis::Modes => solve,
-        Analysis::Flutter => 3.0 * solve + 5e-3,
-        Analysis::Nonlinear => 3.0 * solve + 5e-2,
-    };
-    let assembly = 5e-4 * study.elements.typical() as f64;
+    // Measured on one core of this kind of machine (Olson & Fung's shell,
+    // banded Lanczos): a modes job (ten frequencies) ~3 ms at 644 DOF (160
+    // elements), about linear in the dofs; building one structural system
+    // ~0.2 ms plus ~5 µs per element. Flutter: the basis plus ~40 eigen
+    // solves of the 2m state matrix, twice with the basis check (~25 ms at
+    // 20 modes). Nonlinear: a basis, its tensors and the RK4 integration.
+    // "auto" tries about three meshes per job.
+    let d = dof as f64 / 644.0;
+    let solve = 3e-3 * d;
+    let meshes = if study.elements.fixed().is_some() { 1.0 } else { 3.0 };
+    let per_job = meshes
+        * match study.analysis {
+            Analysis::Modes => solve,
+            Analysis::Flutter => solve + 2.5e-2,
+            Analysis::Nonlinear => 3.0 * solve + 5e-2,
+        };
+    let assembly = meshes * (2e-4 + 5e-6 * study.elements.typical() as f64);
     WorkEstimate {
         systems,
         solves: jobs,
@@ -915,8 +919,8 @@ mod tests {
         );
         let plan = Plan::new(&s, "modes").unwrap();
         let e = estimate(&plan, Shard::ALL);
-        // 80 elements: 4 dofs on each of 81 nodal circles.
-        assert_eq!((e.systems, e.solves, e.dof), (40, 80, 324));
+        // "auto": a typical 160 elements, 4 dofs on each of 161 nodal circles.
+        assert_eq!((e.systems, e.solves, e.dof), (40, 80, 644));
         assert!(e.cpu_seconds > 0.01 && e.cpu_seconds < 10.0, "{e:?}");
     }
 }
