@@ -93,3 +93,18 @@ pub fn seed_shell_section(ends: [&str; 2], elements: usize) -> String {
         s.e, s.nu, s.h, s.length, s.radius, s.rho, ends[0], ends[1]
     )
 }
+
+/// A fixed-seed generator (64-bit LCG, Knuth's MMIX constants) for the
+/// property tests: reproducible random geometries, loads and wave numbers.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}

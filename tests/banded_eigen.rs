@@ -29,16 +29,7 @@ use faer::Mat;
 use shellflutter::Error;
 use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, Shell, StructuralSystem};
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
+use shellflutter::samples::Rng;
 
 const ENDS: [EndCondition; 3] = [EndCondition::Clamped, EndCondition::SimplySupported, EndCondition::Free];
 

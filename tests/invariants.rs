@@ -14,16 +14,7 @@ use faer::{Mat, Side};
 use shellflutter::shell::element::{ElementMatrices, asymmetry};
 use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, Shell, StructuralSystem};
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
+use shellflutter::samples::Rng;
 
 fn random_shell(rng: &mut Rng) -> Shell {
     let radius = rng.uniform(1.0, 10.0);
