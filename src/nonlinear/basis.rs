@@ -36,6 +36,17 @@ pub struct BasisSpec {
     pub axisymmetric: bool,
     /// The `cos 2nθ` family.
     pub double: bool,
+    /// Radial modes of the axisymmetric family when it differs from
+    /// `axial_modes` (`None`: the same number). Its breathing modes crowd at
+    /// the ring frequency and the quadratic strains of n feed its odd axial
+    /// orders, so it often wants more terms than the others.
+    pub axisymmetric_modes: Option<usize>,
+    /// Take the axisymmetric radial modes in order of axial half-waves
+    /// (m = 1, 2, 3, …) instead of frequency. Its breathing modes crowd within
+    /// a few % of the ring frequency with the *short* waves lowest, so the
+    /// lowest by frequency are m ≈ 15–25, which the quadratic strains of a
+    /// low-m mode of n hardly reach; the geometric nonlinearity needs m = 1, 3, 5, ….
+    pub axisymmetric_by_half_waves: bool,
 }
 
 impl Default for BasisSpec {
@@ -46,6 +57,8 @@ impl Default for BasisSpec {
             companion: true,
             axisymmetric: true,
             double: true,
+            axisymmetric_modes: None,
+            axisymmetric_by_half_waves: false,
         }
     }
 }
@@ -58,6 +71,8 @@ impl BasisSpec {
             companion: false,
             axisymmetric: false,
             double: false,
+            axisymmetric_modes: None,
+            axisymmetric_by_half_waves: false,
         }
     }
 }
@@ -114,7 +129,7 @@ impl AxialRule {
 
 /// Fraction of a mass-normalised mode's kinetic energy carried by w:
 /// `ρh φᵀ W_w φ` (1 for a purely radial mode).
-fn radial_fraction(sys: &StructuralSystem, phi: &[f64]) -> f64 {
+pub(crate) fn radial_fraction(sys: &StructuralSystem, phi: &[f64]) -> f64 {
     let mut acc = 0.0;
     for i in 0..phi.len() {
         if phi[i] == 0.0 {
@@ -224,11 +239,86 @@ pub fn coupled_basis(
             ..m
         }));
     }
-    for (wanted, wave) in [(spec.axisymmetric, 0), (spec.double, 2 * n)] {
-        if wanted {
+    let k0 = spec.axisymmetric_modes.unwrap_or(k);
+    for (wanted, wave, count) in [(spec.axisymmetric, 0, k0), (spec.double, 2 * n, k)] {
+        if wanted && count > 0 {
             let other = StructuralSystem::new(&sys.shell, sys.ends, &sys.mesh, wave)?;
-            basis.extend(radial_modes(&other, prestress, rule, k, Trig::Cos)?);
+            if wave == 0 && spec.axisymmetric_by_half_waves {
+                basis.extend(lowest_half_waves(&other, prestress, rule, count)?);
+            } else {
+                basis.extend(radial_modes(&other, prestress, rule, count, Trig::Cos)?);
+            }
         }
     }
     Ok(basis)
+}
+
+/// Axial half-waves of a sampled W: sign changes between samples above 1e-6
+/// of the peak, plus one.
+pub fn half_waves(w: &[f64]) -> usize {
+    let peak = w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut last = 0.0f64;
+    let mut changes = 0;
+    for &v in w {
+        if v.abs() <= 1e-6 * peak {
+            continue;
+        }
+        if last != 0.0 && (v > 0.0) != (last > 0.0) {
+            changes += 1;
+        }
+        last = v;
+    }
+    changes + 1
+}
+
+/// The `count` radial modes of `sys` with the fewest axial half-waves (ties
+/// by frequency), renumbered in that order.
+pub fn lowest_half_waves(
+    sys: &StructuralSystem,
+    prestress: Prestress,
+    rule: &AxialRule,
+    count: usize,
+) -> Result<Vec<BasisMode>> {
+    let all = sys.free.len();
+    let mut modes = radial_modes_up_to(sys, prestress, rule, all)?;
+    modes.sort_by_key(|m| half_waves(&m.w));
+    if modes.len() < count {
+        return Err(Error::Other(format!(
+            "nonlinear basis: only {} radial modes of n = {} in the FE system ({count} wanted)",
+            modes.len(),
+            sys.n
+        )));
+    }
+    modes.truncate(count);
+    for (i, m) in modes.iter_mut().enumerate() {
+        m.axial = i;
+    }
+    Ok(modes)
+}
+
+/// Up to `count` radial modes (all there are when fewer).
+fn radial_modes_up_to(
+    sys: &StructuralSystem,
+    prestress: Prestress,
+    rule: &AxialRule,
+    count: usize,
+) -> Result<Vec<BasisMode>> {
+    match radial_modes(sys, prestress, rule, count, Trig::Cos) {
+        Ok(m) => Ok(m),
+        Err(Error::Other(_)) => {
+            // Count them first, then ask for exactly that many.
+            let mut lo = 0;
+            let mut hi = count;
+            while lo + 1 < hi {
+                let mid = (lo + hi) / 2;
+                if radial_modes(sys, prestress, rule, mid, Trig::Cos).is_ok() {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            radial_modes(sys, prestress, rule, lo, Trig::Cos)
+        }
+        Err(e) => Err(e),
+    }
 }

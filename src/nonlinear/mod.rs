@@ -13,6 +13,9 @@
 //! - [`uncoupled`]: seed Eq. (23)–(24), its nine coefficients and which vanish.
 //! - [`rk4`], [`frequency`]: classical RK4 and zero crossings by cubic Hermite.
 //! - [`lco`]: limit cycles above the linear onset.
+//! - [`structure`]: the shell's geometric nonlinearity (Donnell, Sanders–Koiter
+//!   strains) as a condensed cubic + quartic potential; with it the equations are
+//!   `m_j q̈_j + m_j ω_j² q_j + ∂U_NL/∂q_j = Q_j` (the default `linear` adds nothing).
 //!
 //! omega_ratio = ω_NL / ω_L, both measured the same way (same step, same
 //! crossings) on the same model, the second with the nonlinear terms off.
@@ -21,11 +24,13 @@ pub mod basis;
 pub mod frequency;
 pub mod lco;
 pub mod rk4;
+pub mod structure;
 pub mod tensors;
 pub mod uncoupled;
 
 pub use basis::{AxialRule, BasisMode, BasisSpec, Trig};
 pub use lco::{LcoOptions, LcoStatus, LimitCycle};
+pub use structure::{StructureModel, StructureOptions, StructureTensors};
 pub use tensors::PistonTensors;
 pub use uncoupled::UncoupledCoefficients;
 
@@ -87,6 +92,8 @@ pub struct NonlinearOptions {
     pub gauss_points: usize,
     /// Linear onset search, used when a job has no p∞ of its own.
     pub flutter: FlutterOptions,
+    /// Geometric nonlinearity of the shell (coupled model only; default linear).
+    pub structure: StructureOptions,
 }
 
 impl Default for NonlinearOptions {
@@ -98,6 +105,7 @@ impl Default for NonlinearOptions {
             periods: 3,
             gauss_points: 16,
             flutter: FlutterOptions::default(),
+            structure: StructureOptions::default(),
         }
     }
 }
@@ -131,6 +139,15 @@ impl NonlinearOptions {
                 self.lead_mode,
                 "must be below the number of axial modes per family",
             ));
+        }
+        if let structure::InplaneBasis::Legendre { degree } = self.structure.inplane {
+            if !(1..=60).contains(&degree) {
+                return Err(invalid(
+                    "nonlinear.inplane_degree",
+                    degree,
+                    "must lie in 1..=60",
+                ));
+            }
         }
         self.flutter.validate()
     }
@@ -170,6 +187,10 @@ pub struct NonlinearModalSystem {
     /// `tensors` restricted to the modes the lead mode reaches (the
     /// frequency runs start from the lead mode alone, so the rest stay zero).
     pub lead_tensors: PistonTensors,
+    /// The shell's nonlinear strain energy (`None`: linear structure), and
+    /// its restriction to the modes the lead mode reaches.
+    pub structure: Option<StructureTensors>,
+    pub lead_structure: Option<StructureTensors>,
     pub flow: Flow,
     pub radius: f64,
     pub h: f64,
@@ -193,6 +214,13 @@ impl NonlinearModalSystem {
     ) -> Result<Self> {
         opts.validate()?;
         flow.validate()?;
+        if opts.structure.model != StructureModel::Linear && model != NonlinearModel::Coupled {
+            return Err(invalid(
+                "nonlinear.structure",
+                opts.structure.model.as_str(),
+                "a nonlinear structure needs model = \"coupled\"",
+            ));
+        }
         let rule = AxialRule::new(sys, opts.gauss_points);
         let (basis, lead) = match model {
             NonlinearModel::Uncoupled => {
@@ -203,12 +231,24 @@ impl NonlinearModalSystem {
                     0,
                 )
             }
-            NonlinearModel::Coupled => (
-                basis::coupled_basis(sys, prestress, &rule, &opts.basis)?,
-                opts.lead_mode,
-            ),
+            NonlinearModel::Coupled => {
+                let mut spec = opts.basis;
+                // The geometric nonlinearity feeds the low axial orders of n = 0.
+                spec.axisymmetric_by_half_waves |= opts.structure.model != StructureModel::Linear;
+                (basis::coupled_basis(sys, prestress, &rule, &spec)?, opts.lead_mode)
+            }
         };
-        Ok(Self::from_basis(
+        let structure = match opts.structure.model {
+            StructureModel::Linear => None,
+            _ => Some(structure::structure_tensors(
+                sys,
+                prestress,
+                &rule,
+                &basis,
+                &opts.structure,
+            )?),
+        };
+        let system = Self::from_basis(
             model,
             basis,
             lead,
@@ -217,7 +257,43 @@ impl NonlinearModalSystem {
             sys.shell.radius,
             sys.shell.h,
             opts,
-        ))
+        );
+        Ok(match structure {
+            Some(s) => system.with_structure(s),
+            None => system,
+        })
+    }
+
+    /// Adds the structure's nonlinear potential (built for this basis, in its
+    /// order) and restricts the lead-mode operators to what the lead now reaches.
+    pub fn with_structure(mut self, structure: StructureTensors) -> Self {
+        let n = self.basis.len();
+        let mut active = vec![false; n];
+        active[self.lead] = true;
+        loop {
+            active = self.tensors.reachable_from(active);
+            let more: Vec<usize> = (0..n)
+                .filter(|&i| !active[i] && structure.activates(i, &active))
+                .collect();
+            if more.is_empty() {
+                break;
+            }
+            more.iter().for_each(|&i| active[i] = true);
+        }
+        self.lead_tensors = self.tensors.restricted(&active);
+        self.lead_structure = Some(structure.restricted(&active));
+        self.structure = Some(structure);
+        self
+    }
+
+    /// Total energy `Σ ½ m_j (q̇_j² + ω_j² q_j²) + U_NL(q)` of a state
+    /// `y = (q, q̇)` (conserved with the flow off and no damping).
+    pub fn energy(&self, y: &[f64]) -> f64 {
+        let n = self.basis.len();
+        let quadratic: f64 = (0..n)
+            .map(|i| 0.5 * self.basis[i].mass * (y[n + i] * y[n + i] + self.omega2[i] * y[i] * y[i]))
+            .sum();
+        quadratic + self.structure.as_ref().map_or(0.0, |s| s.energy(&y[..n]))
     }
 
     /// From an explicit basis (tests, custom bases).
@@ -247,6 +323,8 @@ impl NonlinearModalSystem {
             rule,
             tensors,
             lead_tensors,
+            structure: None,
+            lead_structure: None,
             flow: *flow,
             radius,
             h,
@@ -278,6 +356,7 @@ impl NonlinearModalSystem {
     pub fn coupled_rhs(&self, p_inf: f64, nonlinear: bool, y: &[f64], dy: &mut [f64]) {
         Self::rhs_with(
             &self.tensors,
+            self.structure.as_ref(),
             &self.omega2,
             &self.inv_mass,
             p_inf,
@@ -288,8 +367,10 @@ impl NonlinearModalSystem {
     }
 
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn rhs_with(
         tensors: &PistonTensors,
+        structure: Option<&StructureTensors>,
         omega2: &[f64],
         inv_mass: &[f64],
         p_inf: f64,
@@ -303,6 +384,11 @@ impl NonlinearModalSystem {
         tensors.contract(y, nonlinear, acc);
         for i in 0..n {
             acc[i] = -omega2[i] * y[i] - p_inf * inv_mass[i] * acc[i];
+        }
+        if nonlinear {
+            if let Some(s) = structure {
+                s.subtract_scaled(&y[..n], inv_mass, acc);
+            }
         }
     }
 
@@ -336,6 +422,7 @@ impl NonlinearModalSystem {
                     |y, dy| {
                         Self::rhs_with(
                             &self.lead_tensors,
+                            self.lead_structure.as_ref(),
                             &self.omega2,
                             &self.inv_mass,
                             p_inf,

@@ -237,9 +237,15 @@ impl PistonTensors {
     /// The others stay exactly zero (e.g. the sin nθ companions when only cos
     /// modes move: no product of cosines has a sin nθ component).
     pub fn reachable(&self, start: usize) -> Vec<bool> {
-        let n = self.modes;
-        let mut active = vec![false; n];
+        let mut active = vec![false; self.modes];
         active[start] = true;
+        self.reachable_from(active)
+    }
+
+    /// The smallest superset of `active` closed under the rows' entries (see
+    /// [`Self::reachable`]).
+    pub fn reachable_from(&self, mut active: Vec<bool>) -> Vec<bool> {
+        let n = self.modes;
         loop {
             let mut changed = false;
             for i in 0..n {

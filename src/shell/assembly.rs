@@ -309,6 +309,19 @@ impl StructuralSystem {
         Ok(self.modes(p)?.freqs_hz)
     }
 
+    /// Shape functions of the seven fields `(u, u,x, v, v,x, w, w,x, w,xx)` at
+    /// axial position x: the element containing x and its 7×8 matrix, which
+    /// multiplies the element's dofs `4e .. 4e + 8` of a global dof vector.
+    pub fn field_shape_at(&self, x: f64) -> (usize, [[f64; DOFS]; super::element::FIELDS]) {
+        let nodes = self.mesh.nodes();
+        let e = nodes
+            .windows(2)
+            .position(|w| x <= w[1])
+            .unwrap_or(self.mesh.elements() - 1);
+        let local = x - nodes[e];
+        (e, self.element_functions[self.element_kind[e]].field_shape(local))
+    }
+
     /// Displacements `(u, v, w, w,x)` at axial position x (amplitudes of the
     /// trigonometric factors) for a global dof vector, from the element
     /// displacement functions (not interpolated between nodes).

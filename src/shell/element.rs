@@ -273,6 +273,22 @@ impl ElementFunctions {
         )
     }
 
+    /// All seven fields at x (0 ≤ x ≤ l): rows `u, u,x, v, v,x, w, w,x, w,xx`
+    /// (the [`FIELDS`] order), columns the 8 nodal dofs (nonlinear strains need
+    /// the in-plane derivatives that [`Self::shape`] leaves out).
+    pub fn field_shape(&self, x: f64) -> [[f64; DOFS]; FIELDS] {
+        let mut out = [[0.0; DOFS]; FIELDS];
+        for (j, terms) in self.basis.iter().enumerate() {
+            let f = eval_fields(terms, x);
+            for (row, o) in out.iter_mut().enumerate() {
+                for (s, cell) in o.iter_mut().enumerate() {
+                    *cell += (f[row] * self.a_inv[j][s]).re;
+                }
+            }
+        }
+        out
+    }
+
     /// Shape functions at x (0 ≤ x ≤ l): rows `u, v, w, w,x`, columns the 8 nodal dofs,
     /// i.e. `(u, v, w, w,x)(x) = N(x) {δ}` without the trigonometric factors.
     pub fn shape(&self, x: f64) -> [[f64; DOFS]; 4] {

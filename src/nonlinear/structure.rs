@@ -1,0 +1,994 @@
+//! Geometric nonlinearity of the shell in the modal basis (issue 9 items 1–2):
+//! the cubic and quartic membrane strain energy of Donnell's or Sanders–Koiter's
+//! nonlinear strains, with the in-plane field relaxed by static condensation.
+//!
+//! ```text
+//! ε = ε_L + ε_N,   ε_L = (u,x, (v,θ + w)/R, u,θ/R + v,x)           (the kernel's Sanders membrane strains)
+//! ε_N = ½ H[s, s]:  Donnell         s = (w,x, w,θ/R, 0)
+//!                   Sanders–Koiter  s = (w,x, (w,θ − v)/R, φ),  φ = ½ (v,x − u,θ/R)
+//! ε_N,x = ½ s₁² + ½ s₃²,  ε_N,θ = ½ s₂² + ½ s₃²,  γ_N = s₁ s₂     (Donnell 1934; Sanders 1963;
+//!                                                               Amabili 2008, §1.3–1.4)
+//! U = ½ ∫∫ εᵀ P_m ε dA + bending  =  U_L + C + Q
+//! C = ∫∫ ε_Lᵀ P_m ε_N dA   (cubic),   Q = ½ ∫∫ ε_Nᵀ P_m ε_N dA   (quartic)
+//! P_m = D [[1, ν, 0], [ν, 1, 0], [0, 0, (1−ν)/2]],   D = Eh/(1−ν²)   (seed Eq. 2)
+//! ```
+//!
+//! The bending strains stay linear (the kernel's Sanders curvatures), so the
+//! quadratic energy `U_L` is the FE stiffness already in the modal ω².
+//!
+//! **In-plane relaxation.** The displacement is `d = Σ q_j φ_j + Σ p_k ψ_k`: the
+//! dynamic (radial) modes φ of the basis, and the in-plane modes ψ (radial
+//! energy fraction < ½) of every harmonic that products of two dynamic modes
+//! produce (0, n, 2n, … ; cos and sin), whose inertia is neglected, as Donnell's
+//! stress function neglects it. Their stiffness `κ_k = ω_k²` (mass-normalised)
+//! is K-orthogonal to the rest, and `∂U/∂p_k = 0` gives, to quartic order in q,
+//!
+//! ```text
+//! p_k = −f_k(q)/κ_k,   f_k(q) = ∂C/∂p_k |_{p=0}   (a quadratic form in q)
+//! U_eff(q) = ½ Σ m_j ω_j² q_j² + C(q) + Q(q) − ½ Σ_k f_k(q)² / κ_k
+//! ```
+//!
+//! (the terms left out are O(q⁵)). Without ψ a basis of radial modes locks the
+//! membrane strains of w² and hardens spuriously (issue 9 item 2).
+//!
+//! **Integration.** Every field of a mode is `X(x) Θ(θ)` with `Θ` one of
+//! `cos kθ, sin kθ, −cos kθ, 1`: θ-integrals of products of 3 or 4 factors are
+//! exact (uniform rule of more points than the total degree), x-integrals are
+//! Gauss–Legendre on every element ([`super::basis::AxialRule`]). The potential
+//! is stored as symmetric polynomial coefficients over sorted multi-indices
+//! (`V₃`, `V₄`) and the generalized forces are their exact derivatives, so the
+//! force tensors are symmetric as derivatives of one potential by construction.
+//!
+//! Mode trig convention (SPEC §2): the cos family has `u = U cos kθ`,
+//! `v = V sin kθ`, `w = W cos kθ`; the companion `u = U sin kθ`, `v = −V cos kθ`,
+//! `w = W sin kθ`; k = 0 has `v = V` (torsion). With `Θ_c` the factor of u and w
+//! and `Θ_s` that of v, `Θ_c' = −k Θ_s` for all three.
+
+use super::basis::{AxialRule, BasisMode, Trig, radial_fraction};
+use super::tensors::SparseRows;
+use crate::error::Result;
+use crate::shell::element::{FIELDS, U, UX, V, VX, W, WX};
+use crate::shell::{Prestress, StructuralSystem, invalid};
+use std::collections::HashMap;
+use std::f64::consts::PI;
+
+/// Which strain–displacement relations the structure uses (`[nonlinear] structure`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StructureModel {
+    /// Linear strains: the structure adds nothing to the modal equations.
+    Linear,
+    /// Donnell's nonlinear strains (w,x², (w,θ/R)², w,x w,θ/R).
+    Donnell,
+    /// Sanders–Koiter's: rotations `(w,θ − v)/R` and the in-plane rotation φ.
+    SandersKoiter,
+}
+
+impl StructureModel {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StructureModel::Linear => "linear",
+            StructureModel::Donnell => "donnell",
+            StructureModel::SandersKoiter => "sanders-koiter",
+        }
+    }
+}
+
+impl std::str::FromStr for StructureModel {
+    type Err = crate::error::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "linear" => Ok(Self::Linear),
+            "donnell" => Ok(Self::Donnell),
+            "sanders-koiter" => Ok(Self::SandersKoiter),
+            _ => Err(invalid(
+                "nonlinear.structure",
+                format!("{s:?}"),
+                "expected \"linear\", \"donnell\" or \"sanders-koiter\"",
+            )),
+        }
+    }
+}
+
+/// Options of the structural nonlinearity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StructureOptions {
+    pub model: StructureModel,
+    /// Harmonics (as multiples j·n, j = 0..=4) whose in-plane modes are
+    /// condensed; all `true` (the default) relaxes every harmonic the quadratic
+    /// strains of the basis reach. All `false`: the locked model (for comparison).
+    pub inplane_harmonics: [bool; 5],
+    /// The in-plane relaxation space of each harmonic.
+    pub inplane: InplaneBasis,
+    /// Also condense an axisymmetric radial field `w₀ = b(ξ) P_j` (Legendre,
+    /// same degree) with the in-plane ones: the quasi-static axisymmetric
+    /// response, whose breathing frequencies lie far above twice those of n.
+    pub condense_axisymmetric_w: bool,
+}
+
+/// The in-plane fields `(u, v)` (w = 0) condensed for each harmonic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InplaneBasis {
+    /// `U, V = b(ξ) P_j(2ξ − 1)`, j = 0..=degree, ξ = x/L: shifted Legendre
+    /// polynomials, `b` vanishing at ends that fix the component (the default:
+    /// smooth fields, spectral convergence in the degree).
+    Legendre { degree: usize },
+    /// The in-plane (radial energy fraction < ½) modes of the hybrid FE system
+    /// of each harmonic, lowest first (`None`: all). Their displacement functions
+    /// are exponentials of rate ~k/R, which represent the smooth relaxation
+    /// fields poorly: this converges only as the mesh is refined (kept for the
+    /// comparison of issue 9 item 2).
+    FeModes { count: Option<usize> },
+}
+
+impl Default for StructureOptions {
+    fn default() -> Self {
+        Self {
+            model: StructureModel::Linear,
+            inplane_harmonics: [true; 5],
+            inplane: InplaneBasis::Legendre { degree: 24 },
+            condense_axisymmetric_w: false,
+        }
+    }
+}
+
+impl StructureOptions {
+    pub fn donnell() -> Self {
+        Self {
+            model: StructureModel::Donnell,
+            ..Default::default()
+        }
+    }
+}
+
+/// Circumferential factor of a field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ThetaFn {
+    Cos(usize),
+    Sin(usize),
+    NegCos(usize),
+    One,
+}
+
+impl ThetaFn {
+    fn eval(self, t: f64) -> f64 {
+        match self {
+            ThetaFn::Cos(k) => (k as f64 * t).cos(),
+            ThetaFn::Sin(k) => (k as f64 * t).sin(),
+            ThetaFn::NegCos(k) => -(k as f64 * t).cos(),
+            ThetaFn::One => 1.0,
+        }
+    }
+    fn harmonic(self) -> usize {
+        match self {
+            ThetaFn::Cos(k) | ThetaFn::Sin(k) | ThetaFn::NegCos(k) => k,
+            ThetaFn::One => 0,
+        }
+    }
+}
+
+/// `(Θ_c, Θ_s)` of a mode of harmonic k and family trig (module docs).
+pub fn theta_pair(k: usize, trig: Trig) -> (ThetaFn, ThetaFn) {
+    if k == 0 {
+        return (ThetaFn::One, ThetaFn::One);
+    }
+    match trig {
+        Trig::Cos => (ThetaFn::Cos(k), ThetaFn::Sin(k)),
+        Trig::Sin => (ThetaFn::Sin(k), ThetaFn::NegCos(k)),
+    }
+}
+
+/// The fields of one mode at the axial quadrature points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeFields {
+    pub harmonic: usize,
+    pub trig: Trig,
+    /// `(Θ_c, Θ_s)`.
+    pub theta: (ThetaFn, ThetaFn),
+    /// `(u, u,x, v, v,x, w, w,x, w,xx)` amplitudes at each point.
+    pub raw: Vec<[f64; FIELDS]>,
+    /// Linear membrane strains `(E_x, E_θ, G)`: factors Θ_c, Θ_c, Θ_s.
+    pub strain: [Vec<f64>; 3],
+    /// Rotations `s` (module docs): factors Θ_c, Θ_s, Θ_s.
+    pub slope: [Vec<f64>; 3],
+}
+
+impl ModeFields {
+    /// Fields of the global dof vector `dofs` of `sys` (harmonic `sys.n`).
+    pub fn new(
+        sys: &StructuralSystem,
+        rule: &AxialRule,
+        dofs: &[f64],
+        trig: Trig,
+        model: StructureModel,
+    ) -> Self {
+        let mut raw = Vec::with_capacity(rule.x.len());
+        for &x in &rule.x {
+            let (e, shape) = sys.field_shape_at(x);
+            let mut f = [0.0; FIELDS];
+            for (row, o) in f.iter_mut().enumerate() {
+                *o = (0..8).map(|c| shape[row][c] * dofs[4 * e + c]).sum();
+            }
+            raw.push(f);
+        }
+        Self::from_raw(sys.n, trig, raw, sys.shell.radius, model)
+    }
+
+    /// Strains and rotations of the raw fields of harmonic `harmonic`.
+    pub fn from_raw(
+        harmonic: usize,
+        trig: Trig,
+        raw: Vec<[f64; FIELDS]>,
+        r: f64,
+        model: StructureModel,
+    ) -> Self {
+        let k = harmonic as f64;
+        let col = |g: &dyn Fn(&[f64; FIELDS]) -> f64| raw.iter().map(g).collect::<Vec<f64>>();
+        let strain = [
+            col(&|f| f[UX]),
+            col(&|f| (k * f[V] + f[W]) / r),
+            col(&|f| -k * f[U] / r + f[VX]),
+        ];
+        let slope = match model {
+            StructureModel::SandersKoiter => [
+                col(&|f| f[WX]),
+                col(&|f| (-k * f[W] - f[V]) / r),
+                col(&|f| 0.5 * (f[VX] + k * f[U] / r)),
+            ],
+            _ => [
+                col(&|f| f[WX]),
+                col(&|f| -k * f[W] / r),
+                vec![0.0; raw.len()],
+            ],
+        };
+        Self {
+            harmonic,
+            trig,
+            theta: theta_pair(harmonic, trig),
+            raw,
+            strain,
+            slope,
+        }
+    }
+
+    /// `Σ c_i f_i` of fields of one harmonic and trig family.
+    pub fn combination(parts: &[(&ModeFields, f64)], r: f64, model: StructureModel) -> Self {
+        let first = parts[0].0;
+        let mut raw = vec![[0.0; FIELDS]; first.raw.len()];
+        for (f, c) in parts {
+            for (o, v) in raw.iter_mut().zip(&f.raw) {
+                for (a, b) in o.iter_mut().zip(v) {
+                    *a += c * b;
+                }
+            }
+        }
+        Self::from_raw(first.harmonic, first.trig, raw, r, model)
+    }
+
+    /// Linear (Sanders) strain energy form `∫∫ fᵀ (BᵀPB + kI) g dA` of two
+    /// fields of one family, θ exact (π, or 2π for k = 0), x by the rule.
+    pub fn stiffness_with(
+        &self,
+        other: &ModeFields,
+        form: &crate::shell::element::FieldForm,
+        rule: &AxialRule,
+        r: f64,
+    ) -> f64 {
+        let theta = if self.harmonic == 0 { 2.0 * PI } else { PI };
+        let mut acc = 0.0;
+        for (g, w) in rule.weight.iter().enumerate() {
+            let (a, b) = (&self.raw[g], &other.raw[g]);
+            let mut s = 0.0;
+            for i in 0..FIELDS {
+                if a[i] == 0.0 {
+                    continue;
+                }
+                for j in 0..FIELDS {
+                    s += a[i] * form[i][j] * b[j];
+                }
+            }
+            acc += s * w;
+        }
+        acc * theta * r
+    }
+
+    /// θ factor of strain component t (Θ_c, Θ_c, Θ_s).
+    fn strain_theta(&self, t: usize) -> ThetaFn {
+        if t < 2 { self.theta.0 } else { self.theta.1 }
+    }
+    /// θ factor of rotation u (Θ_c, Θ_s, Θ_s).
+    fn slope_theta(&self, u: usize) -> ThetaFn {
+        if u == 0 { self.theta.0 } else { self.theta.1 }
+    }
+}
+
+/// Exact `∫₀^{2π} Π Θ dθ` of up to four factors, cached.
+#[derive(Debug, Default)]
+struct ThetaIntegrals {
+    cache: HashMap<Vec<ThetaFn>, f64>,
+}
+
+impl ThetaIntegrals {
+    fn get(&mut self, fns: &[ThetaFn]) -> f64 {
+        let mut key = fns.to_vec();
+        key.sort();
+        if let Some(&v) = self.cache.get(&key) {
+            return v;
+        }
+        // A product of harmonics k_i is a trigonometric polynomial of degree
+        // ≤ Σ k_i: a uniform rule of Σ k_i + 1 points integrates it exactly.
+        let m = key.iter().map(|f| f.harmonic()).sum::<usize>() + 1;
+        let h = 2.0 * PI / m as f64;
+        let mut acc = 0.0;
+        for j in 0..m {
+            let t = j as f64 * h;
+            acc += key.iter().map(|f| f.eval(t)).product::<f64>();
+        }
+        let v = acc * h;
+        let v = if v.abs() < 1e-11 { 0.0 } else { v };
+        self.cache.insert(key, v);
+        v
+    }
+}
+
+/// `½ H_t[s_a, s_b]` of two modes: for each membrane component t, up to four
+/// terms `X(x) Θ_1(θ) Θ_2(θ)`.
+struct PairStrain {
+    terms: [Vec<(ThetaFn, ThetaFn, Vec<f64>)>; 3],
+}
+
+/// Nonzero entries `(t, u, v, h)` of `½ H_t,uv` (module docs; symmetric in u, v).
+fn half_h(model: StructureModel) -> Vec<(usize, usize, usize, f64)> {
+    let mut h = vec![
+        (0, 0, 0, 0.5),
+        (1, 1, 1, 0.5),
+        (2, 0, 1, 0.5),
+        (2, 1, 0, 0.5),
+    ];
+    if model == StructureModel::SandersKoiter {
+        h.push((0, 2, 2, 0.5));
+        h.push((1, 2, 2, 0.5));
+    }
+    h
+}
+
+fn pair_strain(a: &ModeFields, b: &ModeFields, h: &[(usize, usize, usize, f64)]) -> PairStrain {
+    let mut terms: [Vec<(ThetaFn, ThetaFn, Vec<f64>)>; 3] = Default::default();
+    for &(t, u, v, c) in h {
+        let (xa, xb) = (&a.slope[u], &b.slope[v]);
+        if xa.iter().all(|&z| z == 0.0) || xb.iter().all(|&z| z == 0.0) {
+            continue;
+        }
+        let (ta, tb) = (a.slope_theta(u), b.slope_theta(v));
+        let vals: Vec<f64> = xa.iter().zip(xb).map(|(p, q)| c * p * q).collect();
+        match terms[t].iter_mut().find(|e| e.0 == ta && e.1 == tb) {
+            Some(e) => e.2.iter_mut().zip(&vals).for_each(|(x, y)| *x += y),
+            None => terms[t].push((ta, tb, vals)),
+        }
+    }
+    PairStrain { terms }
+}
+
+/// The condensed nonlinear structural potential of one basis and its forces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StructureTensors {
+    pub model: StructureModel,
+    pub modes: usize,
+    /// `C(q) = Σ c q_i q_j q_k` over sorted `i ≤ j ≤ k`.
+    pub cubic_potential: Vec<([u16; 3], f64)>,
+    /// `Q_eff(q) = Σ d q_i q_j q_k q_l` over sorted `i ≤ j ≤ k ≤ l`.
+    pub quartic_potential: Vec<([u16; 4], f64)>,
+    /// `∂C/∂q_i` and `∂Q_eff/∂q_i` as sparse rows (entries over sorted indices).
+    pub quadratic: SparseRows<2>,
+    pub cubic: SparseRows<3>,
+    /// In-plane modes condensed.
+    pub condensed: usize,
+}
+
+/// Membrane elasticity `P_m` (seed Eq. 2).
+fn membrane_p(d: f64, nu: f64) -> [[f64; 3]; 3] {
+    [
+        [d, nu * d, 0.0],
+        [nu * d, d, 0.0],
+        [0.0, 0.0, 0.5 * (1.0 - nu) * d],
+    ]
+}
+
+/// `Σ_r e_a^r P_rt` (×R×weight) for t = 0..3, with its θ factor.
+fn weighted_stress(a: &ModeFields, p: &[[f64; 3]; 3], wr: &[f64]) -> [(ThetaFn, Vec<f64>); 3] {
+    std::array::from_fn(|t| {
+        let vals = (0..wr.len())
+            .map(|g| (0..3).map(|r| a.strain[r][g] * p[r][t]).sum::<f64>() * wr[g])
+            .collect();
+        (a.strain_theta(t), vals)
+    })
+}
+
+/// `∫∫ ε_L(a)ᵀ P ½H[s_b, s_c] dA` with the stress of a pre-weighted.
+fn cubic_integral(
+    stress: &[(ThetaFn, Vec<f64>); 3],
+    pair: &PairStrain,
+    th: &mut ThetaIntegrals,
+) -> f64 {
+    let mut acc = 0.0;
+    for t in 0..3 {
+        let (ts, ref ys) = stress[t];
+        for (t1, t2, xs) in &pair.terms[t] {
+            let ti = th.get(&[ts, *t1, *t2]);
+            if ti != 0.0 {
+                acc += ti * ys.iter().zip(xs).map(|(y, x)| y * x).sum::<f64>();
+            }
+        }
+    }
+    acc
+}
+
+/// Could harmonics `ka` and `kb ± kc` match (θ selection rule of a triple)?
+fn triple_allowed(ka: usize, kb: usize, kc: usize) -> bool {
+    ka == kb + kc || ka == kb.abs_diff(kc)
+}
+
+fn quad_allowed(k: [usize; 4]) -> bool {
+    let [a, b, c, d] = k.map(|v| v as i64);
+    [1i64, -1].iter().any(|&sb| {
+        [1i64, -1]
+            .iter()
+            .any(|&sc| [1i64, -1].iter().any(|&sd| a + sb * b + sc * c + sd * d == 0))
+    })
+}
+
+fn sorted<const K: usize>(mut idx: [usize; K]) -> [u16; K] {
+    idx.sort();
+    idx.map(|v| v as u16)
+}
+
+impl StructureTensors {
+    /// Builds the condensed potential for the dynamic `basis` (fields `dynamic`,
+    /// in the same order) and the in-plane modes `inplane` with stiffness κ.
+    pub fn new(
+        model: StructureModel,
+        dynamic: &[ModeFields],
+        inplane: &[(ModeFields, f64)],
+        membrane: f64,
+        nu: f64,
+        rule: &AxialRule,
+        radius: f64,
+    ) -> Self {
+        let n = dynamic.len();
+        let p = membrane_p(membrane, nu);
+        let h = half_h(model);
+        let wr: Vec<f64> = rule.weight.iter().map(|w| w * radius).collect();
+        let mut th = ThetaIntegrals::default();
+        let mut v3: HashMap<[u16; 3], f64> = HashMap::new();
+        let mut v4: HashMap<[u16; 4], f64> = HashMap::new();
+        // Pair strains of the dynamic modes, b ≤ c.
+        let pairs: Vec<(usize, usize)> = (0..n).flat_map(|b| (b..n).map(move |c| (b, c))).collect();
+        let pair_fields: Vec<PairStrain> = pairs
+            .iter()
+            .map(|&(b, c)| pair_strain(&dynamic[b], &dynamic[c], &h))
+            .collect();
+        let stress: Vec<[(ThetaFn, Vec<f64>); 3]> =
+            dynamic.iter().map(|a| weighted_stress(a, &p, &wr)).collect();
+        let k_of = |m: &ModeFields| m.harmonic;
+        // Cubic: C(q) = Σ_{a,b,c} K_abc q_a q_b q_c, K_abc = K_acb.
+        for a in 0..n {
+            for (pi, &(b, c)) in pairs.iter().enumerate() {
+                if !triple_allowed(k_of(&dynamic[a]), k_of(&dynamic[b]), k_of(&dynamic[c])) {
+                    continue;
+                }
+                let v = cubic_integral(&stress[a], &pair_fields[pi], &mut th);
+                if v != 0.0 {
+                    let mult = if b == c { 1.0 } else { 2.0 };
+                    *v4_or(&mut v3, sorted([a, b, c])) += mult * v;
+                }
+            }
+        }
+        // Quartic: Q = ½ Σ_{ab,cd} q⁴ ∫ n_abᵀ P n_cd dA.
+        for (p1, &(a, b)) in pairs.iter().enumerate() {
+            for (p2, &(c, d)) in pairs.iter().enumerate().skip(p1) {
+                let ks = [a, b, c, d].map(|i| k_of(&dynamic[i]));
+                if !quad_allowed(ks) {
+                    continue;
+                }
+                let (f1, f2) = (&pair_fields[p1], &pair_fields[p2]);
+                let mut g = 0.0;
+                for t in 0..3 {
+                    for s in 0..3 {
+                        if p[t][s] == 0.0 {
+                            continue;
+                        }
+                        for (ta, tb, xa) in &f1.terms[t] {
+                            for (tc, td, xc) in &f2.terms[s] {
+                                let ti = th.get(&[*ta, *tb, *tc, *td]);
+                                if ti != 0.0 {
+                                    let x: f64 = (0..wr.len()).map(|q| xa[q] * xc[q] * wr[q]).sum();
+                                    g += p[t][s] * ti * x;
+                                }
+                            }
+                        }
+                    }
+                }
+                if g != 0.0 {
+                    let w1 = if a == b { 1.0 } else { 2.0 };
+                    let w2 = if c == d { 1.0 } else { 2.0 };
+                    let twice = if p1 == p2 { 1.0 } else { 2.0 };
+                    *v4_or(&mut v4, sorted([a, b, c, d])) += 0.5 * twice * w1 * w2 * g;
+                }
+            }
+        }
+        // Condensation: f_k(q) = Σ_{b,c} F_k,bc q_b q_c,
+        // F_k,bc = K_kbc + K_bkc + K_ckb (module docs).
+        let mut condensed = 0;
+        for (psi, kappa) in inplane {
+            let kk = psi.harmonic;
+            let mut f: Vec<(usize, f64)> = Vec::new();
+            let s_psi = weighted_stress(psi, &p, &wr);
+            // K_kbc: the in-plane mode's own strain against the pair strain.
+            for (pi, &(b, c)) in pairs.iter().enumerate() {
+                if !triple_allowed(kk, k_of(&dynamic[b]), k_of(&dynamic[c])) {
+                    continue;
+                }
+                let v = cubic_integral(&s_psi, &pair_fields[pi], &mut th);
+                if v != 0.0 {
+                    f.push((pi, v));
+                }
+            }
+            // K_bkc + K_ckb: its rotations in the nonlinear strain.
+            let has_slope = psi.slope.iter().any(|s| s.iter().any(|&z| z != 0.0));
+            if has_slope {
+                let mixed: Vec<Option<PairStrain>> = (0..n)
+                    .map(|c| {
+                        (0..n)
+                            .any(|b| triple_allowed(k_of(&dynamic[b]), kk, k_of(&dynamic[c])))
+                            .then(|| pair_strain(psi, &dynamic[c], &h))
+                    })
+                    .collect();
+                for (pi, &(b, c)) in pairs.iter().enumerate() {
+                    let mut v = 0.0;
+                    for (x, y) in [(b, c), (c, b)] {
+                        if let Some(m) = &mixed[y] {
+                            if triple_allowed(k_of(&dynamic[x]), kk, k_of(&dynamic[y])) {
+                                v += cubic_integral(&stress[x], m, &mut th);
+                            }
+                        }
+                    }
+                    if v != 0.0 {
+                        match f.iter_mut().find(|e| e.0 == pi) {
+                            Some(e) => e.1 += v,
+                            None => f.push((pi, v)),
+                        }
+                    }
+                }
+            }
+            if f.is_empty() {
+                continue;
+            }
+            condensed += 1;
+            // −½ f_k² / κ_k, f_k = Σ_{pairs} w_p F_p q^p.
+            for (i1, &(pa, fa)) in f.iter().enumerate() {
+                for &(pb, fb) in &f[i1..] {
+                    let ((a, b), (c, d)) = (pairs[pa], pairs[pb]);
+                    let w1 = if a == b { 1.0 } else { 2.0 };
+                    let w2 = if c == d { 1.0 } else { 2.0 };
+                    let twice = if pa == pb { 1.0 } else { 2.0 };
+                    *v4_or(&mut v4, sorted([a, b, c, d])) -=
+                        0.5 * twice * w1 * w2 * fa * fb / kappa;
+                }
+            }
+        }
+        let mut cubic_potential: Vec<([u16; 3], f64)> = v3.into_iter().collect();
+        cubic_potential.sort_by(|x, y| x.0.cmp(&y.0));
+        let mut quartic_potential: Vec<([u16; 4], f64)> = v4.into_iter().collect();
+        quartic_potential.sort_by(|x, y| x.0.cmp(&y.0));
+        let quadratic = derivative_rows(n, &cubic_potential);
+        let cubic = derivative_rows(n, &quartic_potential);
+        Self {
+            model,
+            modes: n,
+            cubic_potential,
+            quartic_potential,
+            quadratic,
+            cubic,
+            condensed,
+        }
+    }
+
+    /// `∂(C + Q_eff)/∂q_i` into `out` (N entries).
+    #[inline]
+    pub fn forces(&self, q: &[f64], out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.modes) {
+            let mut acc = 0.0;
+            let s = &self.quadratic;
+            for e in s.row_start[i]..s.row_start[i + 1] {
+                let [a, b] = s.idx[e];
+                acc += s.coef[e] * q[a as usize] * q[b as usize];
+            }
+            let c = &self.cubic;
+            for e in c.row_start[i]..c.row_start[i + 1] {
+                let [a, b, g] = c.idx[e];
+                acc += c.coef[e] * q[a as usize] * q[b as usize] * q[g as usize];
+            }
+            *o = acc;
+        }
+    }
+
+    /// `out_i −= scale_i ∂(C + Q_eff)/∂q_i` (the right-hand side's structural term).
+    #[inline]
+    pub fn subtract_scaled(&self, q: &[f64], scale: &[f64], out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.modes) {
+            let mut acc = 0.0;
+            let s = &self.quadratic;
+            for e in s.row_start[i]..s.row_start[i + 1] {
+                let [a, b] = s.idx[e];
+                acc += s.coef[e] * q[a as usize] * q[b as usize];
+            }
+            let c = &self.cubic;
+            for e in c.row_start[i]..c.row_start[i + 1] {
+                let [a, b, g] = c.idx[e];
+                acc += c.coef[e] * q[a as usize] * q[b as usize] * q[g as usize];
+            }
+            *o -= scale[i] * acc;
+        }
+    }
+
+    /// `C(q) + Q_eff(q)`: the strain energy beyond the quadratic one.
+    pub fn energy(&self, q: &[f64]) -> f64 {
+        let c: f64 = self
+            .cubic_potential
+            .iter()
+            .map(|(i, v)| v * i.iter().map(|&k| q[k as usize]).product::<f64>())
+            .sum();
+        let d: f64 = self
+            .quartic_potential
+            .iter()
+            .map(|(i, v)| v * i.iter().map(|&k| q[k as usize]).product::<f64>())
+            .sum();
+        c + d
+    }
+
+    /// Rows that the structure activates from `active`: row i has an entry
+    /// whose indices are all active.
+    pub fn activates(&self, i: usize, active: &[bool]) -> bool {
+        let s = &self.quadratic;
+        let c = &self.cubic;
+        (s.row_start[i]..s.row_start[i + 1])
+            .any(|e| s.idx[e].iter().all(|&k| active[k as usize]))
+            || (c.row_start[i]..c.row_start[i + 1])
+                .any(|e| c.idx[e].iter().all(|&k| active[k as usize]))
+    }
+
+    /// The same forces without the entries outside `active` (exact on states
+    /// that vanish outside it).
+    pub fn restricted(&self, active: &[bool]) -> Self {
+        let on = |idx: &[u16]| idx.iter().all(|&k| active[k as usize]);
+        let cubic_potential: Vec<_> =
+            self.cubic_potential.iter().filter(|e| on(&e.0)).cloned().collect();
+        let quartic_potential: Vec<_> =
+            self.quartic_potential.iter().filter(|e| on(&e.0)).cloned().collect();
+        Self {
+            model: self.model,
+            modes: self.modes,
+            quadratic: derivative_rows(self.modes, &cubic_potential),
+            cubic: derivative_rows(self.modes, &quartic_potential),
+            cubic_potential,
+            quartic_potential,
+            condensed: self.condensed,
+        }
+    }
+}
+
+fn v4_or<const K: usize>(map: &mut HashMap<[u16; K], f64>, key: [u16; K]) -> &mut f64 {
+    map.entry(key).or_insert(0.0)
+}
+
+/// Rows of `∂V/∂q_i` for `V = Σ c Π q` over sorted multi-indices of degree K+1.
+fn derivative_rows<const K1: usize, const K: usize>(
+    n: usize,
+    potential: &[([u16; K1], f64)],
+) -> SparseRows<K> {
+    let mut rows: Vec<Vec<([u16; K], f64)>> = vec![Vec::new(); n];
+    for (idx, c) in potential {
+        let mut seen: Vec<u16> = Vec::new();
+        for (pos, &m) in idx.iter().enumerate() {
+            if seen.contains(&m) {
+                continue;
+            }
+            seen.push(m);
+            let count = idx.iter().filter(|&&k| k == m).count() as f64;
+            let mut rest = [0u16; K];
+            let mut r = 0;
+            for (j, &k) in idx.iter().enumerate() {
+                if j != pos {
+                    rest[r] = k;
+                    r += 1;
+                }
+            }
+            rows[m as usize].push((rest, c * count));
+        }
+    }
+    let mut out = SparseRows::<K>::default();
+    for row in rows {
+        out.row_start.push(out.coef.len());
+        for (idx, c) in row {
+            out.idx.push(idx);
+            out.coef.push(c);
+        }
+    }
+    out.row_start.push(out.coef.len());
+    out
+}
+
+/// Harmonics of the products of two modes of `basis`.
+pub fn product_harmonics(basis: &[BasisMode]) -> Vec<usize> {
+    let mut ks: Vec<usize> = Vec::new();
+    for a in basis {
+        for b in basis {
+            for k in [a.n + b.n, a.n.abs_diff(b.n)] {
+                if !ks.contains(&k) {
+                    ks.push(k);
+                }
+            }
+        }
+    }
+    ks.sort();
+    ks
+}
+
+/// The structural tensors of `basis` (the modes of `sys` and of its 0, 2n, …
+/// siblings, as built by [`super::basis::coupled_basis`]).
+pub fn structure_tensors(
+    sys: &StructuralSystem,
+    prestress: Prestress,
+    rule: &AxialRule,
+    basis: &[BasisMode],
+    opts: &StructureOptions,
+) -> Result<StructureTensors> {
+    let mut systems: HashMap<usize, StructuralSystem> = HashMap::new();
+    let mut system = |k: usize| -> Result<StructuralSystem> {
+        if k == sys.n {
+            return Ok(sys.clone());
+        }
+        if let Some(s) = systems.get(&k) {
+            return Ok(s.clone());
+        }
+        let s = StructuralSystem::new(&sys.shell, sys.ends, &sys.mesh, k)?;
+        systems.insert(k, s.clone());
+        Ok(s)
+    };
+    let mut dynamic = Vec::with_capacity(basis.len());
+    for m in basis {
+        let s = system(m.n)?;
+        dynamic.push(ModeFields::new(&s, rule, &m.dofs, m.trig, opts.model));
+    }
+    let mut inplane = Vec::new();
+    let n = sys.n.max(1);
+    for k in product_harmonics(basis) {
+        let wanted = k % n == 0 && k / n < 5 && opts.inplane_harmonics[k / n];
+        if !wanted {
+            continue;
+        }
+        let trigs: &[Trig] = if k == 0 { &[Trig::Cos] } else { &[Trig::Cos, Trig::Sin] };
+        match opts.inplane {
+            InplaneBasis::FeModes { count } => {
+                let s = system(k)?;
+                let modes = s.modes(prestress)?;
+                let omega2_max = modes.omega2.last().copied().unwrap_or(0.0);
+                let mut taken = 0;
+                for c in 0..modes.shapes.ncols() {
+                    if count.is_some_and(|m| taken >= m) {
+                        break;
+                    }
+                    let phi: Vec<f64> = (0..s.dofs()).map(|i| modes.shapes[(i, c)]).collect();
+                    // Rigid axial translation (shear diaphragms): round-off stiffness, no strain.
+                    if modes.omega2[c] <= 1e-9 * omega2_max || radial_fraction(&s, &phi) >= 0.5 {
+                        continue;
+                    }
+                    taken += 1;
+                    for &t in trigs {
+                        inplane.push((
+                            ModeFields::new(&s, rule, &phi, t, opts.model),
+                            modes.omega2[c],
+                        ));
+                    }
+                }
+            }
+            InplaneBasis::Legendre { degree } => {
+                for &t in trigs {
+                    let own: Vec<(&ModeFields, f64)> = basis
+                        .iter()
+                        .zip(&dynamic)
+                        .filter(|(m, _)| m.n == k && m.trig == t)
+                        .map(|(m, f)| (f, m.omega2 * m.mass))
+                        .collect();
+                    let with_w = k == 0 && opts.condense_axisymmetric_w;
+                    inplane.extend(legendre_inplane(
+                        sys, prestress, rule, k, t, degree, with_w, &own, opts.model,
+                    )?);
+                }
+            }
+        }
+    }
+    Ok(StructureTensors::new(
+        opts.model,
+        &dynamic,
+        &inplane,
+        sys.shell.membrane_stiffness(),
+        sys.shell.nu,
+        rule,
+        sys.shell.radius,
+    ))
+}
+
+/// Legendre in-plane fields of harmonic k (see [`InplaneBasis::Legendre`]),
+/// made K-orthogonal to the dynamic modes `own` of the same family (each with
+/// its modal stiffness `ω² m`) and orthonormalised in the stiffness:
+///
+/// ```text
+/// ψ' = ψ − Σ_j φ_j K(φ_j, ψ) / (ω_j² m_j),   K_pp = [K(ψ'_a, ψ'_b)] = X Λ Xᵀ,   ψ̃ = ψ' X Λ^{-1/2}
+/// ```
+///
+/// so the condensation of the module docs applies with κ = 1 and leaves the
+/// linear modal frequencies unchanged. Directions of round-off stiffness (the
+/// axial translation of free u ends) carry no strain and are dropped.
+#[allow(clippy::too_many_arguments)]
+fn legendre_inplane(
+    sys: &StructuralSystem,
+    prestress: Prestress,
+    rule: &AxialRule,
+    k: usize,
+    trig: Trig,
+    degree: usize,
+    with_w: bool,
+    own: &[(&ModeFields, f64)],
+    model: StructureModel,
+) -> Result<Vec<(ModeFields, f64)>> {
+    let shell = &sys.shell;
+    let (len, r) = (shell.length, shell.radius);
+    let fixed = |dof: usize| {
+        (
+            sys.ends.start.fixed_dofs().contains(&dof),
+            sys.ends.end.fixed_dofs().contains(&dof),
+        )
+    };
+    let mut raw_fields: Vec<Vec<[f64; FIELDS]>> = Vec::new();
+    for (comp, dof) in [(U, 0usize), (V, 3usize)] {
+        // k = 0 and the cos family: v is the torsion / sin kθ component.
+        let (f0, f1) = fixed(dof);
+        for j in 0..=degree {
+            let mut raw = Vec::with_capacity(rule.x.len());
+            for &x in &rule.x {
+                let xi = x / len;
+                let t = 2.0 * xi - 1.0;
+                let (p, dp) = legendre(j, t);
+                let (mut b, mut db) = (1.0, 0.0);
+                if f0 {
+                    db = db * xi + b;
+                    b *= xi;
+                }
+                if f1 {
+                    db = db * (1.0 - xi) - b;
+                    b *= 1.0 - xi;
+                }
+                let val = b * p;
+                let der = (db * p + b * dp * 2.0) / len;
+                let mut f = [0.0; FIELDS];
+                f[comp] = val;
+                f[comp + 1] = der;
+                raw.push(f);
+            }
+            raw_fields.push(raw);
+        }
+    }
+    if with_w {
+        let (f0, f1) = fixed(1);
+        let (g0, g1) = fixed(2);
+        for j in 0..=degree {
+            let mut raw = Vec::with_capacity(rule.x.len());
+            for &x in &rule.x {
+                let xi = x / len;
+                let t = 2.0 * xi - 1.0;
+                let (p, dp, ddp) = legendre2(j, t);
+                // b(ξ) = ξ^a (1−ξ)^c, a = 1 (w fixed) or 2 (w and w,x fixed).
+                let a = if g0 { 2 } else if f0 { 1 } else { 0 };
+                let c = if g1 { 2 } else if f1 { 1 } else { 0 };
+                let (b, db, ddb) = power_factor(xi, a, c);
+                let (p1, p2) = (dp * 2.0, ddp * 4.0);
+                let mut f = [0.0; FIELDS];
+                f[W] = b * p;
+                f[WX] = (db * p + b * p1) / len;
+                f[W + 2] = (ddb * p + 2.0 * db * p1 + b * p2) / (len * len);
+                raw.push(f);
+            }
+            raw_fields.push(raw);
+        }
+    }
+    let mut form = crate::shell::element::stiffness_form(shell, k);
+    let ki = crate::shell::element::initial_stress_form(k, r, prestress);
+    for (row, add) in form.iter_mut().zip(ki) {
+        for (a, b) in row.iter_mut().zip(add) {
+            *a += b;
+        }
+    }
+    let psi: Vec<ModeFields> = raw_fields
+        .into_iter()
+        .map(|raw| {
+            let plain = ModeFields::from_raw(k, trig, raw, r, model);
+            let mut parts = vec![(&plain, 1.0)];
+            let coupling: Vec<f64> = own
+                .iter()
+                .map(|(phi, kk)| -phi.stiffness_with(&plain, &form, rule, r) / kk)
+                .collect();
+            for ((phi, _), c) in own.iter().zip(&coupling) {
+                parts.push((phi, *c));
+            }
+            ModeFields::combination(&parts, r, model)
+        })
+        .collect();
+    let m = psi.len();
+    let kpp = faer::Mat::<f64>::from_fn(m, m, |a, b| psi[a].stiffness_with(&psi[b], &form, rule, r));
+    let d: Vec<f64> = (0..m).map(|a| kpp[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE)).collect();
+    let scaled = faer::Mat::<f64>::from_fn(m, m, |a, b| 0.5 * (kpp[(a, b)] + kpp[(b, a)]) / (d[a] * d[b]));
+    let evd = scaled
+        .self_adjoint_eigen(faer::Side::Lower)
+        .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
+    let lam: Vec<f64> = evd.S().column_vector().iter().copied().collect();
+    let x = evd.U();
+    let lmax = lam.iter().copied().fold(0.0, f64::max);
+    let mut out = Vec::new();
+    for (c, &l) in lam.iter().enumerate() {
+        if !(l > 1e-12 * lmax) {
+            continue;
+        }
+        let parts: Vec<(&ModeFields, f64)> =
+            (0..m).map(|a| (&psi[a], x[(a, c)] / (d[a] * l.sqrt()))).collect();
+        out.push((ModeFields::combination(&parts, r, model), 1.0));
+    }
+    Ok(out)
+}
+
+/// Legendre `P_j(t)` and `P_j'(t)` by the three-term recurrences.
+fn legendre(j: usize, t: f64) -> (f64, f64) {
+    let (mut p0, mut p1) = (1.0, t);
+    let (mut d0, mut d1) = (0.0, 1.0);
+    if j == 0 {
+        return (1.0, 0.0);
+    }
+    for i in 1..j {
+        let fi = i as f64;
+        let p2 = ((2.0 * fi + 1.0) * t * p1 - fi * p0) / (fi + 1.0);
+        let d2 = d0 + (2.0 * fi + 1.0) * p1;
+        p0 = p1;
+        p1 = p2;
+        d0 = d1;
+        d1 = d2;
+    }
+    (p1, d1)
+}
+
+/// `P_j, P_j', P_j''` at t (the last from Legendre's equation, or 0 at |t| = 1 for j < 2).
+fn legendre2(j: usize, t: f64) -> (f64, f64, f64) {
+    let (p, dp) = legendre(j, t);
+    let jf = j as f64;
+    let denom = 1.0 - t * t;
+    let ddp = if denom.abs() > 1e-12 {
+        (2.0 * t * dp - jf * (jf + 1.0) * p) / denom
+    } else {
+        // P_j''(±1) = (±1)^j (j−1) j (j+1) (j+2) / 8
+        let s = if t > 0.0 || j % 2 == 0 { 1.0 } else { -1.0 };
+        s * (jf - 1.0) * jf * (jf + 1.0) * (jf + 2.0) / 8.0
+    };
+    (p, dp, ddp)
+}
+
+/// `b = ξ^a (1−ξ)^c` and its first two derivatives in ξ.
+fn power_factor(xi: f64, a: i32, c: i32) -> (f64, f64, f64) {
+    let (af, cf) = (a as f64, c as f64);
+    let y = 1.0 - xi;
+    let pa = |k: i32| if k < 0 { 0.0 } else { xi.powi(k) };
+    let pc = |k: i32| if k < 0 { 0.0 } else { y.powi(k) };
+    let b = pa(a) * pc(c);
+    let db = af * pa(a - 1) * pc(c) - cf * pa(a) * pc(c - 1);
+    let ddb = af * (af - 1.0) * pa(a - 2) * pc(c) - 2.0 * af * cf * pa(a - 1) * pc(c - 1)
+        + cf * (cf - 1.0) * pa(a) * pc(c - 2);
+    (b, db, ddb)
+}
