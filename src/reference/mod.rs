@@ -9,7 +9,10 @@
 //!
 //! - [`ss_closed_form`]: exact natural frequencies (3×3 eigenproblem per m).
 //! - [`galerkin_flutter`]: Galerkin flutter onset with first-order piston theory.
+//! - [`donnell_backbone`]: nonlinear free-vibration backbone, Donnell shallow-shell
+//!   theory with the Airy stress function (trigonometric Galerkin, exact integrals).
 
+pub mod donnell_backbone;
 pub mod galerkin_flutter;
 pub mod ss_closed_form;
 
