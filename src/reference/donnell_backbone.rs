@@ -489,6 +489,30 @@ fn compat_bilinear(a: &Second, b: &Second) -> Trig2 {
 // Modal equations
 // ---------------------------------------------------------------------------
 
+/// How the generalised forces are obtained from the stress-function field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Projection {
+    /// Galerkin projection of the transverse equation of motion on each φ_i
+    /// (Amabili, Pellicano & Païdoussis 1998). Because the stress function
+    /// meets the in-plane end conditions only in the mean, the boundary work
+    /// `∮ (N_x δu + N_xy δv) dy` at x = 0, L does not vanish in general
+    /// (N_xy of the linear field times the v of the driven × axisymmetric
+    /// products): Q is then not exactly symmetric (measured ~1e-4 relative).
+    Galerkin,
+    /// Ritz: the forces are the exact gradient of `U_b + U_m` of the same
+    /// stress-function field, `U_m = 1/(2Eh) ∫∫ Nᵀ S N dA` (module documentation),
+    ///
+    /// ```text
+    /// Q_ijk = T_ijk + T_jik + T_kij,        T_ijk = ∫∫ N1_iᵀ S N2_jk dA / (Eh)
+    /// C_ijkl = (4/3)(Z_ijkl + Z_ikjl + Z_iljk),   Z_ijkl = ½ ∫∫ N2_ijᵀ S N2_kl dA / (Eh)
+    /// S: Nᵀ S N' = N_x N_x' + N_y N_y' − ν (N_x N_y' + N_y N_x') + 2(1 + ν) N_xy N_xy'
+    /// ```
+    ///
+    /// (N1_i, N2_jk: the stresses of the linear and quadratic parts of F and N̄_y):
+    /// conservative by construction, the default.
+    Energy,
+}
+
 /// `M q̈ + K q + Q(q, q) + C(q, q, q) = 0`: the Galerkin modal equations.
 /// Dense tensors, `Q[(i·N + j)·N + k]`, `C[((i·N + j)·N + k)·N + l]`, Q symmetric
 /// in (j, k), C in (j, k, l); plus sparse lists of their nonzeros for evaluation.
@@ -496,6 +520,7 @@ fn compat_bilinear(a: &Second, b: &Second) -> Trig2 {
 pub struct Equations {
     pub shell: DonnellShell,
     pub modes: Vec<ModeShape>,
+    pub projection: Projection,
     /// Index of the lead (measured) coordinate: the first driven mode, 0.
     pub lead: usize,
     /// Modal masses `ρh ∫∫ φ_i² dA`.
@@ -515,9 +540,40 @@ pub struct Equations {
     f2: Vec<Trig2>,
 }
 
-/// Builds the Galerkin modal equations (module documentation), every
-/// coefficient in closed form.
+/// The modal equations with the default [`Projection::Energy`].
 pub fn modal_equations(shell: &DonnellShell, basis: &DonnellBasis) -> Result<Equations, DonnellError> {
+    modal_equations_with(shell, basis, Projection::Energy)
+}
+
+/// In-plane stress resultants `(N_x, N_y, N_xy) = (F,yy, F,xx + N̄_y, −F,xy)`.
+struct Stress {
+    nx: Trig2,
+    ny: Trig2,
+    nxy: Trig2,
+}
+
+impl Stress {
+    fn of(f: &Second, nbar_y: f64) -> Self {
+        let mut ny = f.xx.clone();
+        ny.axpy(1.0, &Trig2::constant(nbar_y));
+        Self { nx: f.yy.clone(), ny, nxy: f.xy.scaled(-1.0) }
+    }
+
+    /// `∫∫ Nᵀ S N' dA` (S as in [`Projection::Energy`], without the 1/(Eh)).
+    fn compliance_product(&self, o: &Stress, nu: f64, l: f64, r: f64) -> f64 {
+        let i = |a: &Trig2, b: &Trig2| a.mul(b).integral(l, r);
+        i(&self.nx, &o.nx) + i(&self.ny, &o.ny) - nu * (i(&self.nx, &o.ny) + i(&self.ny, &o.nx))
+            + 2.0 * (1.0 + nu) * i(&self.nxy, &o.nxy)
+    }
+}
+
+/// Builds the modal equations (module documentation), every coefficient in
+/// closed form, with the chosen [`Projection`].
+pub fn modal_equations_with(
+    shell: &DonnellShell,
+    basis: &DonnellBasis,
+    projection: Projection,
+) -> Result<Equations, DonnellError> {
     shell.validate()?;
     let modes = basis.modes()?;
     let nm = modes.len();
@@ -623,6 +679,52 @@ pub fn modal_equations(shell: &DonnellShell, basis: &DonnellBasis) -> Result<Equ
         }
     }
 
+    if projection == Projection::Energy {
+        let (nu, ehi) = (shell.nu, 1.0 / eh);
+        let n1: Vec<Stress> = (0..nm).map(|i| Stress::of(&df1[i], nbar1[i])).collect();
+        let pairs: Vec<(usize, usize)> = (0..nm).flat_map(|j| (j..nm).map(move |k| (j, k))).collect();
+        let mut slot = vec![0usize; nm * nm];
+        for (p, &(j, k)) in pairs.iter().enumerate() {
+            slot[j * nm + k] = p;
+            slot[k * nm + j] = p;
+        }
+        let n2: Vec<Stress> = pairs.iter().map(|&(j, k)| Stress::of(df2_at(j, k), nbar2[j * nm + k])).collect();
+        let mut t3 = vec![0.0; nm * pairs.len()];
+        for i in 0..nm {
+            for p in 0..pairs.len() {
+                t3[i * pairs.len() + p] = ehi * n1[i].compliance_product(&n2[p], nu, l, r);
+            }
+        }
+        let t = |i: usize, j: usize, k: usize| t3[i * pairs.len() + slot[j * nm + k]];
+        for i in 0..nm {
+            for j in 0..nm {
+                for k in 0..nm {
+                    quadratic[(i * nm + j) * nm + k] = t(i, j, k) + t(j, i, k) + t(k, i, j);
+                }
+            }
+        }
+        let np = pairs.len();
+        let mut z2 = vec![0.0; np * np];
+        for p in 0..np {
+            for q in p..np {
+                let v = 0.5 * ehi * n2[p].compliance_product(&n2[q], nu, l, r);
+                z2[p * np + q] = v;
+                z2[q * np + p] = v;
+            }
+        }
+        let z = |i: usize, j: usize, k: usize, l_: usize| z2[slot[i * nm + j] * np + slot[k * nm + l_]];
+        for i in 0..nm {
+            for j in 0..nm {
+                for k in 0..nm {
+                    for l_ in 0..nm {
+                        cubic[((i * nm + j) * nm + k) * nm + l_] =
+                            4.0 / 3.0 * (z(i, j, k, l_) + z(i, k, j, l_) + z(i, l_, j, k));
+                    }
+                }
+            }
+        }
+    }
+
     // Snap round-off residues of vanishing entries to exact zeros.
     let snap = |v: &mut Vec<f64>| {
         let big = v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
@@ -656,6 +758,7 @@ pub fn modal_equations(shell: &DonnellShell, basis: &DonnellBasis) -> Result<Equ
     Ok(Equations {
         shell: *shell,
         modes,
+        projection,
         lead: 0,
         mass,
         stiffness,
