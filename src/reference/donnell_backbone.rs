@@ -1147,6 +1147,22 @@ impl Equations {
     }
 }
 
+impl Equations {
+    /// Largest `|E(t) − E(0)| / E(0)` over `steps` RK4 steps of the nonlinear
+    /// equations from `y0` (E = ½ q̇ᵀMq̇ + V(q), [`Self::energy`]).
+    pub fn energy_drift(&self, y0: &[f64], dt: f64, steps: usize) -> f64 {
+        let mut y = y0.to_vec();
+        let e0 = self.energy(&y);
+        let mut f = |y: &[f64], dy: &mut [f64]| self.rhs(true, y, dy);
+        let mut drift = 0.0f64;
+        for _ in 0..steps {
+            rk4_step(&mut f, &mut y, dt);
+            drift = drift.max((self.energy(&y) - e0).abs() / e0);
+        }
+        drift
+    }
+}
+
 /// ω_NL/ω of the (m = axial_driven[0], n) driven mode at A/h, default
 /// [`BackboneOptions`] (the kernel's measurement convention).
 pub fn backbone_ratio(shell: &DonnellShell, basis: &DonnellBasis, a_over_h: f64) -> Result<f64, DonnellError> {
