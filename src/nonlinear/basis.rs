@@ -41,12 +41,16 @@ pub struct BasisSpec {
     /// the ring frequency and the quadratic strains of n feed its odd axial
     /// orders, so it often wants more terms than the others.
     pub axisymmetric_modes: Option<usize>,
-    /// Take the axisymmetric radial modes in order of axial half-waves
-    /// (m = 1, 2, 3, …) instead of frequency. Its breathing modes crowd within
-    /// a few % of the ring frequency with the *short* waves lowest, so the
-    /// lowest by frequency are m ≈ 15–25, which the quadratic strains of a
-    /// low-m mode of n hardly reach; the geometric nonlinearity needs m = 1, 3, 5, ….
-    pub axisymmetric_by_half_waves: bool,
+    /// Take the axisymmetric modes from a smooth Ritz space (Legendre u₀, w₀,
+    /// in-plane inertia neglected: [`super::structure::ritz_axisymmetric_modes`])
+    /// instead of the hybrid FE system. The FE breathing modes of n = 0 crowd
+    /// within 3 % of the ring frequency and, on elements longer than the
+    /// bending wavelength ~2.4√(Rh), carry element-scale wiggles (the lowest
+    /// by frequency after m = 1 have 20–30 sign changes), so their coupling to
+    /// the quadratic strains of n converges only as the mesh is refined (the
+    /// seed shell's ω_NL/ω − 1 at A/h = 0.1: +3.8e-3 on 20 elements, +1.2e-3 on
+    /// 40, +7e-5 on 80). The geometric nonlinearity needs the smooth m = 1, 3, 5, ….
+    pub axisymmetric_ritz: bool,
 }
 
 impl Default for BasisSpec {
@@ -58,7 +62,7 @@ impl Default for BasisSpec {
             axisymmetric: true,
             double: true,
             axisymmetric_modes: None,
-            axisymmetric_by_half_waves: false,
+            axisymmetric_ritz: false,
         }
     }
 }
@@ -72,7 +76,7 @@ impl BasisSpec {
             axisymmetric: false,
             double: false,
             axisymmetric_modes: None,
-            axisymmetric_by_half_waves: false,
+            axisymmetric_ritz: false,
         }
     }
 }
@@ -94,6 +98,9 @@ pub struct BasisMode {
     /// `W(x_g)` and `W'(x_g)` at the axial quadrature points.
     pub w: Vec<f64>,
     pub wx: Vec<f64>,
+    /// The seven fields `(u, u,x, v, v,x, w, w,x, w,xx)` at the points when the
+    /// mode comes from a Ritz space instead of the FE system (`dofs` then empty).
+    pub ritz_fields: Option<Vec<[f64; crate::shell::element::FIELDS]>>,
 }
 
 impl BasisMode {
@@ -197,6 +204,7 @@ pub fn radial_modes(
             dofs: phi.iter().map(|v| v * scale).collect(),
             w: w.iter().map(|v| v * scale).collect(),
             wx: wx.iter().map(|v| v * scale).collect(),
+            ritz_fields: None,
         });
     }
     if out.len() < count {
@@ -243,8 +251,14 @@ pub fn coupled_basis(
     for (wanted, wave, count) in [(spec.axisymmetric, 0, k0), (spec.double, 2 * n, k)] {
         if wanted && count > 0 {
             let other = StructuralSystem::new(&sys.shell, sys.ends, &sys.mesh, wave)?;
-            if wave == 0 && spec.axisymmetric_by_half_waves {
-                basis.extend(lowest_half_waves(&other, prestress, rule, count)?);
+            if wave == 0 && spec.axisymmetric_ritz {
+                basis.extend(super::structure::ritz_axisymmetric_modes(
+                    &other,
+                    prestress,
+                    rule,
+                    super::structure::RITZ_DEGREE,
+                    count,
+                )?);
             } else {
                 basis.extend(radial_modes(&other, prestress, rule, count, Trig::Cos)?);
             }
@@ -253,72 +267,3 @@ pub fn coupled_basis(
     Ok(basis)
 }
 
-/// Axial half-waves of a sampled W: sign changes between samples above 1e-6
-/// of the peak, plus one.
-pub fn half_waves(w: &[f64]) -> usize {
-    let peak = w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let mut last = 0.0f64;
-    let mut changes = 0;
-    for &v in w {
-        if v.abs() <= 1e-6 * peak {
-            continue;
-        }
-        if last != 0.0 && (v > 0.0) != (last > 0.0) {
-            changes += 1;
-        }
-        last = v;
-    }
-    changes + 1
-}
-
-/// The `count` radial modes of `sys` with the fewest axial half-waves (ties
-/// by frequency), renumbered in that order.
-pub fn lowest_half_waves(
-    sys: &StructuralSystem,
-    prestress: Prestress,
-    rule: &AxialRule,
-    count: usize,
-) -> Result<Vec<BasisMode>> {
-    let all = sys.free.len();
-    let mut modes = radial_modes_up_to(sys, prestress, rule, all)?;
-    modes.sort_by_key(|m| half_waves(&m.w));
-    if modes.len() < count {
-        return Err(Error::Other(format!(
-            "nonlinear basis: only {} radial modes of n = {} in the FE system ({count} wanted)",
-            modes.len(),
-            sys.n
-        )));
-    }
-    modes.truncate(count);
-    for (i, m) in modes.iter_mut().enumerate() {
-        m.axial = i;
-    }
-    Ok(modes)
-}
-
-/// Up to `count` radial modes (all there are when fewer).
-fn radial_modes_up_to(
-    sys: &StructuralSystem,
-    prestress: Prestress,
-    rule: &AxialRule,
-    count: usize,
-) -> Result<Vec<BasisMode>> {
-    match radial_modes(sys, prestress, rule, count, Trig::Cos) {
-        Ok(m) => Ok(m),
-        Err(Error::Other(_)) => {
-            // Count them first, then ask for exactly that many.
-            let mut lo = 0;
-            let mut hi = count;
-            while lo + 1 < hi {
-                let mid = (lo + hi) / 2;
-                if radial_modes(sys, prestress, rule, mid, Trig::Cos).is_ok() {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            radial_modes(sys, prestress, rule, lo, Trig::Cos)
-        }
-        Err(e) => Err(e),
-    }
-}

@@ -30,6 +30,7 @@ pub mod uncoupled;
 
 pub use basis::{AxialRule, BasisMode, BasisSpec, Trig};
 pub use lco::{LcoOptions, LcoStatus, LimitCycle};
+pub use structure::InplaneBasis;
 pub use structure::{StructureModel, StructureOptions, StructureTensors};
 pub use tensors::PistonTensors;
 pub use uncoupled::UncoupledCoefficients;
@@ -94,6 +95,20 @@ pub struct NonlinearOptions {
     pub flutter: FlutterOptions,
     /// Geometric nonlinearity of the shell (coupled model only; default linear).
     pub structure: StructureOptions,
+    /// Initial state of the non-lead coordinates of a frequency run.
+    pub start: Start,
+}
+
+/// Initial state of a frequency run: `q_lead = A`, all velocities 0, and
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Start {
+    /// the other coordinates 0 (seed Eq. 22, SPEC §2: today's measurement);
+    #[default]
+    LeadOnly,
+    /// the other coordinates at their static equilibrium with q_lead = A held
+    /// (Newton on `q̈_s(q, 0) = 0`, s ≠ lead): no free oscillation of the fast
+    /// membrane-stiff modes, so the crossings see the backbone itself.
+    QuasiStatic,
 }
 
 impl Default for NonlinearOptions {
@@ -106,6 +121,7 @@ impl Default for NonlinearOptions {
             gauss_points: 16,
             flutter: FlutterOptions::default(),
             structure: StructureOptions::default(),
+            start: Start::LeadOnly,
         }
     }
 }
@@ -201,6 +217,7 @@ pub struct NonlinearModalSystem {
     omega2: Vec<f64>,
     inv_mass: Vec<f64>,
     periods: usize,
+    start: Start,
 }
 
 impl NonlinearModalSystem {
@@ -234,7 +251,7 @@ impl NonlinearModalSystem {
             NonlinearModel::Coupled => {
                 let mut spec = opts.basis;
                 // The geometric nonlinearity feeds the low axial orders of n = 0.
-                spec.axisymmetric_by_half_waves |= opts.structure.model != StructureModel::Linear;
+                spec.axisymmetric_ritz |= opts.structure.model != StructureModel::Linear;
                 (basis::coupled_basis(sys, prestress, &rule, &spec)?, opts.lead_mode)
             }
         };
@@ -331,6 +348,7 @@ impl NonlinearModalSystem {
             lead,
             dt,
             periods: opts.periods,
+            start: opts.start,
         }
     }
 
@@ -416,8 +434,14 @@ impl NonlinearModalSystem {
             ),
             NonlinearModel::Coupled => {
                 let n = self.basis.len();
-                let mut y0 = vec![0.0; 2 * n];
-                y0[self.lead] = a_over_h * self.h;
+                let y0 = match self.start {
+                    Start::LeadOnly => {
+                        let mut y0 = vec![0.0; 2 * n];
+                        y0[self.lead] = a_over_h * self.h;
+                        y0
+                    }
+                    Start::QuasiStatic => self.quasi_static_state(p_inf, a_over_h, nonlinear)?,
+                };
                 zero_crossing_frequency(
                     |y, dy| {
                         Self::rhs_with(
@@ -446,6 +470,66 @@ impl NonlinearModalSystem {
                  {max_steps} steps) at p_inf = {p_inf}, A/h = {a_over_h}, nonlinear = {nonlinear}"
             ))
         })
+    }
+
+    /// `y = (q, 0)` with `q_lead = A` and the other coordinates at rest where
+    /// `q̈_s(q, 0) = 0` (Newton, Jacobian by central differences, the lead-mode
+    /// operators); see [`Start::QuasiStatic`].
+    pub fn quasi_static_state(&self, p_inf: f64, a_over_h: f64, nonlinear: bool) -> Result<Vec<f64>> {
+        use faer::linalg::solvers::Solve;
+        let n = self.basis.len();
+        let mut y = vec![0.0; 2 * n];
+        let a = a_over_h * self.h;
+        y[self.lead] = a;
+        let others: Vec<usize> = (0..n).filter(|&i| i != self.lead).collect();
+        let acc = |y: &[f64]| {
+            let mut dy = vec![0.0; 2 * n];
+            Self::rhs_with(
+                &self.lead_tensors,
+                self.lead_structure.as_ref(),
+                &self.omega2,
+                &self.inv_mass,
+                p_inf,
+                nonlinear,
+                y,
+                &mut dy,
+            );
+            dy[n..].to_vec()
+        };
+        let scale = self.omega2[self.lead] * a.abs();
+        let mut res = f64::INFINITY;
+        for _ in 0..30 {
+            let f = acc(&y);
+            res = others
+                .iter()
+                .map(|&i| (f[i] / self.omega2[i].max(self.omega2[self.lead])).abs())
+                .fold(0.0, f64::max)
+                * self.omega2[self.lead]
+                / scale;
+            if res < 1e-13 || others.is_empty() {
+                return Ok(y);
+            }
+            let m = others.len();
+            let eps = 1e-7 * a.abs().max(f64::MIN_POSITIVE);
+            let mut jac = faer::Mat::<f64>::zeros(m, m);
+            for (c, &j) in others.iter().enumerate() {
+                let (mut yp, mut ym) = (y.clone(), y.clone());
+                yp[j] += eps;
+                ym[j] -= eps;
+                let (fp, fm) = (acc(&yp), acc(&ym));
+                for (r, &i) in others.iter().enumerate() {
+                    jac[(r, c)] = (fp[i] - fm[i]) / (2.0 * eps);
+                }
+            }
+            let rhs = faer::Mat::<f64>::from_fn(m, 1, |r, _| -f[others[r]]);
+            let dx = jac.partial_piv_lu().solve(&rhs);
+            for (r, &i) in others.iter().enumerate() {
+                y[i] += dx[(r, 0)];
+            }
+        }
+        Err(Error::Other(format!(
+            "nonlinear: quasi-static start did not converge at A/h = {a_over_h} (residual {res:e})"
+        )))
     }
 
     /// omega_NL / omega_L at p∞ and A/h (seed Eq. 22–23, SPEC §2).

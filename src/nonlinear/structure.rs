@@ -17,11 +17,12 @@
 //! quadratic energy `U_L` is the FE stiffness already in the modal ω².
 //!
 //! **In-plane relaxation.** The displacement is `d = Σ q_j φ_j + Σ p_k ψ_k`: the
-//! dynamic (radial) modes φ of the basis, and the in-plane modes ψ (radial
-//! energy fraction < ½) of every harmonic that products of two dynamic modes
-//! produce (0, n, 2n, … ; cos and sin), whose inertia is neglected, as Donnell's
-//! stress function neglects it. Their stiffness `κ_k = ω_k²` (mass-normalised)
-//! is K-orthogonal to the rest, and `∂U/∂p_k = 0` gives, to quartic order in q,
+//! dynamic (radial) modes φ of the basis, and in-plane fields ψ (u, v; w = 0)
+//! of every harmonic that products of two dynamic modes produce (0, n, 2n, … ;
+//! cos and sin), whose inertia is neglected, as Donnell's stress function
+//! neglects it. ψ are Legendre polynomials in x ([`InplaneBasis::Legendre`]),
+//! made K-orthogonal to the dynamic modes and orthonormal in the stiffness
+//! (κ_k = 1), and `∂U/∂p_k = 0` gives, to quartic order in q,
 //!
 //! ```text
 //! p_k = −f_k(q)/κ_k,   f_k(q) = ∂C/∂p_k |_{p=0}   (a quadratic form in q)
@@ -29,7 +30,14 @@
 //! ```
 //!
 //! (the terms left out are O(q⁵)). Without ψ a basis of radial modes locks the
-//! membrane strains of w² and hardens spuriously (issue 9 item 2).
+//! membrane strains of w² and hardens spuriously (issue 9 item 2). The FE
+//! system's own in-plane modes ([`InplaneBasis::FeModes`]) relax them only as
+//! the mesh is refined: the hybrid element's displacement functions are
+//! exponentials of rate ~k/R, poor at the smooth relaxation fields (seed shell,
+//! (1, 23) alone, A/h = 0.1: ω_NL/ω − 1 = +1.22e-2 locked, +1.14e-2 / +1.03e-2 /
+//! +7.3e-3 with FE in-plane modes on 20 / 40 / 80 elements, +7.14e-3 Legendre).
+//! The axisymmetric radial modes come from a Legendre Ritz space too
+//! ([`ritz_axisymmetric_modes`], see `BasisSpec::axisymmetric_ritz`).
 //!
 //! **Integration.** Every field of a mode is `X(x) Θ(θ)` with `Θ` one of
 //! `cos kθ, sin kθ, −cos kθ, 1`: θ-integrals of products of 3 or 4 factors are
@@ -126,7 +134,7 @@ impl Default for StructureOptions {
         Self {
             model: StructureModel::Linear,
             inplane_harmonics: [true; 5],
-            inplane: InplaneBasis::Legendre { degree: 24 },
+            inplane: InplaneBasis::Legendre { degree: 16 },
             condense_axisymmetric_w: false,
         }
     }
@@ -757,8 +765,10 @@ pub fn structure_tensors(
     };
     let mut dynamic = Vec::with_capacity(basis.len());
     for m in basis {
-        let s = system(m.n)?;
-        dynamic.push(ModeFields::new(&s, rule, &m.dofs, m.trig, opts.model));
+        dynamic.push(match &m.ritz_fields {
+            Some(raw) => ModeFields::from_raw(m.n, m.trig, raw.clone(), sys.shell.radius, opts.model),
+            None => ModeFields::new(&system(m.n)?, rule, &m.dofs, m.trig, opts.model),
+        });
     }
     let mut inplane = Vec::new();
     let n = sys.n.max(1);
@@ -802,7 +812,13 @@ pub fn structure_tensors(
                         .collect();
                     let with_w = k == 0 && opts.condense_axisymmetric_w;
                     inplane.extend(legendre_inplane(
-                        sys, prestress, rule, k, t, degree, with_w, &own, opts.model,
+                        sys,
+                        prestress,
+                        rule,
+                        (k, t, degree),
+                        with_w,
+                        &own,
+                        opts.model,
                     )?);
                 }
             }
@@ -830,77 +846,20 @@ pub fn structure_tensors(
 /// so the condensation of the module docs applies with κ = 1 and leaves the
 /// linear modal frequencies unchanged. Directions of round-off stiffness (the
 /// axial translation of free u ends) carry no strain and are dropped.
-#[allow(clippy::too_many_arguments)]
 fn legendre_inplane(
     sys: &StructuralSystem,
     prestress: Prestress,
     rule: &AxialRule,
-    k: usize,
-    trig: Trig,
-    degree: usize,
+    (k, trig, degree): (usize, Trig, usize),
     with_w: bool,
     own: &[(&ModeFields, f64)],
     model: StructureModel,
 ) -> Result<Vec<(ModeFields, f64)>> {
     let shell = &sys.shell;
-    let (len, r) = (shell.length, shell.radius);
-    let fixed = |dof: usize| {
-        (
-            sys.ends.start.fixed_dofs().contains(&dof),
-            sys.ends.end.fixed_dofs().contains(&dof),
-        )
-    };
-    let mut raw_fields: Vec<Vec<[f64; FIELDS]>> = Vec::new();
-    for (comp, dof) in [(U, 0usize), (V, 3usize)] {
-        // k = 0 and the cos family: v is the torsion / sin kθ component.
-        let (f0, f1) = fixed(dof);
-        for j in 0..=degree {
-            let mut raw = Vec::with_capacity(rule.x.len());
-            for &x in &rule.x {
-                let xi = x / len;
-                let t = 2.0 * xi - 1.0;
-                let (p, dp) = legendre(j, t);
-                let (mut b, mut db) = (1.0, 0.0);
-                if f0 {
-                    db = db * xi + b;
-                    b *= xi;
-                }
-                if f1 {
-                    db = db * (1.0 - xi) - b;
-                    b *= 1.0 - xi;
-                }
-                let val = b * p;
-                let der = (db * p + b * dp * 2.0) / len;
-                let mut f = [0.0; FIELDS];
-                f[comp] = val;
-                f[comp + 1] = der;
-                raw.push(f);
-            }
-            raw_fields.push(raw);
-        }
-    }
+    let r = shell.radius;
+    let mut raw_fields = legendre_fields(sys, rule, degree, &[U, V]);
     if with_w {
-        let (f0, f1) = fixed(1);
-        let (g0, g1) = fixed(2);
-        for j in 0..=degree {
-            let mut raw = Vec::with_capacity(rule.x.len());
-            for &x in &rule.x {
-                let xi = x / len;
-                let t = 2.0 * xi - 1.0;
-                let (p, dp, ddp) = legendre2(j, t);
-                // b(ξ) = ξ^a (1−ξ)^c, a = 1 (w fixed) or 2 (w and w,x fixed).
-                let a = if g0 { 2 } else if f0 { 1 } else { 0 };
-                let c = if g1 { 2 } else if f1 { 1 } else { 0 };
-                let (b, db, ddb) = power_factor(xi, a, c);
-                let (p1, p2) = (dp * 2.0, ddp * 4.0);
-                let mut f = [0.0; FIELDS];
-                f[W] = b * p;
-                f[WX] = (db * p + b * p1) / len;
-                f[W + 2] = (ddb * p + 2.0 * db * p1 + b * p2) / (len * len);
-                raw.push(f);
-            }
-            raw_fields.push(raw);
-        }
+        raw_fields.extend(legendre_fields(sys, rule, degree, &[W]));
     }
     let mut form = crate::shell::element::stiffness_form(shell, k);
     let ki = crate::shell::element::initial_stress_form(k, r, prestress);
@@ -991,4 +950,164 @@ fn power_factor(xi: f64, a: i32, c: i32) -> (f64, f64, f64) {
     let ddb = af * (af - 1.0) * pa(a - 2) * pc(c) - 2.0 * af * cf * pa(a - 1) * pc(c - 1)
         + cf * (cf - 1.0) * pa(a) * pc(c - 2);
     (b, db, ddb)
+}
+
+/// Legendre fields `b(ξ) P_j(2ξ − 1)`, j = 0..=degree, of the components
+/// `comps` (U, V or W: one field each), `b` vanishing where the ends fix the
+/// component (w: to first order where w,x is fixed too), as raw 7-field rows.
+fn legendre_fields(
+    sys: &StructuralSystem,
+    rule: &AxialRule,
+    degree: usize,
+    comps: &[usize],
+) -> Vec<Vec<[f64; FIELDS]>> {
+    let len = sys.shell.length;
+    let fixed = |dof: usize| {
+        (
+            sys.ends.start.fixed_dofs().contains(&dof),
+            sys.ends.end.fixed_dofs().contains(&dof),
+        )
+    };
+    let mut out = Vec::new();
+    for &comp in comps {
+        let (a, c) = match comp {
+            U | V => {
+                let (f0, f1) = fixed(if comp == U { 0 } else { 3 });
+                (f0 as i32, f1 as i32)
+            }
+            _ => {
+                let (f0, f1) = fixed(1);
+                let (g0, g1) = fixed(2);
+                (f0 as i32 + g0 as i32, f1 as i32 + g1 as i32)
+            }
+        };
+        for j in 0..=degree {
+            let mut raw = Vec::with_capacity(rule.x.len());
+            for &x in &rule.x {
+                let xi = x / len;
+                let (p, dp, ddp) = legendre2(j, 2.0 * xi - 1.0);
+                let (b, db, ddb) = power_factor(xi, a, c);
+                let (p1, p2) = (dp * 2.0, ddp * 4.0);
+                let mut f = [0.0; FIELDS];
+                f[comp] = b * p;
+                f[comp + 1] = (db * p + b * p1) / len;
+                if comp == W {
+                    f[W + 2] = (ddb * p + 2.0 * db * p1 + b * p2) / (len * len);
+                }
+                raw.push(f);
+            }
+            out.push(raw);
+        }
+    }
+    out
+}
+
+/// Polynomial degree of the axisymmetric Ritz space ([`ritz_axisymmetric_modes`]).
+pub const RITZ_DEGREE: usize = 24;
+
+/// Axisymmetric (n = 0) radial modes from a smooth Ritz space with the
+/// in-plane inertia neglected (as in Donnell's stress-function models):
+///
+/// ```text
+/// u₀ = Σ a_j U_j(x),  w₀ = Σ b_j W_j(x)    (Legendre fields, end conditions of sys)
+/// K = ∫∫ Fᵀ (BᵀPB + kI) F dA (the kernel's Sanders forms),  M = ρh ∫∫ w₀² dA
+/// K_eff = K_ww − K_wu K_uu⁺ K_uw,   K_eff b = ω² M_ww b,   a = −K_uu⁺ K_uw b
+/// ```
+///
+/// The `count` lowest, normalised to max |w| = 1 (`W > 0` at the max).
+pub fn ritz_axisymmetric_modes(
+    sys: &StructuralSystem,
+    prestress: Prestress,
+    rule: &AxialRule,
+    degree: usize,
+    count: usize,
+) -> Result<Vec<BasisMode>> {
+    use faer::Mat;
+    let shell = &sys.shell;
+    let r = shell.radius;
+    let us: Vec<ModeFields> = legendre_fields(sys, rule, degree, &[U])
+        .into_iter()
+        .map(|raw| ModeFields::from_raw(0, Trig::Cos, raw, r, StructureModel::Donnell))
+        .collect();
+    let ws: Vec<ModeFields> = legendre_fields(sys, rule, degree, &[W])
+        .into_iter()
+        .map(|raw| ModeFields::from_raw(0, Trig::Cos, raw, r, StructureModel::Donnell))
+        .collect();
+    let mut form = crate::shell::element::stiffness_form(shell, 0);
+    let ki = crate::shell::element::initial_stress_form(0, r, prestress);
+    for (row, add) in form.iter_mut().zip(ki) {
+        for (a, b) in row.iter_mut().zip(add) {
+            *a += b;
+        }
+    }
+    let mut mform = [[0.0; FIELDS]; FIELDS];
+    mform[W][W] = shell.rho * shell.h;
+    let (nu_, nw) = (us.len(), ws.len());
+    let kuu = Mat::<f64>::from_fn(nu_, nu_, |a, b| us[a].stiffness_with(&us[b], &form, rule, r));
+    let kuw = Mat::<f64>::from_fn(nu_, nw, |a, b| us[a].stiffness_with(&ws[b], &form, rule, r));
+    let kww = Mat::<f64>::from_fn(nw, nw, |a, b| ws[a].stiffness_with(&ws[b], &form, rule, r));
+    let mww = Mat::<f64>::from_fn(nw, nw, |a, b| ws[a].stiffness_with(&ws[b], &mform, rule, r));
+    // K_uu⁺ by its eigen decomposition (the axial translation of free u ends is singular).
+    let d: Vec<f64> = (0..nu_).map(|a| kuu[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE)).collect();
+    let scaled = Mat::<f64>::from_fn(nu_, nu_, |a, b| 0.5 * (kuu[(a, b)] + kuu[(b, a)]) / (d[a] * d[b]));
+    let evd = scaled
+        .self_adjoint_eigen(faer::Side::Lower)
+        .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
+    let lam: Vec<f64> = evd.S().column_vector().iter().copied().collect();
+    let x = evd.U();
+    let lmax = lam.iter().copied().fold(0.0, f64::max);
+    // slave = −K_uu⁺ K_uw (nu × nw)
+    let mut slave = Mat::<f64>::zeros(nu_, nw);
+    for (c, &l) in lam.iter().enumerate() {
+        if !(l > 1e-12 * lmax) {
+            continue;
+        }
+        for b in 0..nw {
+            let proj: f64 = (0..nu_).map(|a| x[(a, c)] / d[a] * kuw[(a, b)]).sum();
+            for a in 0..nu_ {
+                slave[(a, b)] -= x[(a, c)] / d[a] * proj / l;
+            }
+        }
+    }
+    let keff = Mat::<f64>::from_fn(nw, nw, |a, b| {
+        kww[(a, b)] + (0..nu_).map(|c| kuw[(c, a)] * slave[(c, b)]).sum::<f64>()
+    });
+    let keff = Mat::<f64>::from_fn(nw, nw, |a, b| 0.5 * (keff[(a, b)] + keff[(b, a)]));
+    let eig = crate::solve::eigen::symmetric_generalized_eigen(keff.as_ref(), mww.as_ref())?;
+    let mut out = Vec::with_capacity(count);
+    for c in 0..count.min(nw) {
+        let bw: Vec<f64> = (0..nw).map(|a| eig.vectors[(a, c)]).collect();
+        let au: Vec<f64> = (0..nu_).map(|a| (0..nw).map(|b| slave[(a, b)] * bw[b]).sum()).collect();
+        let mut parts: Vec<(&ModeFields, f64)> = ws.iter().zip(&bw).map(|(f, c)| (f, *c)).collect();
+        parts.extend(us.iter().zip(&au).map(|(f, c)| (f, *c)));
+        let fields = ModeFields::combination(&parts, r, StructureModel::Donnell);
+        let (mut peak, mut sign) = (0.0f64, 1.0);
+        for f in &fields.raw {
+            if f[W].abs() > peak {
+                peak = f[W].abs();
+                sign = f[W].signum();
+            }
+        }
+        let scale = sign / peak;
+        let raw: Vec<[f64; FIELDS]> = fields.raw.iter().map(|f| f.map(|v| v * scale)).collect();
+        out.push(BasisMode {
+            n: 0,
+            trig: Trig::Cos,
+            axial: c,
+            omega2: eig.values[c],
+            mass: scale * scale,
+            dofs: Vec::new(),
+            w: raw.iter().map(|f| f[W]).collect(),
+            wx: raw.iter().map(|f| f[WX]).collect(),
+            ritz_fields: Some(raw),
+        });
+    }
+    if out.len() < count {
+        return Err(invalid(
+            "nonlinear.axisymmetric_modes",
+            count,
+            "more than the axisymmetric Ritz space holds",
+        ));
+    }
+    Ok(out)
 }
