@@ -360,6 +360,7 @@ mod tests {
             },
             analysis: Analysis::Modes,
             model: None,
+            structure: None,
             outcome: if id.is_multiple_of(2) {
                 Outcome::Modes {
                     freqs_hz: vec![1.0, 2.0],

@@ -50,6 +50,8 @@ pub struct Record {
     pub analysis: Analysis,
     /// Nonlinear studies only.
     pub model: Option<NonlinearModel>,
+    /// Nonlinear studies with a nonlinear structure only (`"donnell"`, …).
+    pub structure: Option<crate::nonlinear::StructureModel>,
     pub outcome: Outcome,
 }
 
@@ -92,6 +94,9 @@ impl Serialize for Record {
             }
             if let Some(model) = self.model {
                 m.serialize_entry("model", model.as_str())?;
+            }
+            if let Some(s) = self.structure {
+                m.serialize_entry("structure", s.as_str())?;
             }
         }
         match &self.outcome {
@@ -177,6 +182,7 @@ mod tests {
             job: job(),
             analysis: Analysis::Flutter,
             model: None,
+            structure: None,
             outcome: Outcome::Flutter {
                 p_inf_crit: None,
                 flutter_freq_hz: None,
@@ -199,6 +205,7 @@ mod tests {
             job: job(),
             analysis: Analysis::Modes,
             model: None,
+            structure: None,
             outcome: Outcome::Modes {
                 freqs_hz: f.clone(),
             },

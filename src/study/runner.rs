@@ -323,6 +323,9 @@ fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
         job: *job,
         analysis: study.analysis,
         model: (study.analysis == Analysis::Nonlinear).then_some(study.nonlinear.model),
+        structure: (study.analysis == Analysis::Nonlinear
+            && study.nonlinear.structure != crate::nonlinear::StructureModel::Linear)
+            .then_some(study.nonlinear.structure),
         outcome,
     }
 }
@@ -387,6 +390,7 @@ fn kernel_nonlinear_options(study: &Study) -> crate::nonlinear::NonlinearOptions
     let nl = &study.nonlinear;
     let basis = crate::nonlinear::BasisSpec {
         axial_modes: nl.axial_modes,
+        axisymmetric_modes: nl.axisymmetric_modes,
         ..d.basis
     };
     // A limit cycle's onset must come from the same basis as its dynamics
@@ -399,6 +403,11 @@ fn kernel_nonlinear_options(study: &Study) -> crate::nonlinear::NonlinearOptions
     crate::nonlinear::NonlinearOptions {
         basis,
         steps_per_period: nl.steps_per_period,
+        structure: crate::nonlinear::StructureOptions {
+            model: nl.structure,
+            ..Default::default()
+        },
+        start: nl.start,
         flutter: crate::solve::flutter::FlutterOptions {
             modes,
             p_inf_max: study.flutter.p_inf_max,

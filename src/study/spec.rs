@@ -115,6 +115,9 @@ struct NonlinearSection {
     lco: Option<bool>,
     axial_modes: Option<i64>,
     steps_per_period: Option<i64>,
+    structure: Option<String>,
+    axisymmetric_modes: Option<i64>,
+    start: Option<String>,
 }
 
 /// A grid key as written: a number, a list, `{from, to, step}` or
@@ -376,6 +379,12 @@ pub struct NonlinearOptions {
     pub axial_modes: usize,
     /// RK4 steps per shortest period of the basis (≥ 100).
     pub steps_per_period: usize,
+    /// The shell's geometric nonlinearity (issue 9; default linear).
+    pub structure: crate::nonlinear::StructureModel,
+    /// Axisymmetric modes of the coupled basis when not `axial_modes`.
+    pub axisymmetric_modes: Option<usize>,
+    /// Start of the frequency runs: lead only (default) or quasi-static.
+    pub start: crate::nonlinear::Start,
 }
 
 impl Default for NonlinearOptions {
@@ -386,6 +395,9 @@ impl Default for NonlinearOptions {
             lco: false,
             axial_modes: k.basis.axial_modes,
             steps_per_period: k.steps_per_period,
+            structure: crate::nonlinear::StructureModel::Linear,
+            axisymmetric_modes: None,
+            start: crate::nonlinear::Start::LeadOnly,
         }
     }
 }
@@ -482,6 +494,16 @@ impl Study {
                 nl.axial_modes,
                 nl.steps_per_period
             ));
+            // Only non-default values: the ids of existing studies stay.
+            if nl.structure != crate::nonlinear::StructureModel::Linear {
+                k.push_str(&format!(";structure={}", nl.structure.as_str()));
+            }
+            if let Some(a) = nl.axisymmetric_modes {
+                k.push_str(&format!(";axisymmetric_modes={a}"));
+            }
+            if nl.start == crate::nonlinear::Start::QuasiStatic {
+                k.push_str(";start=quasi-static");
+            }
         }
         k
     }
@@ -720,11 +742,49 @@ impl Validator<'_> {
                 "limit cycles use the coupled model: set model = \"coupled\"",
             ));
         }
+        let structure = match &n.structure {
+            None => crate::nonlinear::StructureModel::Linear,
+            Some(v) => v.parse().map_err(|_| {
+                self.invalid(
+                    "nonlinear.structure",
+                    format!("{v:?}"),
+                    "expected \"linear\", \"donnell\" or \"sanders-koiter\"",
+                )
+            })?,
+        };
+        if structure != crate::nonlinear::StructureModel::Linear && model != NonlinearModel::Coupled {
+            return Err(self.invalid(
+                "nonlinear.structure",
+                format!("{:?}", structure.as_str()),
+                "a nonlinear structure uses the coupled model: set model = \"coupled\"",
+            ));
+        }
+        let axisymmetric_modes = match n.axisymmetric_modes {
+            None => None,
+            Some(a) if (1..=50).contains(&a) => Some(a as usize),
+            Some(a) => {
+                return Err(self.invalid("nonlinear.axisymmetric_modes", a, "must lie in 1..=50"));
+            }
+        };
+        let start = match n.start.as_deref() {
+            None | Some("lead-only") => crate::nonlinear::Start::LeadOnly,
+            Some("quasi-static") => crate::nonlinear::Start::QuasiStatic,
+            Some(v) => {
+                return Err(self.invalid(
+                    "nonlinear.start",
+                    format!("{v:?}"),
+                    "expected \"lead-only\" or \"quasi-static\"",
+                ));
+            }
+        };
         Ok(NonlinearOptions {
             model,
             lco,
             axial_modes: axial_modes as usize,
             steps_per_period: steps as usize,
+            structure,
+            axisymmetric_modes,
+            start,
         })
     }
 
@@ -786,10 +846,11 @@ impl Validator<'_> {
             })?;
         }
         if let Some(p) = &p_inf {
+            // p∞ = 0: free vibration (backbones of the nonlinear structure).
             self.check_values(p, "grid.p_inf", |x| {
-                (x > 0.0)
+                (x > 0.0 || (x == 0.0 && !lco))
                     .then_some(())
-                    .ok_or_else(|| "must be > 0".to_string())
+                    .ok_or_else(|| "must be > 0 (≥ 0 for frequency–amplitude jobs)".to_string())
             })?;
         }
         if let Some(a) = &amplitude {
