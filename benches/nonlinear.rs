@@ -1,10 +1,15 @@
 //! Nonlinear kernel benches (one core, faer sequential): the seed's shell, SS,
 //! 20 elements, pm = 0.5 psi, n = 23, Mach 3, at its linear onset.
 //! Targets (issue 4): one uncoupled amplitude point < 1 ms, one 12-mode coupled
-//! point < 50 ms (median). `cargo bench --bench nonlinear`.
+//! point < 50 ms (median). Issue 9: one backbone point (p∞ = 0, Donnell
+//! structure, 16 modes: 3 axial of cos nθ, sin nθ, cos 2nθ and 7 axisymmetric)
+//! ≤ 100 ms; the structural tensors' build is timed beside it.
+//! `cargo bench --bench nonlinear`.
 
 use shellflutter::aero::Flow;
-use shellflutter::nonlinear::{NonlinearModalSystem, NonlinearModel, NonlinearOptions};
+use shellflutter::nonlinear::{
+    BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
+};
 use shellflutter::samples::seed_shell;
 use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
 
@@ -57,4 +62,45 @@ fn coupled_point_12_modes(bencher: divan::Bencher) {
             .unwrap()
             .omega_ratio
     });
+}
+
+fn backbone_16() -> NonlinearModalSystem {
+    let opts = NonlinearOptions {
+        basis: BasisSpec {
+            axial_modes: 3,
+            axisymmetric_modes: Some(7),
+            ..Default::default()
+        },
+        structure: StructureOptions::donnell(),
+        ..Default::default()
+    };
+    NonlinearModalSystem::new(
+        &system(),
+        Prestress::default(),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap()
+}
+
+/// Modes, piston and structural tensors (in-plane relaxation) of 16 modes.
+#[divan::bench(sample_count = 10)]
+fn donnell_build_16_modes() -> usize {
+    backbone_16().structure.map_or(0, |s| s.quartic_potential.len())
+}
+
+/// One backbone point, A/h = 1, p∞ = 0 (issue 9 target ≤ 100 ms).
+#[divan::bench(sample_count = 20)]
+fn donnell_backbone_point_16_modes(bencher: divan::Bencher) {
+    let m = backbone_16();
+    assert_eq!(m.basis_size(), 16);
+    let s = m.lead_structure.as_ref().unwrap();
+    eprintln!(
+        "lead structure rows: {} quadratic, {} cubic entries; dt = {:.3e} s",
+        s.quadratic.nnz(),
+        s.cubic.nnz(),
+        m.dt
+    );
+    bencher.bench(|| m.frequency_point(0.0, divan::black_box(1.0)).unwrap().omega_ratio);
 }

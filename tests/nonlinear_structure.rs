@@ -4,7 +4,8 @@
 //! Sources and tolerances (each test says which applies):
 //! - Potential: the stored cubic + quartic coefficients against the strain
 //!   energy `½∫∫(ε_L+ε_N)ᵀP(ε_L+ε_N) − ½∫∫ε_LᵀPε_L` evaluated pointwise on an
-//!   (x, θ) grid (Donnell 1934 strains; θ rule exact for the degree, the same
+//!   (x, θ) grid (Donnell 1934 and Sanders–Koiter strains as Amabili 2008
+//!   lists them, coded here independently; θ rule exact for the degree, the same
 //!   Gauss x points): both are exact for the same integrand, so 1e-10 relative;
 //!   forces are the potential's gradient (central differences, 1e-6) and the
 //!   force Jacobian is symmetric (1e-12 relative: derivatives of one potential).
@@ -82,7 +83,13 @@ fn modal(sys: &StructuralSystem, b: BasisSpec, s: StructureOptions) -> Nonlinear
 
 /// Mode fields evaluated pointwise: the Donnell strain energy of `q` beyond
 /// the quadratic one, by brute force on the (x, θ) grid.
-fn energy_by_quadrature(m: &NonlinearModalSystem, fields: &[shellflutter::nonlinear::structure::ModeFields], q: &[f64], shell: &Shell) -> f64 {
+fn energy_by_quadrature(
+    m: &NonlinearModalSystem,
+    fields: &[shellflutter::nonlinear::structure::ModeFields],
+    q: &[f64],
+    shell: &Shell,
+    model: StructureModel,
+) -> f64 {
     let r = shell.radius;
     let d = shell.membrane_stiffness();
     let nu = shell.nu;
@@ -92,7 +99,7 @@ fn energy_by_quadrature(m: &NonlinearModalSystem, fields: &[shellflutter::nonlin
     for (g, w) in m.rule.weight.iter().enumerate() {
         for j in 0..nt {
             let t = 2.0 * PI * j as f64 / nt as f64;
-            let (mut el, mut s) = ([0.0; 3], [0.0; 2]);
+            let (mut el, mut s) = ([0.0; 3], [0.0; 3]);
             for (f, &qa) in fields.iter().zip(q) {
                 let k = f.harmonic as f64;
                 let (c, sn) = match f.trig {
@@ -104,14 +111,22 @@ fn energy_by_quadrature(m: &NonlinearModalSystem, fields: &[shellflutter::nonlin
                 // u = U Θc, v = V Θs, w = W Θc; Θc' = −k Θs, Θs' = k Θc.
                 let (u, ux, v, vx, ww, wx) = (raw[0] * c, raw[1] * c, raw[2] * sn, raw[3] * sn, raw[4] * c, raw[5] * c);
                 let (u_t, v_t, w_t) = (-k * raw[0] * sn, k * raw[2] * c, -k * raw[4] * sn);
-                let _ = (u, v);
+                let _ = u;
                 el[0] += qa * ux;
                 el[1] += qa * (v_t + ww) / r;
                 el[2] += qa * (u_t / r + vx);
                 s[0] += qa * wx;
-                s[1] += qa * w_t / r;
+                match model {
+                    // Sanders–Koiter: rotations (w,θ − v)/R and φ = ½(v,x − u,θ/R).
+                    StructureModel::SandersKoiter => {
+                        s[1] += qa * (w_t - v) / r;
+                        s[2] += qa * 0.5 * (vx - u_t / r);
+                    }
+                    _ => s[1] += qa * w_t / r,
+                }
             }
-            let en = [0.5 * s[0] * s[0], 0.5 * s[1] * s[1], s[0] * s[1]];
+            let p2 = 0.5 * s[2] * s[2];
+            let en = [0.5 * s[0] * s[0] + p2, 0.5 * s[1] * s[1] + p2, s[0] * s[1]];
             let form = |a: [f64; 3], b: [f64; 3]| d * (a[0] * b[0] + a[1] * b[1] + nu * (a[0] * b[1] + a[1] * b[0]) + 0.5 * (1.0 - nu) * a[2] * b[2]);
             let tot = [el[0] + en[0], el[1] + en[1], el[2] + en[2]];
             e += 0.5 * (form(tot, tot) - form(el, el)) * w * r * (2.0 * PI / nt as f64);
@@ -122,31 +137,38 @@ fn energy_by_quadrature(m: &NonlinearModalSystem, fields: &[shellflutter::nonlin
 
 #[test]
 fn potential_equals_the_strain_energy_and_forces_are_its_gradient() {
+    for model in [StructureModel::Donnell, StructureModel::SandersKoiter] {
+        potential_check(model);
+    }
+}
+
+fn potential_check(model: StructureModel) {
     let shell = seed_shell();
     let sys = system(&shell, 23, 20);
     // Locked (no condensation): the stored potential is C + Q exactly.
-    let m = modal(&sys, basis(2, true, true), donnell(false));
+    let opts = |relaxed| StructureOptions { model, ..donnell(relaxed) };
+    let m = modal(&sys, basis(2, true, true), opts(false));
     let st = m.structure.as_ref().unwrap();
     let n = m.basis_size();
     let fields: Vec<_> = m
         .basis
         .iter()
         .map(|b| match &b.ritz_fields {
-            Some(raw) => shellflutter::nonlinear::structure::ModeFields::from_raw(b.n, b.trig, raw.clone(), shell.radius, StructureModel::Donnell),
+            Some(raw) => shellflutter::nonlinear::structure::ModeFields::from_raw(b.n, b.trig, raw.clone(), shell.radius, model),
             None => {
                 let s = system(&shell, b.n, 20);
-                shellflutter::nonlinear::structure::ModeFields::new(&s, &m.rule, &b.dofs, b.trig, StructureModel::Donnell)
+                shellflutter::nonlinear::structure::ModeFields::new(&s, &m.rule, &b.dofs, b.trig, model)
             }
         })
         .collect();
     let h = shell.h;
     let q: Vec<f64> = (0..n).map(|i| h * (0.3 + 0.17 * i as f64).sin()).collect();
-    let quad = energy_by_quadrature(&m, &fields, &q, &shell);
+    let quad = energy_by_quadrature(&m, &fields, &q, &shell, model);
     let tens = st.energy(&q);
-    println!("basis {n}: energy by quadrature {quad:.12e}, by the tensors {tens:.12e}");
+    println!("{model:?}, basis {n}: energy by quadrature {quad:.12e}, by the tensors {tens:.12e}");
     assert!(((quad - tens) / quad).abs() < 1e-10, "{quad} vs {tens}");
     // Forces: the gradient of the stored potential (condensed too), by central differences.
-    let mr = modal(&sys, basis(2, true, true), donnell(true));
+    let mr = modal(&sys, basis(2, true, true), opts(true));
     let sr = mr.structure.as_ref().unwrap();
     assert!(sr.condensed > 0);
     let mut f = vec![0.0; n];
@@ -287,4 +309,20 @@ fn linear_structure_is_the_default_and_adds_nothing() {
     let bad = NonlinearOptions { structure: donnell(true), ..Default::default() };
     let err = NonlinearModalSystem::new(&sys, Prestress::default(), &flow, NonlinearModel::Uncoupled, &bad).unwrap_err();
     assert!(err.to_string().contains("nonlinear.structure"), "{err}");
+}
+
+#[test]
+fn sanders_koiter_is_close_to_donnell_for_the_seed_shell() {
+    // Sanders–Koiter adds v to the rotation (w,θ − v)/R, |v| ~ |w|/n, and the
+    // in-plane rotation φ²: for n = 23 the backbones agree to O(1/n) of the
+    // softening (measured, printed); both soften at A/h = 0.5.
+    let shell = seed_shell();
+    let sys = system(&shell, 23, 100);
+    let sk = StructureOptions { model: StructureModel::SandersKoiter, ..donnell(true) };
+    let b = basis(5, false, false);
+    let rd = modal(&sys, b, donnell(true)).frequency_point(0.0, 0.5).unwrap().omega_ratio - 1.0;
+    let rs = modal(&sys, b, sk).frequency_point(0.0, 0.5).unwrap().omega_ratio - 1.0;
+    println!("(1, 23), A/h = 0.5: Donnell {rd:+.5e}, Sanders–Koiter {rs:+.5e}");
+    assert!(rd < 0.0 && rs < 0.0);
+    assert!(((rs - rd) / rd).abs() < 1.0 / 23.0, "{rs} vs {rd}");
 }

@@ -399,9 +399,16 @@ impl NonlinearModalSystem {
         let n = omega2.len();
         dy[..n].copy_from_slice(&y[n..2 * n]);
         let (_, acc) = dy.split_at_mut(n);
-        tensors.contract(y, nonlinear, acc);
-        for i in 0..n {
-            acc[i] = -omega2[i] * y[i] - p_inf * inv_mass[i] * acc[i];
+        if p_inf == 0.0 {
+            // Free vibration: no aerodynamic force (skips the piston tensors).
+            for i in 0..n {
+                acc[i] = -omega2[i] * y[i];
+            }
+        } else {
+            tensors.contract(y, nonlinear, acc);
+            for i in 0..n {
+                acc[i] = -omega2[i] * y[i] - p_inf * inv_mass[i] * acc[i];
+            }
         }
         if nonlinear {
             if let Some(s) = structure {
