@@ -326,3 +326,34 @@ fn sanders_koiter_is_close_to_donnell_for_the_seed_shell() {
     assert!(rd < 0.0 && rs < 0.0);
     assert!(((rs - rd) / rd).abs() < 1.0 / 23.0, "{rs} vs {rd}");
 }
+
+/// Modal damping (`NonlinearOptions::damping_ratio`, internal until the kernel
+/// issue's `[shell] damping_ratio` lands): a linear mode's envelope decays as
+/// `e^{−ζωt}` (exact solution of the damped oscillator; RK4 at 100 steps per
+/// period: 1e-6 relative over 10 periods, bound 1e-4).
+#[test]
+fn modal_damping_decays_at_zeta_omega() {
+    let shell = seed_shell();
+    let sys = system(&shell, 23, 20);
+    let zeta = 0.01;
+    let opts = NonlinearOptions {
+        damping_ratio: zeta,
+        ..options(basis(0, false, false), donnell(true))
+    };
+    let m = NonlinearModalSystem::new(&sys, Prestress::default(), &Flow::classical(3.0, 8400.0), NonlinearModel::Coupled, &opts).unwrap();
+    let w = m.basis[0].omega2.sqrt();
+    let wd = w * (1.0 - zeta * zeta).sqrt();
+    // Linear equations (nonlinear = false), from q = 1e-3 h: 10 damped periods.
+    let t_end = 10.0 * 2.0 * PI / wd;
+    let steps = (t_end / m.dt).round() as usize;
+    let dt = t_end / steps as f64;
+    let y0 = [1e-3 * shell.h, 0.0];
+    let y = shellflutter::nonlinear::rk4::rk4_integrate(|y, dy| m.coupled_rhs(0.0, false, y, dy), &y0, dt, steps);
+    // Exact: q(t) = q0 e^{−ζωt} (cos ω_d t + ζω/ω_d sin ω_d t): at 10 periods, q0 e^{−ζωt}.
+    let exact = y0[0] * (-zeta * w * t_end).exp();
+    println!("q(10 T_d) = {:.9e}, exact {exact:.9e}", y[0]);
+    assert!(((y[0] - exact) / exact).abs() < 1e-4);
+    let bad = NonlinearOptions { damping_ratio: -0.1, ..Default::default() };
+    let err = NonlinearModalSystem::new(&sys, Prestress::default(), &Flow::classical(3.0, 8400.0), NonlinearModel::Coupled, &bad).unwrap_err();
+    assert!(err.to_string().contains("nonlinear.damping_ratio"), "{err}");
+}

@@ -97,6 +97,12 @@ pub struct NonlinearOptions {
     pub structure: StructureOptions,
     /// Initial state of the non-lead coordinates of a frequency run.
     pub start: Start,
+    /// Modal viscous damping ζ of every basis mode, `q̈_j += −2 ζ ω_j q̇_j`
+    /// (default 0: none). Internal to the nonlinear kernel until the kernel
+    /// issue's `[shell] damping_ratio` lands (then one of the two goes): it
+    /// suppresses the spurious flutter of the crowded axisymmetric breathing
+    /// modes under piston theory (issue 9 item 2).
+    pub damping_ratio: f64,
 }
 
 /// Initial state of a frequency run: `q_lead = A`, all velocities 0, and
@@ -122,6 +128,7 @@ impl Default for NonlinearOptions {
             flutter: FlutterOptions::default(),
             structure: StructureOptions::default(),
             start: Start::LeadOnly,
+            damping_ratio: 0.0,
         }
     }
 }
@@ -164,6 +171,13 @@ impl NonlinearOptions {
                     "must lie in 1..=60",
                 ));
             }
+        }
+        if !(self.damping_ratio.is_finite() && (0.0..1.0).contains(&self.damping_ratio)) {
+            return Err(invalid(
+                "nonlinear.damping_ratio",
+                self.damping_ratio,
+                "must lie in [0, 1)",
+            ));
         }
         self.flutter.validate()
     }
@@ -216,6 +230,8 @@ pub struct NonlinearModalSystem {
     pub dt: f64,
     omega2: Vec<f64>,
     inv_mass: Vec<f64>,
+    /// `2 ζ ω_j` (empty without damping).
+    damping: Vec<f64>,
     periods: usize,
     start: Start,
 }
@@ -336,6 +352,14 @@ impl NonlinearModalSystem {
             model,
             omega2: basis.iter().map(|m| m.omega2).collect(),
             inv_mass: basis.iter().map(|m| 1.0 / m.mass).collect(),
+            damping: if opts.damping_ratio > 0.0 {
+                basis
+                    .iter()
+                    .map(|m| 2.0 * opts.damping_ratio * m.omega2.max(0.0).sqrt())
+                    .collect()
+            } else {
+                Vec::new()
+            },
             basis,
             rule,
             tensors,
@@ -377,6 +401,7 @@ impl NonlinearModalSystem {
             self.structure.as_ref(),
             &self.omega2,
             &self.inv_mass,
+            &self.damping,
             p_inf,
             nonlinear,
             y,
@@ -391,6 +416,7 @@ impl NonlinearModalSystem {
         structure: Option<&StructureTensors>,
         omega2: &[f64],
         inv_mass: &[f64],
+        damping: &[f64],
         p_inf: f64,
         nonlinear: bool,
         y: &[f64],
@@ -414,6 +440,9 @@ impl NonlinearModalSystem {
             if let Some(s) = structure {
                 s.subtract_scaled(&y[..n], inv_mass, acc);
             }
+        }
+        for (i, c) in damping.iter().enumerate() {
+            acc[i] -= c * y[n + i];
         }
     }
 
@@ -456,6 +485,7 @@ impl NonlinearModalSystem {
                             self.lead_structure.as_ref(),
                             &self.omega2,
                             &self.inv_mass,
+                            &self.damping,
                             p_inf,
                             nonlinear,
                             y,
@@ -496,6 +526,7 @@ impl NonlinearModalSystem {
                 self.lead_structure.as_ref(),
                 &self.omega2,
                 &self.inv_mass,
+                &self.damping,
                 p_inf,
                 nonlinear,
                 y,

@@ -47,6 +47,13 @@
 //! (`V₃`, `V₄`) and the generalized forces are their exact derivatives, so the
 //! force tensors are symmetric as derivatives of one potential by construction.
 //!
+//! **Cost** (measured, 16 modes of the seed shell, 20 elements): the force
+//! rows hold 451 quadratic + 2289 cubic entries and cost 2.7 µs per call;
+//! evaluating the rotations at the 320 × 188 points of an exact (x, θ) rule and
+//! projecting back costs ≥ 2.7 ms per call: tensors, ~1000× cheaper. One
+//! backbone point (A/h = 1, 16 modes) takes 44 ms, the build 0.18 s
+//! (`cargo bench --bench nonlinear`).
+//!
 //! Mode trig convention (SPEC §2): the cos family has `u = U cos kθ`,
 //! `v = V sin kθ`, `w = W cos kθ`; the companion `u = U sin kθ`, `v = −V cos kθ`,
 //! `w = W sin kθ`; k = 0 has `v = V` (torsion). With `Θ_c` the factor of u and w
