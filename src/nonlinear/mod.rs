@@ -21,6 +21,7 @@
 //! crossings) on the same model, the second with the nonlinear terms off.
 
 pub mod basis;
+pub mod continuation;
 pub mod frequency;
 pub mod lco;
 pub mod rk4;
