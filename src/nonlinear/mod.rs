@@ -13,6 +13,9 @@
 //! - [`uncoupled`]: seed Eq. (23)–(24), its nine coefficients and which vanish.
 //! - [`rk4`], [`frequency`]: classical RK4 and zero crossings by cubic Hermite.
 //! - [`lco`]: limit cycles above the linear onset.
+//! - [`continuation`]: periodic orbits by shooting, Floquet multipliers,
+//!   pseudo-arclength continuation in p∞ from the Hopf point (kernel only: not
+//!   yet a study option).
 //! - [`structure`]: the shell's geometric nonlinearity (Donnell, Sanders–Koiter
 //!   strains) as a condensed cubic + quartic potential; with it the equations are
 //!   `m_j q̈_j + m_j ω_j² q_j + ∂U_NL/∂q_j = Q_j` (the default `linear` adds nothing).
