@@ -36,6 +36,21 @@ pub struct BasisSpec {
     pub axisymmetric: bool,
     /// The `cos 2nθ` family.
     pub double: bool,
+    /// Radial modes of the axisymmetric family when it differs from
+    /// `axial_modes` (`None`: the same number). Its breathing modes crowd at
+    /// the ring frequency and the quadratic strains of n feed its odd axial
+    /// orders, so it often wants more terms than the others.
+    pub axisymmetric_modes: Option<usize>,
+    /// Take the axisymmetric modes from a smooth Ritz space (Legendre u₀, w₀,
+    /// in-plane inertia neglected: [`super::structure::ritz_axisymmetric_modes`])
+    /// instead of the hybrid FE system. The FE breathing modes of n = 0 crowd
+    /// within 3 % of the ring frequency and, on elements longer than the
+    /// bending wavelength ~2.4√(Rh), carry element-scale wiggles (the lowest
+    /// by frequency after m = 1 have 20–30 sign changes), so their coupling to
+    /// the quadratic strains of n converges only as the mesh is refined (the
+    /// seed shell's ω_NL/ω − 1 at A/h = 0.1: +3.8e-3 on 20 elements, +1.2e-3 on
+    /// 40, +7e-5 on 80). The geometric nonlinearity needs the smooth m = 1, 3, 5, ….
+    pub axisymmetric_ritz: bool,
 }
 
 impl Default for BasisSpec {
@@ -46,6 +61,8 @@ impl Default for BasisSpec {
             companion: true,
             axisymmetric: true,
             double: true,
+            axisymmetric_modes: None,
+            axisymmetric_ritz: false,
         }
     }
 }
@@ -58,6 +75,8 @@ impl BasisSpec {
             companion: false,
             axisymmetric: false,
             double: false,
+            axisymmetric_modes: None,
+            axisymmetric_ritz: false,
         }
     }
 }
@@ -79,6 +98,9 @@ pub struct BasisMode {
     /// `W(x_g)` and `W'(x_g)` at the axial quadrature points.
     pub w: Vec<f64>,
     pub wx: Vec<f64>,
+    /// The seven fields `(u, u,x, v, v,x, w, w,x, w,xx)` at the points when the
+    /// mode comes from a Ritz space instead of the FE system (`dofs` then empty).
+    pub ritz_fields: Option<Vec<[f64; crate::shell::element::FIELDS]>>,
 }
 
 impl BasisMode {
@@ -114,7 +136,7 @@ impl AxialRule {
 
 /// Fraction of a mass-normalised mode's kinetic energy carried by w:
 /// `ρh φᵀ W_w φ` (1 for a purely radial mode).
-fn radial_fraction(sys: &StructuralSystem, phi: &[f64]) -> f64 {
+pub(crate) fn radial_fraction(sys: &StructuralSystem, phi: &[f64]) -> f64 {
     sys.shell.rho * sys.shell.h * sys.w_w.bilinear(phi, phi)
 }
 
@@ -189,6 +211,7 @@ pub fn radial_modes(
             dofs: phi.iter().map(|v| v * scale).collect(),
             w: w.iter().map(|v| v * scale).collect(),
             wx: wx.iter().map(|v| v * scale).collect(),
+            ritz_fields: None,
         });
     }
     if out.len() < count {
@@ -231,11 +254,23 @@ pub fn coupled_basis(
             ..m
         }));
     }
-    for (wanted, wave) in [(spec.axisymmetric, 0), (spec.double, 2 * n)] {
-        if wanted {
+    let k0 = spec.axisymmetric_modes.unwrap_or(k);
+    for (wanted, wave, count) in [(spec.axisymmetric, 0, k0), (spec.double, 2 * n, k)] {
+        if wanted && count > 0 {
             let other = StructuralSystem::new(&sys.shell, sys.ends, &sys.mesh, wave)?;
-            basis.extend(radial_modes(&other, prestress, rule, k, Trig::Cos)?);
+            if wave == 0 && spec.axisymmetric_ritz {
+                basis.extend(super::structure::ritz_axisymmetric_modes(
+                    &other,
+                    prestress,
+                    rule,
+                    super::structure::RITZ_DEGREE,
+                    count,
+                )?);
+            } else {
+                basis.extend(radial_modes(&other, prestress, rule, count, Trig::Cos)?);
+            }
         }
     }
     Ok(basis)
 }
+

@@ -13,19 +13,29 @@
 //! - [`uncoupled`]: seed Eq. (23)–(24), its nine coefficients and which vanish.
 //! - [`rk4`], [`frequency`]: classical RK4 and zero crossings by cubic Hermite.
 //! - [`lco`]: limit cycles above the linear onset.
+//! - [`continuation`]: periodic orbits by shooting, Floquet multipliers,
+//!   pseudo-arclength continuation in p∞ from the Hopf point (kernel only: not
+//!   yet a study option).
+//! - [`structure`]: the shell's geometric nonlinearity (Donnell, Sanders–Koiter
+//!   strains) as a condensed cubic + quartic potential; with it the equations are
+//!   `m_j q̈_j + m_j ω_j² q_j + ∂U_NL/∂q_j = Q_j` (the default `linear` adds nothing).
 //!
 //! omega_ratio = ω_NL / ω_L, both measured the same way (same step, same
 //! crossings) on the same model, the second with the nonlinear terms off.
 
 pub mod basis;
+pub mod continuation;
 pub mod frequency;
 pub mod lco;
 pub mod rk4;
+pub mod structure;
 pub mod tensors;
 pub mod uncoupled;
 
 pub use basis::{AxialRule, BasisMode, BasisSpec, Trig};
 pub use lco::{LcoOptions, LcoStatus, LimitCycle};
+pub use structure::InplaneBasis;
+pub use structure::{StructureModel, StructureOptions, StructureTensors};
 pub use tensors::PistonTensors;
 pub use uncoupled::UncoupledCoefficients;
 
@@ -87,6 +97,27 @@ pub struct NonlinearOptions {
     pub gauss_points: usize,
     /// Linear onset search, used when a job has no p∞ of its own.
     pub flutter: FlutterOptions,
+    /// Geometric nonlinearity of the shell (coupled model only; default linear).
+    pub structure: StructureOptions,
+    /// Initial state of the non-lead coordinates of a frequency run.
+    pub start: Start,
+    /// Modal viscous damping ζ of every basis mode, `q̈_j += −2 ζ ω_j q̇_j`
+    /// (default 0: none): the study's `[shell] damping_ratio`. It suppresses
+    /// the spurious flutter of the crowded axisymmetric breathing modes under
+    /// piston theory (issue 9 item 2).
+    pub damping_ratio: f64,
+}
+
+/// Initial state of a frequency run: `q_lead = A`, all velocities 0, and
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Start {
+    /// the other coordinates 0 (seed Eq. 22, SPEC §2: today's measurement);
+    #[default]
+    LeadOnly,
+    /// the other coordinates at their static equilibrium with q_lead = A held
+    /// (Newton on `q̈_s(q, 0) = 0`, s ≠ lead): no free oscillation of the fast
+    /// membrane-stiff modes, so the crossings see the backbone itself.
+    QuasiStatic,
 }
 
 impl Default for NonlinearOptions {
@@ -98,6 +129,9 @@ impl Default for NonlinearOptions {
             periods: 3,
             gauss_points: 16,
             flutter: FlutterOptions::default(),
+            structure: StructureOptions::default(),
+            start: Start::LeadOnly,
+            damping_ratio: 0.0,
         }
     }
 }
@@ -130,6 +164,22 @@ impl NonlinearOptions {
                 "nonlinear.lead_mode",
                 self.lead_mode,
                 "must be below the number of axial modes per family",
+            ));
+        }
+        if let structure::InplaneBasis::Legendre { degree } = self.structure.inplane {
+            if !(1..=60).contains(&degree) {
+                return Err(invalid(
+                    "nonlinear.inplane_degree",
+                    degree,
+                    "must lie in 1..=60",
+                ));
+            }
+        }
+        if !(self.damping_ratio.is_finite() && (0.0..1.0).contains(&self.damping_ratio)) {
+            return Err(invalid(
+                "nonlinear.damping_ratio",
+                self.damping_ratio,
+                "must lie in [0, 1)",
             ));
         }
         self.flutter.validate()
@@ -170,6 +220,10 @@ pub struct NonlinearModalSystem {
     /// `tensors` restricted to the modes the lead mode reaches (the
     /// frequency runs start from the lead mode alone, so the rest stay zero).
     pub lead_tensors: PistonTensors,
+    /// The shell's nonlinear strain energy (`None`: linear structure), and
+    /// its restriction to the modes the lead mode reaches.
+    pub structure: Option<StructureTensors>,
+    pub lead_structure: Option<StructureTensors>,
     pub flow: Flow,
     pub radius: f64,
     pub h: f64,
@@ -179,7 +233,10 @@ pub struct NonlinearModalSystem {
     pub dt: f64,
     omega2: Vec<f64>,
     inv_mass: Vec<f64>,
+    /// `2 ζ ω_j` (empty without damping).
+    damping: Vec<f64>,
     periods: usize,
+    start: Start,
 }
 
 impl NonlinearModalSystem {
@@ -193,6 +250,13 @@ impl NonlinearModalSystem {
     ) -> Result<Self> {
         opts.validate()?;
         flow.validate()?;
+        if opts.structure.model != StructureModel::Linear && model != NonlinearModel::Coupled {
+            return Err(invalid(
+                "nonlinear.structure",
+                opts.structure.model.as_str(),
+                "a nonlinear structure needs model = \"coupled\"",
+            ));
+        }
         let rule = AxialRule::new(sys, opts.gauss_points);
         let (basis, lead) = match model {
             NonlinearModel::Uncoupled => {
@@ -203,12 +267,24 @@ impl NonlinearModalSystem {
                     0,
                 )
             }
-            NonlinearModel::Coupled => (
-                basis::coupled_basis(sys, prestress, &rule, &opts.basis)?,
-                opts.lead_mode,
-            ),
+            NonlinearModel::Coupled => {
+                let mut spec = opts.basis;
+                // The geometric nonlinearity feeds the low axial orders of n = 0.
+                spec.axisymmetric_ritz |= opts.structure.model != StructureModel::Linear;
+                (basis::coupled_basis(sys, prestress, &rule, &spec)?, opts.lead_mode)
+            }
         };
-        Ok(Self::from_basis(
+        let structure = match opts.structure.model {
+            StructureModel::Linear => None,
+            _ => Some(structure::structure_tensors(
+                sys,
+                prestress,
+                &rule,
+                &basis,
+                &opts.structure,
+            )?),
+        };
+        let system = Self::from_basis(
             model,
             basis,
             lead,
@@ -217,7 +293,43 @@ impl NonlinearModalSystem {
             sys.shell.radius,
             sys.shell.h,
             opts,
-        ))
+        );
+        Ok(match structure {
+            Some(s) => system.with_structure(s),
+            None => system,
+        })
+    }
+
+    /// Adds the structure's nonlinear potential (built for this basis, in its
+    /// order) and restricts the lead-mode operators to what the lead now reaches.
+    pub fn with_structure(mut self, structure: StructureTensors) -> Self {
+        let n = self.basis.len();
+        let mut active = vec![false; n];
+        active[self.lead] = true;
+        loop {
+            active = self.tensors.reachable_from(active);
+            let more: Vec<usize> = (0..n)
+                .filter(|&i| !active[i] && structure.activates(i, &active))
+                .collect();
+            if more.is_empty() {
+                break;
+            }
+            more.iter().for_each(|&i| active[i] = true);
+        }
+        self.lead_tensors = self.tensors.restricted(&active);
+        self.lead_structure = Some(structure.restricted(&active));
+        self.structure = Some(structure);
+        self
+    }
+
+    /// Total energy `Σ ½ m_j (q̇_j² + ω_j² q_j²) + U_NL(q)` of a state
+    /// `y = (q, q̇)` (conserved with the flow off and no damping).
+    pub fn energy(&self, y: &[f64]) -> f64 {
+        let n = self.basis.len();
+        let quadratic: f64 = (0..n)
+            .map(|i| 0.5 * self.basis[i].mass * (y[n + i] * y[n + i] + self.omega2[i] * y[i] * y[i]))
+            .sum();
+        quadratic + self.structure.as_ref().map_or(0.0, |s| s.energy(&y[..n]))
     }
 
     /// From an explicit basis (tests, custom bases).
@@ -243,16 +355,27 @@ impl NonlinearModalSystem {
             model,
             omega2: basis.iter().map(|m| m.omega2).collect(),
             inv_mass: basis.iter().map(|m| 1.0 / m.mass).collect(),
+            damping: if opts.damping_ratio > 0.0 {
+                basis
+                    .iter()
+                    .map(|m| 2.0 * opts.damping_ratio * m.omega2.max(0.0).sqrt())
+                    .collect()
+            } else {
+                Vec::new()
+            },
             basis,
             rule,
             tensors,
             lead_tensors,
+            structure: None,
+            lead_structure: None,
             flow: *flow,
             radius,
             h,
             lead,
             dt,
             periods: opts.periods,
+            start: opts.start,
         }
     }
 
@@ -278,8 +401,10 @@ impl NonlinearModalSystem {
     pub fn coupled_rhs(&self, p_inf: f64, nonlinear: bool, y: &[f64], dy: &mut [f64]) {
         Self::rhs_with(
             &self.tensors,
+            self.structure.as_ref(),
             &self.omega2,
             &self.inv_mass,
+            &self.damping,
             p_inf,
             nonlinear,
             y,
@@ -288,10 +413,13 @@ impl NonlinearModalSystem {
     }
 
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn rhs_with(
         tensors: &PistonTensors,
+        structure: Option<&StructureTensors>,
         omega2: &[f64],
         inv_mass: &[f64],
+        damping: &[f64],
         p_inf: f64,
         nonlinear: bool,
         y: &[f64],
@@ -300,9 +428,24 @@ impl NonlinearModalSystem {
         let n = omega2.len();
         dy[..n].copy_from_slice(&y[n..2 * n]);
         let (_, acc) = dy.split_at_mut(n);
-        tensors.contract(y, nonlinear, acc);
-        for i in 0..n {
-            acc[i] = -omega2[i] * y[i] - p_inf * inv_mass[i] * acc[i];
+        if p_inf == 0.0 {
+            // Free vibration: no aerodynamic force (skips the piston tensors).
+            for i in 0..n {
+                acc[i] = -omega2[i] * y[i];
+            }
+        } else {
+            tensors.contract(y, nonlinear, acc);
+            for i in 0..n {
+                acc[i] = -omega2[i] * y[i] - p_inf * inv_mass[i] * acc[i];
+            }
+        }
+        if nonlinear {
+            if let Some(s) = structure {
+                s.subtract_scaled(&y[..n], inv_mass, acc);
+            }
+        }
+        for (i, c) in damping.iter().enumerate() {
+            acc[i] -= c * y[n + i];
         }
     }
 
@@ -330,14 +473,22 @@ impl NonlinearModalSystem {
             ),
             NonlinearModel::Coupled => {
                 let n = self.basis.len();
-                let mut y0 = vec![0.0; 2 * n];
-                y0[self.lead] = a_over_h * self.h;
+                let y0 = match self.start {
+                    Start::LeadOnly => {
+                        let mut y0 = vec![0.0; 2 * n];
+                        y0[self.lead] = a_over_h * self.h;
+                        y0
+                    }
+                    Start::QuasiStatic => self.quasi_static_state(p_inf, a_over_h, nonlinear)?,
+                };
                 zero_crossing_frequency(
                     |y, dy| {
                         Self::rhs_with(
                             &self.lead_tensors,
+                            self.lead_structure.as_ref(),
                             &self.omega2,
                             &self.inv_mass,
+                            &self.damping,
                             p_inf,
                             nonlinear,
                             y,
@@ -359,6 +510,67 @@ impl NonlinearModalSystem {
                  {max_steps} steps) at p_inf = {p_inf}, A/h = {a_over_h}, nonlinear = {nonlinear}"
             ))
         })
+    }
+
+    /// `y = (q, 0)` with `q_lead = A` and the other coordinates at rest where
+    /// `q̈_s(q, 0) = 0` (Newton, Jacobian by central differences, the lead-mode
+    /// operators); see [`Start::QuasiStatic`].
+    pub fn quasi_static_state(&self, p_inf: f64, a_over_h: f64, nonlinear: bool) -> Result<Vec<f64>> {
+        use faer::linalg::solvers::Solve;
+        let n = self.basis.len();
+        let mut y = vec![0.0; 2 * n];
+        let a = a_over_h * self.h;
+        y[self.lead] = a;
+        let others: Vec<usize> = (0..n).filter(|&i| i != self.lead).collect();
+        let acc = |y: &[f64]| {
+            let mut dy = vec![0.0; 2 * n];
+            Self::rhs_with(
+                &self.lead_tensors,
+                self.lead_structure.as_ref(),
+                &self.omega2,
+                &self.inv_mass,
+                &self.damping,
+                p_inf,
+                nonlinear,
+                y,
+                &mut dy,
+            );
+            dy[n..].to_vec()
+        };
+        let scale = self.omega2[self.lead] * a.abs();
+        let mut res = f64::INFINITY;
+        for _ in 0..30 {
+            let f = acc(&y);
+            res = others
+                .iter()
+                .map(|&i| (f[i] / self.omega2[i].max(self.omega2[self.lead])).abs())
+                .fold(0.0, f64::max)
+                * self.omega2[self.lead]
+                / scale;
+            if res < 1e-13 || others.is_empty() {
+                return Ok(y);
+            }
+            let m = others.len();
+            let eps = 1e-7 * a.abs().max(f64::MIN_POSITIVE);
+            let mut jac = faer::Mat::<f64>::zeros(m, m);
+            for (c, &j) in others.iter().enumerate() {
+                let (mut yp, mut ym) = (y.clone(), y.clone());
+                yp[j] += eps;
+                ym[j] -= eps;
+                let (fp, fm) = (acc(&yp), acc(&ym));
+                for (r, &i) in others.iter().enumerate() {
+                    jac[(r, c)] = (fp[i] - fm[i]) / (2.0 * eps);
+                }
+            }
+            let rhs = faer::Mat::<f64>::from_fn(m, 1, |r, _| -f[others[r]]);
+            let dx = jac.partial_piv_lu().solve(&rhs);
+            for (r, &i) in others.iter().enumerate() {
+                y[i] += dx[(r, 0)];
+            }
+        }
+        Err(Error::Other(format!(
+            "nonlinear: quasi-static start did not converge at A/h = {a_over_h} (residual {res:e})"
+        )))
     }
 
     /// omega_NL / omega_L at p∞ and A/h (seed Eq. 22–23, SPEC §2).
@@ -398,7 +610,20 @@ pub fn linear_onset(
     flow: &Flow,
     opts: &FlutterOptions,
 ) -> Result<f64> {
-    let aero = AeroelasticSystem::new(sys, prestress, flow, opts.modes)?;
+    linear_onset_damped(sys, prestress, flow, opts, 0.0)
+}
+
+/// [`linear_onset`] with modal viscous damping ζ on every mode of the basis
+/// (the damping the nonlinear dynamics carry, so that onset and dynamics agree).
+pub fn linear_onset_damped(
+    sys: &StructuralSystem,
+    prestress: Prestress,
+    flow: &Flow,
+    opts: &FlutterOptions,
+    damping_ratio: f64,
+) -> Result<f64> {
+    let aero =
+        AeroelasticSystem::new(sys, prestress, flow, opts.modes)?.with_damping(|_| damping_ratio);
     aero.critical_p_inf(opts)?
         .p_inf_crit
         .ok_or(Error::FlutterNotBracketed {

@@ -154,10 +154,18 @@ pub fn canonical_study(study: &Study) -> Value {
             lco,
             axial_modes,
             steps_per_period,
+            structure,
+            axisymmetric_modes,
+            start,
         } = *nonlinear;
         doc["nonlinear"] = json!({
             "model": model.as_str(), "lco": lco, "axial_modes": axial_modes,
-            "steps_per_period": steps_per_period,
+            "steps_per_period": steps_per_period, "structure": structure.as_str(),
+            "axisymmetric_modes": axisymmetric_modes.unwrap_or(axial_modes),
+            "start": match start {
+                crate::nonlinear::Start::LeadOnly => "lead-only",
+                crate::nonlinear::Start::QuasiStatic => "quasi-static",
+            },
         });
     }
     doc

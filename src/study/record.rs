@@ -75,6 +75,8 @@ pub struct Record {
     pub model: Option<NonlinearModel>,
     /// Successful jobs: the mesh they ran on.
     pub mesh: Option<MeshUsed>,
+    /// Nonlinear studies with a nonlinear structure only (`"donnell"`, …).
+    pub structure: Option<crate::nonlinear::StructureModel>,
     pub outcome: Outcome,
 }
 
@@ -134,6 +136,9 @@ impl Serialize for Record {
             }
             if let Some(model) = self.model {
                 m.serialize_entry("model", model.as_str())?;
+            }
+            if let Some(s) = self.structure {
+                m.serialize_entry("structure", s.as_str())?;
             }
         }
         match &self.outcome {
@@ -232,6 +237,7 @@ mod tests {
             analysis: Analysis::Flutter,
             model: None,
             mesh: None,
+            structure: None,
             outcome: Outcome::Flutter {
                 p_inf_crit: None,
                 flutter_freq_hz: None,
@@ -256,6 +262,7 @@ mod tests {
             analysis: Analysis::Modes,
             model: None,
             mesh: None,
+            structure: None,
             outcome: Outcome::Modes {
                 freqs_hz: vec![1.5],
             },
@@ -275,6 +282,7 @@ mod tests {
             analysis: Analysis::Modes,
             model: None,
             mesh: None,
+            structure: None,
             outcome: Outcome::Modes {
                 freqs_hz: f.clone(),
             },

@@ -605,6 +605,9 @@ fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
         analysis: study.analysis,
         model: (study.analysis == Analysis::Nonlinear).then_some(study.nonlinear.model),
         mesh: None,
+        structure: (study.analysis == Analysis::Nonlinear
+            && study.nonlinear.structure != crate::nonlinear::StructureModel::Linear)
+            .then_some(study.nonlinear.structure),
         outcome,
     }
 }
@@ -713,6 +716,7 @@ fn kernel_nonlinear_options(study: &Study) -> crate::nonlinear::NonlinearOptions
     let nl = &study.nonlinear;
     let basis = crate::nonlinear::BasisSpec {
         axial_modes: nl.axial_modes,
+        axisymmetric_modes: nl.axisymmetric_modes,
         ..d.basis
     };
     // A limit cycle's onset must come from the same basis as its dynamics
@@ -725,6 +729,13 @@ fn kernel_nonlinear_options(study: &Study) -> crate::nonlinear::NonlinearOptions
     crate::nonlinear::NonlinearOptions {
         basis,
         steps_per_period: nl.steps_per_period,
+        structure: crate::nonlinear::StructureOptions {
+            model: nl.structure,
+            ..Default::default()
+        },
+        start: nl.start,
+        // Validated: a nonlinear study gives one ζ for every mode of its basis.
+        damping_ratio: study.damping_ratio(0),
         flutter: crate::solve::flutter::FlutterOptions {
             modes,
             p_inf_max: study.flutter.p_inf_max,
@@ -756,7 +767,13 @@ impl GroupContext<'_> {
                 NonlinearModalSystem::new(&sys, prestress, &flow, study.nonlinear.model, &opts)
                     .map_err(|e| e.to_string())?;
             let onset = study.grid.p_inf.is_none().then(|| {
-                crate::nonlinear::linear_onset(&sys, prestress, &flow, &opts.flutter)
+                crate::nonlinear::linear_onset_damped(
+                    &sys,
+                    prestress,
+                    &flow,
+                    &opts.flutter,
+                    opts.damping_ratio,
+                )
                     .map_err(|e| e.to_string())
             });
             let mesh = self.nonlinear_mesh(&sys);
