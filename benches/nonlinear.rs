@@ -3,7 +3,9 @@
 //! Targets (issue 4): one uncoupled amplitude point < 1 ms, one 12-mode coupled
 //! point < 50 ms (median). Issue 9: one backbone point (p∞ = 0, Donnell
 //! structure, 16 modes: 3 axial of cos nθ, sin nθ, cos 2nθ and 7 axisymmetric)
-//! ≤ 100 ms; the structural tensors' build is timed beside it.
+//! ≤ 100 ms; the structural tensors' build is timed beside it; one continued
+//! branch of 40 periodic orbits with 12 modes (4 axial of cos nθ and cos 2nθ,
+//! 4 axisymmetric; pm = 0.5) ≤ 120 s.
 //! `cargo bench --bench nonlinear`.
 
 use shellflutter::aero::Flow;
@@ -103,4 +105,34 @@ fn donnell_backbone_point_16_modes(bencher: divan::Bencher) {
         m.dt
     );
     bencher.bench(|| m.frequency_point(0.0, divan::black_box(1.0)).unwrap().omega_ratio);
+}
+
+/// 40 orbits from the Hopf point, 12 modes (issue 9 target ≤ 120 s on one core).
+#[divan::bench(sample_count = 1, sample_size = 1)]
+fn continuation_branch_40_orbits_12_modes() -> f64 {
+    let opts = NonlinearOptions {
+        basis: BasisSpec {
+            axial_modes: 4,
+            companion: false,
+            axisymmetric_modes: Some(4),
+            ..Default::default()
+        },
+        structure: StructureOptions::donnell(),
+        ..Default::default()
+    };
+    let m = NonlinearModalSystem::new(
+        &system(),
+        Prestress::new(0.5, 0.0),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
+    let (pc, w) = m.hopf_point(4.0, 1e-10).unwrap();
+    let opts = shellflutter::nonlinear::continuation::ContinuationOptions {
+        orbits: 40,
+        ..Default::default()
+    };
+    let branch = m.continue_branch(pc, w, &opts).unwrap();
+    branch.last().unwrap().amplitude
 }

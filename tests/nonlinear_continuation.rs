@@ -98,3 +98,35 @@ fn hopf_branch_is_supercritical_and_matches_the_settled_limit_cycle() {
 fn unpressurised_branch() {
     branch_checks(0.0, 12);
 }
+
+/// The exact Jacobian of the right-hand side (piston tensors at p∞ ≠ 0 and
+/// the structure's rows) against central differences: 1e-6 of its largest entry.
+#[test]
+fn rhs_jacobian_equals_finite_differences() {
+    let (m, pc) = setup(0.5);
+    let n2 = 2 * m.basis_size();
+    let h = 0.004;
+    let y: Vec<f64> = (0..n2)
+        .map(|i| if i < n2 / 2 { 0.3 * h * (1.0 + i as f64).sin() } else { 200.0 * h * (0.5 + i as f64).cos() })
+        .collect();
+    let p = 1.3 * pc;
+    let j = m.rhs_jacobian(p, &y);
+    let mut worst = 0.0f64;
+    let mut big = 0.0f64;
+    for c in 0..n2 {
+        let eps = 1e-6 * y[c].abs().max(h);
+        let (mut yp, mut ym) = (y.clone(), y.clone());
+        yp[c] += eps;
+        ym[c] -= eps;
+        let (mut fp, mut fm) = (vec![0.0; n2], vec![0.0; n2]);
+        m.coupled_rhs(p, true, &yp, &mut fp);
+        m.coupled_rhs(p, true, &ym, &mut fm);
+        for r in 0..n2 {
+            let fd = (fp[r] - fm[r]) / (2.0 * eps);
+            worst = worst.max((fd - j[(r, c)]).abs());
+            big = big.max(j[(r, c)].abs());
+        }
+    }
+    println!("Jacobian: largest |exact − fd| = {worst:.3e} of {big:.3e}");
+    assert!(worst < 1e-6 * big);
+}

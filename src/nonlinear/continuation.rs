@@ -6,7 +6,8 @@
 //! ```text
 //! ẏ = f(y, p),  y = (q, q̇),   φ_T(y₀, p): the RK4 flow over T in K fixed steps (dt = T/K)
 //! R(y₀, T, p) = [ φ_T(y₀) − y₀ ;  y₀[q̇_lead] ] = 0          (periodicity + phase: q̇_lead(0) = 0)
-//! ∂R/∂(y₀, T) = [ M − I , f(φ_T) ; e_{q̇ lead}ᵀ , 0 ],   M = ∂φ_T/∂y₀ (variational equations, same RK4)
+//! ∂R/∂(y₀, T) = [ M − I , f(φ_T) ; e_{q̇ lead}ᵀ , 0 ],   M = ∂φ_T/∂y₀ (variational equations
+//!               Ẏ = J(y) Y in the same RK4, J exact from the tensors' entries)
 //! continuation: X = (y₀/h, T/T₀, p/p_c), [R(X) ; τᵀ(X − X_k) − Δs] = 0, τ the unit secant
 //!               of (q_lead/h, T/T₀, p/p_c) (the other components of τ are 0)
 //! ```
@@ -74,7 +75,66 @@ impl Default for ContinuationOptions {
     }
 }
 
+/// `∂/∂z` of `Σ_e c_e Π_k z[idx_e,k]` for one row (entries `e`), added
+/// with factor `scale` into `row` (length of z).
+fn add_row_gradient<const K: usize>(
+    rows: &super::tensors::SparseRows<K>,
+    i: usize,
+    z: &[f64],
+    scale: f64,
+    row: &mut [f64],
+) {
+    for e in rows.row_start[i]..rows.row_start[i + 1] {
+        let idx = rows.idx[e];
+        let c = rows.coef[e] * scale;
+        for k in 0..K {
+            let mut prod = c;
+            for (j, &m) in idx.iter().enumerate() {
+                if j != k {
+                    prod *= z[m as usize];
+                }
+            }
+            row[idx[k] as usize] += prod;
+        }
+    }
+}
+
 impl NonlinearModalSystem {
+    /// Exact Jacobian `∂ẏ/∂y` of [`NonlinearModalSystem::coupled_rhs`]
+    /// (nonlinear terms on) from the tensors' entries.
+    pub fn rhs_jacobian(&self, p_inf: f64, y: &[f64]) -> Mat<f64> {
+        let n = self.basis.len();
+        let n2 = 2 * n;
+        let mut j = Mat::<f64>::zeros(n2, n2);
+        let mut row = vec![0.0; n2];
+        for i in 0..n {
+            j[(i, n + i)] = 1.0;
+            row.iter_mut().for_each(|v| *v = 0.0);
+            let inv_m = 1.0 / self.basis[i].mass;
+            row[i] -= self.basis[i].omega2;
+            if let Some(c) = self.damping_coefficient(i) {
+                row[n + i] -= c;
+            }
+            if p_inf != 0.0 {
+                let t = &self.tensors;
+                let s = -p_inf * inv_m;
+                for (a, l) in t.linear[i * n2..(i + 1) * n2].iter().enumerate() {
+                    row[a] += s * l;
+                }
+                add_row_gradient(&t.quadratic, i, y, s, &mut row);
+                add_row_gradient(&t.cubic, i, y, s, &mut row);
+            }
+            if let Some(st) = &self.structure {
+                add_row_gradient(&st.quadratic, i, &y[..n], -inv_m, &mut row[..n]);
+                add_row_gradient(&st.cubic, i, &y[..n], -inv_m, &mut row[..n]);
+            }
+            for (a, v) in row.iter().enumerate() {
+                j[(n + i, a)] = *v;
+            }
+        }
+        j
+    }
+
     /// Eigenvalues of the linearised modal system at p∞ (state-space matrix at y = 0).
     fn linear_matrix(&self, p_inf: f64) -> Mat<f64> {
         let n2 = 2 * self.basis.len();
@@ -148,7 +208,6 @@ impl NonlinearModalSystem {
             return (y, None, peak);
         }
         // Augmented state (y, Y), Y = ∂y/∂y0 column-major, Ẏ = J(y) Y.
-        let eps = 1e-7 * self.h;
         let mut aug = vec![0.0; n2 * (n2 + 1)];
         aug[..n2].copy_from_slice(y0);
         for i in 0..n2 {
@@ -157,7 +216,7 @@ impl NonlinearModalSystem {
         let mut g = |z: &[f64], dz: &mut [f64]| {
             let (y, yy) = z.split_at(n2);
             f(y, &mut dz[..n2]);
-            let j = jacobian(&f, y, eps);
+            let j = self.rhs_jacobian(p_inf, y);
             let (_, dyy) = dz.split_at_mut(n2);
             for c in 0..n2 {
                 for r in 0..n2 {
@@ -205,7 +264,7 @@ impl NonlinearModalSystem {
                 (false, false) => 0.0,
             });
             if norm < opts.tol {
-                return Ok(self.finish(p_inf, y, t, steps, &m, it));
+                return self.finish(p_inf, y, t, steps, &m, it);
             }
             let rhs = Mat::from_fn(n2 + 1, 1, |r, _| if r < n2 { -res[r] } else { -y[vel] });
             let dx = jac.partial_piv_lu().solve(&rhs);
@@ -220,9 +279,25 @@ impl NonlinearModalSystem {
         )))
     }
 
-    fn finish(&self, p_inf: f64, y: Vec<f64>, t: f64, steps: usize, m: &Mat<f64>, it: usize) -> PeriodicOrbit {
+    fn finish(
+        &self,
+        p_inf: f64,
+        y: Vec<f64>,
+        t: f64,
+        steps: usize,
+        m: &Mat<f64>,
+        it: usize,
+    ) -> Result<PeriodicOrbit> {
         let (_, _, peak) = self.period_map(p_inf, &y, t, steps, false);
-        let mu = m.eigenvalues().unwrap_or_default();
+        let finite = y.iter().all(|v| v.is_finite()) && t.is_finite() && t > 0.0;
+        if !finite || !(peak.0.is_finite() && peak.1.is_finite()) {
+            return Err(Error::Other(format!(
+                "continuation: the orbit at p_inf = {p_inf} is not finite (period {t})"
+            )));
+        }
+        let mu = m
+            .eigenvalues()
+            .map_err(|e| Error::Eigen(format!("Floquet multipliers at p_inf = {p_inf}: {e:?}")))?;
         let trivial = mu
             .iter()
             .enumerate()
@@ -234,7 +309,7 @@ impl NonlinearModalSystem {
             .filter(|(i, _)| Some(*i) != trivial)
             .map(|(_, z)| z.norm())
             .fold(0.0, f64::max);
-        PeriodicOrbit {
+        Ok(PeriodicOrbit {
             p_inf,
             y0: y,
             period: t,
@@ -244,7 +319,7 @@ impl NonlinearModalSystem {
             floquet_max,
             stable: floquet_max < 1.0 + 1e-6,
             iterations: it,
-        }
+        })
     }
 
     /// The branch of periodic orbits born at the Hopf point `(p_c, ω)`, by
@@ -334,7 +409,7 @@ impl NonlinearModalSystem {
                 let arc: f64 = x.iter().zip(&xb).zip(&tau).map(|((xi, bi), ti)| ti * (xi - bi)).sum::<f64>() - ds;
                 let norm = res.iter().fold(y[vel].abs() / self.h, |a, v| a.max(v.abs())).max(arc.abs());
                 if norm < opts.tol {
-                    done = Some(self.finish(p, y, t, steps, &m, it));
+                    done = Some(self.finish(p, y, t, steps, &m, it)?);
                     break;
                 }
                 let dim = n2 + 2;

@@ -323,6 +323,11 @@ impl NonlinearModalSystem {
         self
     }
 
+    /// `2 ζ ω_i` of mode i, if damped.
+    pub(crate) fn damping_coefficient(&self, i: usize) -> Option<f64> {
+        self.damping.get(i).copied()
+    }
+
     /// Total energy `Σ ½ m_j (q̇_j² + ω_j² q_j²) + U_NL(q)` of a state
     /// `y = (q, q̇)` (conserved with the flow off and no damping).
     pub fn energy(&self, y: &[f64]) -> f64 {
