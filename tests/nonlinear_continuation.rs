@@ -130,3 +130,37 @@ fn rhs_jacobian_equals_finite_differences() {
     println!("Jacobian: largest |exact − fd| = {worst:.3e} of {big:.3e}");
     assert!(worst < 1e-6 * big);
 }
+
+/// The axisymmetric family under flow (issue 9 item 2 warning): with 8
+/// axisymmetric modes their breathing frequencies crowd at the ring frequency
+/// (2757 Hz) and piston theory couples them into a flutter of their own far
+/// below the onset of n (measured: Hopf at p∞ = 0.0545 psi vs 1.301 for n = 23;
+/// the quick Donnell Galerkin of the issue: 0.04 psi). Modal damping ζ = 0.002
+/// (`NonlinearOptions::damping_ratio`) moves it to 1.50 psi. Measured values
+/// checked to 5 %.
+#[test]
+fn many_axisymmetric_modes_flutter_on_their_own() {
+    let shell = seed_shell();
+    let mesh = Mesh::uniform(shell.length, 20).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let flow = Flow::classical(3.0, 8400.0);
+    let p = Prestress::new(0.5, 0.0);
+    let hopf = |zeta: f64| {
+        let opts = NonlinearOptions {
+            basis: BasisSpec { axial_modes: 8, companion: false, axisymmetric_modes: Some(8), ..Default::default() },
+            structure: StructureOptions::donnell(),
+            damping_ratio: zeta,
+            ..Default::default()
+        };
+        let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts).unwrap();
+        m.hopf_point(4.0, 1e-6).unwrap()
+    };
+    let onset = linear_onset(&sys, p, &flow, &FlutterOptions { modes: 8, ..Default::default() }).unwrap();
+    let (p0, w0) = hopf(0.0);
+    let (p1, w1) = hopf(0.002);
+    let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+    println!("n = 23 onset {onset:.4}; axisymmetric Hopf {p0:.4} ({:.1} Hz), with ζ = 0.002: {p1:.4} ({:.1} Hz)", hz(w0), hz(w1));
+    assert!((p0 / 0.0545 - 1.0).abs() < 0.05 && (hz(w0) / 2757.8 - 1.0).abs() < 0.01);
+    assert!(p0 < 0.1 * onset);
+    assert!((p1 / 1.499 - 1.0).abs() < 0.05);
+}
