@@ -83,7 +83,13 @@ fn estimate(history: &[Vec<f64>]) -> Option<f64> {
         return None;
     };
     let mut worst = 0.0f64;
+    // Round-off zeros (the rigid-body frequencies of free ends) have no
+    // relative error: quantities below 1e-5 of the largest are not judged.
+    let largest = c.iter().fold(0.0f64, |m, q| m.max(q.abs()));
     for ((qa, qb), qc) in a.iter().zip(b).zip(c) {
+        if qc.abs() < 1e-5 * largest {
+            continue;
+        }
         let (d1, d2) = ((qb - qa).abs(), (qc - qb).abs());
         let scale = qc.abs().max(f64::MIN_POSITIVE);
         let e = if d2 <= 1e-14 * scale {
@@ -125,6 +131,13 @@ mod tests {
         assert_eq!(seen, vec![20, 40, 80]);
         assert!(out.converged && out.error <= 1e-6);
         assert_eq!(out.value, 2.0 + 3.0 / 80f64.powi(4)); // not extrapolated
+    }
+
+    #[test]
+    fn round_off_zeros_are_not_judged() {
+        // A rigid-body frequency at round-off level beside converged ones.
+        let h = vec![vec![3e-4, 100.0], vec![1e-4, 100.0], vec![2e-4, 100.0]];
+        assert_eq!(estimate(&h), Some(0.0));
     }
 
     #[test]
