@@ -7,6 +7,7 @@
 pub mod banded;
 pub mod dense;
 pub mod lanczos;
+pub mod small_eigen;
 
 pub use banded::{BandCholesky, Banded};
 pub use dense::{SymmetricEigen, symmetric_generalized_eigen};

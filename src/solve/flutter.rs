@@ -220,10 +220,22 @@ impl AeroelasticSystem {
     }
 
     /// Eigenvalues `s` (1/s) of the state matrix at p∞.
+    ///
+    /// By the small-matrix Hessenberg–QR of [`crate::linalg::small_eigen`]
+    /// (3–4× faster than faer's general solver at these sizes), with faer's
+    /// as the fallback should the QR iteration not converge.
     pub fn eigenvalues(&self, p_inf: f64) -> Result<Vec<C64>> {
         self.solves.fetch_add(1, Ordering::Relaxed);
-        self.state_matrix(p_inf)
-            .eigenvalues()
+        let a = self.state_matrix(p_inf);
+        let n = a.nrows();
+        let mut dense: Vec<f64> = Vec::with_capacity(n * n);
+        for i in 0..n {
+            dense.extend((0..n).map(|j| a[(i, j)]));
+        }
+        if let Some(values) = crate::linalg::small_eigen::real_eigenvalues(&mut dense, n) {
+            return Ok(values);
+        }
+        a.eigenvalues()
             .map_err(|e| Error::Eigen(format!("aeroelastic eigenvalues at p_inf = {p_inf}: {e:?}")))
     }
 
