@@ -311,24 +311,6 @@ impl AeroelasticSystem {
         Ok((0..m).map(|i| x[(i, 0)].norm() / self.scale[i]).collect())
     }
 
-    /// Eigenvalues and, for each, the modal amplitudes |q_i| of its eigenvector.
-    fn eigenpairs(&self, p_inf: f64) -> Result<(Vec<C64>, Vec<Vec<f64>>)> {
-        self.solves.fetch_add(1, Ordering::Relaxed);
-        let evd = self.state_matrix(p_inf).eigen().map_err(|e| {
-            Error::Eigen(format!(
-                "aeroelastic eigenvectors at p_inf = {p_inf}: {e:?}"
-            ))
-        })?;
-        let s = evd.S().column_vector();
-        let u = evd.U();
-        let m = self.basis_size();
-        let values: Vec<C64> = (0..s.nrows()).map(|k| s[k]).collect();
-        let amplitudes = (0..s.nrows())
-            .map(|k| (0..m).map(|i| u[(i, k)].norm() / self.scale[i]).collect())
-            .collect();
-        Ok((values, amplitudes))
-    }
-
     /// Round-off level of eigenvalue real parts: `Re s` above it is growth.
     fn noise(&self) -> f64 {
         1e-11 * self.omega.last().copied().unwrap_or(1.0).max(1.0)
@@ -510,23 +492,37 @@ impl AeroelasticSystem {
     /// [`Self::trusted_growth_rate`]) and the in-vacuo modes that take part in
     /// it: amplitude at least 10 % of the largest, largest first.
     fn critical_mode(&self, p_inf: f64) -> Result<(f64, Vec<usize>)> {
-        let (values, amplitudes) = self.eigenpairs(p_inf)?;
+        // Eigenvalues by the QR iteration, then an eigenvector by inverse
+        // iteration only for the candidates (fastest-growing first) until one
+        // is trusted: the same choice as classifying every eigenvector.
+        let mut values = self.eigenvalues(p_inf)?;
+        values.sort_by(|a, b| b.re.total_cmp(&a.re));
+        let a = self.state_matrix(p_inf);
         let size = self.basis_size();
         let noise = self.noise();
-        let trusted = |k: &usize| {
-            let dominant = dominant_mode(&amplitudes[*k]);
-            !(size >= 5 && values[*k].re > noise && dominant * 5 > size * 4)
+        let mut chosen = None;
+        for s in &values {
+            let t = if s.im >= 0.0 { *s } else { s.conj() };
+            let amp = self.modal_amplitudes(&a, t)?;
+            let artifact = size >= 5 && s.re > noise && dominant_mode(&amp) * 5 > size * 4;
+            if !artifact {
+                chosen = Some((*s, amp));
+                break;
+            }
+        }
+        let (s, amp) = match chosen {
+            Some(c) => c,
+            None => {
+                let s = values[0];
+                let amp = self.modal_amplitudes(&a, if s.im >= 0.0 { s } else { s.conj() })?;
+                (s, amp)
+            }
         };
-        let idx = (0..values.len())
-            .filter(trusted)
-            .max_by(|&i, &j| values[i].re.total_cmp(&values[j].re))
-            .unwrap_or(0);
-        let amp = &amplitudes[idx];
         let top = amp.iter().copied().fold(0.0, f64::max);
         let mut modes: Vec<usize> = (0..size).filter(|&i| amp[i] >= 0.1 * top).collect();
         modes.sort_by(|&i, &j| amp[j].total_cmp(&amp[i]));
         Ok((
-            values[idx].im.abs() / (2.0 * PI),
+            s.im.abs() / (2.0 * PI),
             modes.into_iter().map(|i| i + 1).collect(),
         ))
     }
