@@ -230,9 +230,9 @@ impl<'a> Krylov<'a> {
         self.q.col(j).iter().copied().collect()
     }
 
-    /// `w ← w − Q Qᵀ M w`, repeated once if the first pass cancelled more
-    /// than half of w ("twice is enough", Parlett & Kahan; `‖w‖²` before a
-    /// pass is `‖w‖²` after it plus the squared coefficients); returns the
+    /// `w ← w − Q Qᵀ M w` after the local step against the newest two q,
+    /// repeated once if a pass cancelled more than half of w ("twice is
+    /// enough", Parlett & Kahan); returns the
     /// summed coefficients `Qᵀ M w` and `‖w‖_M` of the result (with `M w`
     /// recomputed from w each pass, never updated: once w has shrunk by
     /// cancellation an updated `M w` would carry the round-off of the original).
@@ -243,6 +243,19 @@ impl<'a> Krylov<'a> {
         if self.len == 0 {
             return (coeffs, norm);
         }
+        // The three-term recurrence first: the newest two directions carry
+        // nearly all of T q_j's projection, so that the full pass after them
+        // rarely cancels enough to need a second one.
+        for j in self.len.saturating_sub(2)..self.len {
+            let q = self.q.col(j);
+            let d: f64 = q.iter().zip(&mw).map(|(a, b)| a * b).sum();
+            for (wi, qi) in w.iter_mut().zip(q.iter()) {
+                *wi -= d * qi;
+            }
+            coeffs[j] += d;
+        }
+        self.m.mul_vec(w, &mut mw);
+        norm = dot(w, &mw).max(0.0).sqrt();
         let basis = self.q.subcols(0, self.len);
         for _ in 0..2 {
             let before = norm;
