@@ -167,6 +167,60 @@ const CASES: &[(&str, &str, &str, &[&str])] = &[
         "n = { from = 0, to = 999, step = 1 }\namplitude = 1\np_inf = { from = 1, to = 2, count = 10000 }",
         &["jobs", "--force"],
     ),
+    (
+        "nonlinear: lco value",
+        "mach = [3.0]",
+        "mach = [3.0]\n\n[nonlinear]\nmodel = \"coupled\"\nlco = \"sometimes\"",
+        &["nonlinear.lco", "sometimes", "continuation"],
+    ),
+    (
+        "nonlinear: lco type",
+        "mach = [3.0]",
+        "mach = [3.0]\n\n[nonlinear]\nmodel = \"coupled\"\nlco = 3",
+        &["nonlinear.lco", "3"],
+    ),
+    (
+        "nonlinear: continuation orbits too few",
+        "mach = [3.0]",
+        "mach = [3.0]\n\n[nonlinear]\nmodel = \"coupled\"\nlco = \"continuation\"\ncontinuation_orbits = 2",
+        &["nonlinear.continuation_orbits", "2"],
+    ),
+    (
+        "nonlinear: continuation step zero",
+        "mach = [3.0]",
+        "mach = [3.0]\n\n[nonlinear]\nmodel = \"coupled\"\nlco = \"continuation\"\ncontinuation_step = 0.0",
+        &["nonlinear.continuation_step", "0"],
+    ),
+    (
+        "nonlinear: continuation step too large",
+        "mach = [3.0]",
+        "mach = [3.0]\n\n[nonlinear]\nmodel = \"coupled\"\nlco = \"continuation\"\ncontinuation_step = 1.5",
+        &["nonlinear.continuation_step", "1.5"],
+    ),
+    (
+        "nonlinear: continuation keys without continuation",
+        "mach = [3.0]",
+        "mach = [3.0]\n\n[nonlinear]\nmodel = \"coupled\"\nlco = true\ncontinuation_orbits = 10",
+        &["nonlinear.continuation_orbits", "10", "only with"],
+    ),
+    (
+        "nonlinear: continuation with the uncoupled model",
+        "mach = [3.0]",
+        "mach = [3.0]\n\n[nonlinear]\nlco = \"continuation\"",
+        &["nonlinear.lco", "continuation", "coupled"],
+    ),
+    (
+        "nonlinear: continuation with p_inf",
+        "mach = [3.0]",
+        "mach = [3.0]\np_inf = [1.0, 2.0]\n\n[nonlinear]\nmodel = \"coupled\"\nlco = \"continuation\"",
+        &["grid.p_inf", "Hopf"],
+    ),
+    (
+        "nonlinear: continuation with amplitude",
+        "mach = [3.0]",
+        "mach = [3.0]\namplitude = 0.5\n\n[nonlinear]\nmodel = \"coupled\"\nlco = \"continuation\"",
+        &["grid.amplitude", "Hopf"],
+    ),
 ];
 
 fn out_is_untouched(case: &str, args: &[&str], needles: &[&str], dir: &std::path::Path) {
@@ -196,7 +250,8 @@ fn each_bad_study_exits_2_names_the_key_and_writes_nothing() {
     for (case, from, to, needles) in CASES {
         assert!(flutter().contains(from), "{case}: fixture lacks {from:?}");
         // A nonlinear grid for the size case (it has p_inf and amplitude).
-        let text = if *case == "grid too large" {
+        // … and for the `nonlinear:` cases, which check the [nonlinear] keys.
+        let text = if *case == "grid too large" || case.starts_with("nonlinear:") {
             flutter()
                 .replacen(from, to, 1)
                 .replace("\"flutter\"", "\"nonlinear\"")

@@ -157,6 +157,7 @@ pub fn canonical_study(study: &Study) -> Value {
             structure,
             axisymmetric_modes,
             start,
+            continuation,
         } = *nonlinear;
         doc["nonlinear"] = json!({
             "model": model.as_str(), "lco": lco, "axial_modes": axial_modes,
@@ -167,6 +168,12 @@ pub fn canonical_study(study: &Study) -> Value {
                 crate::nonlinear::Start::QuasiStatic => "quasi-static",
             },
         });
+        // Only when set: the plan hashes of other studies stay.
+        if let Some(c) = continuation {
+            doc["nonlinear"]["lco"] = json!("continuation");
+            doc["nonlinear"]["continuation_orbits"] = json!(c.orbits);
+            doc["nonlinear"]["continuation_step"] = json!(num(c.step));
+        }
     }
     doc
 }

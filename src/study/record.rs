@@ -45,6 +45,59 @@ pub enum Outcome {
     },
     /// A limit-cycle run (`[nonlinear] lco = true`).
     LimitCycle(LimitCycle),
+    /// A branch of periodic orbits continued from the Hopf point
+    /// (`[nonlinear] lco = "continuation"`).
+    Branch(ContinuedBranch),
+}
+
+/// One continued branch: the Hopf point of the basis and its orbits in
+/// continuation order (`branch` in the record).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuedBranch {
+    /// Lowest p∞ where a pair of the linearised modal system crosses (psi).
+    pub hopf_p_inf: f64,
+    pub hopf_freq_hz: f64,
+    pub basis_size: usize,
+    pub orbits: Vec<OrbitPoint>,
+    /// Indices into `orbits` where p∞ turns back along the branch.
+    pub folds: Vec<usize>,
+}
+
+/// One periodic orbit of a branch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitPoint {
+    pub p_inf: f64,
+    /// max |q_lead| / h over the orbit.
+    pub amplitude: f64,
+    /// max q_lead / h and min q_lead / h.
+    pub q_max: f64,
+    pub q_min: f64,
+    pub lco_freq_hz: f64,
+    /// Largest |μ| of the Floquet multipliers other than the trivial one.
+    pub floquet_max: f64,
+    pub stable: bool,
+}
+
+impl ContinuedBranch {
+    /// Where dp∞/ds changes sign between consecutive orbits (the kernel's fold).
+    pub fn find_folds(orbits: &[OrbitPoint]) -> Vec<usize> {
+        (1..orbits.len().saturating_sub(1))
+            .filter(|&k| {
+                let (a, b) = (orbits[k].p_inf - orbits[k - 1].p_inf, orbits[k + 1].p_inf - orbits[k].p_inf);
+                a * b < 0.0
+            })
+            .collect()
+    }
+
+    /// The small orbits near a Hopf point are stable past a supercritical
+    /// one, unstable before a subcritical one (normal form; Seydel §2.6).
+    pub fn hopf_type(&self) -> &'static str {
+        match self.orbits.first() {
+            Some(o) if o.stable => "supercritical",
+            Some(_) => "subcritical",
+            None => "unknown",
+        }
+    }
 }
 
 /// The onset in the check basis of a flutter job.
@@ -122,6 +175,8 @@ impl Serialize for Record {
             let p_inf = match &self.outcome {
                 Outcome::Nonlinear { p_inf, .. } => Some(*p_inf),
                 Outcome::LimitCycle(c) => Some(c.p_inf),
+                // The branch starts at the Hopf point; its orbits carry their own.
+                Outcome::Branch(b) => Some(b.hopf_p_inf),
                 _ => j.p_inf,
             };
             m.serialize_entry("p_inf", &p_inf)?;
@@ -132,6 +187,7 @@ impl Serialize for Record {
                     m.serialize_entry("amplitude", &settled.then_some(c.amplitude))?;
                     m.serialize_entry("disturbance", &j.amplitude)?;
                 }
+                Outcome::Branch(_) => m.serialize_entry("amplitude", &None::<f64>)?,
                 _ => m.serialize_entry("amplitude", &j.amplitude)?,
             }
             if let Some(model) = self.model {
@@ -202,6 +258,37 @@ impl Serialize for Record {
                 m.serialize_entry("lco_last_change", &c.last_change)?;
                 m.serialize_entry("beyond_linear_structure", &c.beyond_linear_structure)?;
                 m.serialize_entry("peak_coordinates", &c.peak_coordinates)?;
+            }
+            Outcome::Branch(b) => {
+                m.serialize_entry("status", "ok")?;
+                m.serialize_entry("omega_linear_hz", &None::<f64>)?;
+                m.serialize_entry("omega_ratio", &None::<f64>)?;
+                m.serialize_entry("lco", "continuation")?;
+                m.serialize_entry("hopf_p_inf", &b.hopf_p_inf)?;
+                m.serialize_entry("hopf_freq_hz", &b.hopf_freq_hz)?;
+                m.serialize_entry("hopf_type", b.hopf_type())?;
+                m.serialize_entry("basis_size", &b.basis_size)?;
+                let orbits: Vec<serde_json::Value> = b
+                    .orbits
+                    .iter()
+                    .map(|o| {
+                        serde_json::json!({
+                            "p_inf": o.p_inf, "amplitude": o.amplitude, "q_max": o.q_max,
+                            "q_min": o.q_min, "lco_freq_hz": o.lco_freq_hz,
+                            "stable": o.stable, "floquet_max": o.floquet_max,
+                        })
+                    })
+                    .collect();
+                m.serialize_entry("branch", &orbits)?;
+                let folds: Vec<serde_json::Value> = b
+                    .folds
+                    .iter()
+                    .map(|&k| {
+                        let o = &b.orbits[k];
+                        serde_json::json!({ "orbit": k, "p_inf": o.p_inf, "amplitude": o.amplitude })
+                    })
+                    .collect();
+                m.serialize_entry("fold", &folds)?;
             }
         }
         if let (Some(mesh), true) = (&self.mesh, self.is_ok()) {

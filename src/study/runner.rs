@@ -717,11 +717,16 @@ fn kernel_nonlinear_options(study: &Study) -> crate::nonlinear::NonlinearOptions
     let basis = crate::nonlinear::BasisSpec {
         axial_modes: nl.axial_modes,
         axisymmetric_modes: nl.axisymmetric_modes,
+        // A continued branch is the standing-wave orbit of cos nθ: with the
+        // companion sin nθ the rotations of an orbit (the shell's O(2)
+        // symmetry) are orbits too, a second unit multiplier that makes the
+        // shooting singular.
+        companion: nl.continuation.is_none() && d.basis.companion,
         ..d.basis
     };
     // A limit cycle's onset must come from the same basis as its dynamics
     // (a smaller basis can flutter below the 10-mode onset).
-    let modes = if nl.lco {
+    let modes = if nl.lco || nl.continuation.is_some() {
         basis.axial_modes
     } else {
         study.flutter.flutter_modes
@@ -766,7 +771,8 @@ impl GroupContext<'_> {
             let system =
                 NonlinearModalSystem::new(&sys, prestress, &flow, study.nonlinear.model, &opts)
                     .map_err(|e| e.to_string())?;
-            let onset = study.grid.p_inf.is_none().then(|| {
+            // A continued branch finds its own Hopf point.
+            let onset = (study.grid.p_inf.is_none() && study.nonlinear.continuation.is_none()).then(|| {
                 crate::nonlinear::linear_onset_damped(
                     &sys,
                     prestress,
@@ -815,6 +821,9 @@ impl GroupContext<'_> {
 fn evaluate_nonlinear(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), String> {
     let shared = g.nonlinear_shared(job)?;
     let mesh = shared.mesh;
+    if let Some(c) = g.study().nonlinear.continuation {
+        return Ok((evaluate_branch(&shared.system, g.study().flutter.p_inf_max, c)?, mesh));
+    }
     let p_inf = match (job.p_inf, &shared.onset) {
         (Some(p), _) => p,
         (None, Some(onset)) => onset.clone()?,
@@ -849,6 +858,48 @@ fn evaluate_nonlinear(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed)
         },
         mesh,
     ))
+}
+
+/// A continued branch (`lco = "continuation"`): the Hopf point of the
+/// modal system in (0, `p_inf_max`], then `c.orbits` periodic orbits by
+/// pseudo-arclength continuation in p∞ (`nonlinear::continuation`). A
+/// missing Hopf point or a failed corrector is the job's error.
+fn evaluate_branch(
+    system: &NonlinearModalSystem,
+    p_inf_max: f64,
+    c: crate::study::spec::ContinuationSpec,
+) -> Result<Outcome, String> {
+    use crate::nonlinear::continuation::ContinuationOptions;
+    let (p_c, omega) = system
+        .hopf_point(p_inf_max, 1e-10)
+        .map_err(|e| format!("continuation: no Hopf point of the basis: {e}"))?;
+    let opts = ContinuationOptions {
+        orbits: c.orbits,
+        step: c.step,
+        ..Default::default()
+    };
+    let branch = system
+        .continue_branch(p_c, omega, &opts)
+        .map_err(|e| format!("continuation from the Hopf point p_inf = {p_c}: {e}"))?;
+    let orbits: Vec<crate::study::record::OrbitPoint> = branch
+        .iter()
+        .map(|o| crate::study::record::OrbitPoint {
+            p_inf: o.p_inf,
+            amplitude: o.amplitude,
+            q_max: o.q_max,
+            q_min: o.q_min,
+            lco_freq_hz: o.freq_hz(),
+            floquet_max: o.floquet_max,
+            stable: o.stable,
+        })
+        .collect();
+    Ok(Outcome::Branch(crate::study::record::ContinuedBranch {
+        hopf_p_inf: p_c,
+        hopf_freq_hz: omega / (2.0 * std::f64::consts::PI),
+        basis_size: system.basis_size(),
+        folds: crate::study::record::ContinuedBranch::find_folds(&orbits),
+        orbits,
+    }))
 }
 
 /// Estimated cost of a plan, for `shellflutter plan`: a rough model, good

@@ -117,7 +117,10 @@ struct FlutterSection {
 #[serde(deny_unknown_fields)]
 struct NonlinearSection {
     model: Option<NonlinearModel>,
-    lco: Option<bool>,
+    /// `true`, `false` or `"continuation"` (checked in [`Validator::nonlinear`]).
+    lco: Option<toml::Value>,
+    continuation_orbits: Option<i64>,
+    continuation_step: Option<f64>,
     axial_modes: Option<i64>,
     steps_per_period: Option<i64>,
     structure: Option<String>,
@@ -401,6 +404,28 @@ pub struct NonlinearOptions {
     pub axisymmetric_modes: Option<usize>,
     /// Start of the frequency runs: lead only (default) or quasi-static.
     pub start: crate::nonlinear::Start,
+    /// `lco = "continuation"`: one continued branch of periodic orbits per
+    /// (n, pm, px, mach) job, from the Hopf point of the basis (`lco` is then false).
+    pub continuation: Option<ContinuationSpec>,
+}
+
+/// `[nonlinear] lco = "continuation"` and its keys.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContinuationSpec {
+    /// Orbits on the branch (`continuation_orbits`, default 40).
+    pub orbits: usize,
+    /// Pseudo-arclength step in the scaled (q_lead/h, T/T₀, p/p_c)
+    /// (`continuation_step`, default the kernel's 0.05).
+    pub step: f64,
+}
+
+impl Default for ContinuationSpec {
+    fn default() -> Self {
+        Self {
+            orbits: 40,
+            step: crate::nonlinear::continuation::ContinuationOptions::default().step,
+        }
+    }
 }
 
 impl Default for NonlinearOptions {
@@ -414,6 +439,7 @@ impl Default for NonlinearOptions {
             structure: crate::nonlinear::StructureModel::Linear,
             axisymmetric_modes: None,
             start: crate::nonlinear::Start::LeadOnly,
+            continuation: None,
         }
     }
 }
@@ -591,6 +617,13 @@ impl Study {
             if nl.start == crate::nonlinear::Start::QuasiStatic {
                 k.push_str(";start=quasi-static");
             }
+            if let Some(c) = nl.continuation {
+                k.push_str(&format!(
+                    ";lco=continuation;continuation_orbits={};continuation_step={}",
+                    c.orbits,
+                    bits(c.step)
+                ));
+            }
         }
         k
     }
@@ -657,7 +690,23 @@ impl Validator<'_> {
             Some(section) => self.nonlinear(section)?,
             None => NonlinearOptions::default(),
         };
-        let grid = self.grid(&raw.grid, analysis, nonlinear.lco)?;
+        let grid = self.grid(
+            &raw.grid,
+            analysis,
+            nonlinear.lco || nonlinear.continuation.is_some(),
+        )?;
+        if nonlinear.continuation.is_some() && analysis == Analysis::Nonlinear {
+            // A branch starts at its own Hopf point and sets its own amplitudes.
+            for (key, axis) in [("grid.p_inf", &grid.p_inf), ("grid.amplitude", &grid.amplitude)] {
+                if let Some(a) = axis {
+                    return Err(self.invalid(
+                        key,
+                        a.describe(),
+                        "lco = \"continuation\" continues each branch from its Hopf point: remove this key",
+                    ));
+                }
+            }
+        }
         if let (Some(f), Some(m)) = (&flow, &grid.mach) {
             if f.piston_model == PistonModel::Modified {
                 // Krumhaar's (M²−2) factor turns the aerodynamic damping negative below √2.
@@ -909,14 +958,58 @@ impl Validator<'_> {
             ));
         }
         let model = n.model.unwrap_or(d.model);
-        let lco = n.lco.unwrap_or(false);
-        if lco && model != NonlinearModel::Coupled {
+        let (lco, continued) = match &n.lco {
+            None | Some(toml::Value::Boolean(false)) => (false, false),
+            Some(toml::Value::Boolean(true)) => (true, false),
+            Some(toml::Value::String(s)) if s == "continuation" => (false, true),
+            Some(v) => {
+                return Err(self.invalid(
+                    "nonlinear.lco",
+                    v,
+                    "expected true (time simulation), false or \"continuation\" (periodic orbits)",
+                ));
+            }
+        };
+        if (lco || continued) && model != NonlinearModel::Coupled {
             return Err(self.invalid(
                 "nonlinear.lco",
-                "true",
+                if continued { "\"continuation\"" } else { "true" },
                 "limit cycles use the coupled model: set model = \"coupled\"",
             ));
         }
+        let continuation = if continued {
+            let c = ContinuationSpec::default();
+            let orbits = n.continuation_orbits.unwrap_or(c.orbits as i64);
+            if !(3..=1000).contains(&orbits) {
+                return Err(self.invalid(
+                    "nonlinear.continuation_orbits",
+                    orbits,
+                    "must lie in 3..=1000",
+                ));
+            }
+            let step = n.continuation_step.unwrap_or(c.step);
+            if !(step.is_finite() && step > 0.0 && step <= 1.0) {
+                return Err(self.invalid(
+                    "nonlinear.continuation_step",
+                    step,
+                    "must lie in (0, 1] (arclength in q_lead/h, T/T0, p/p_c)",
+                ));
+            }
+            Some(ContinuationSpec {
+                orbits: orbits as usize,
+                step,
+            })
+        } else {
+            for (key, given) in [
+                ("nonlinear.continuation_orbits", n.continuation_orbits.map(|v| v.to_string())),
+                ("nonlinear.continuation_step", n.continuation_step.map(|v| v.to_string())),
+            ] {
+                if let Some(v) = given {
+                    return Err(self.invalid(key, v, "only with lco = \"continuation\""));
+                }
+            }
+            None
+        };
         let structure = match &n.structure {
             None => crate::nonlinear::StructureModel::Linear,
             Some(v) => v.parse().map_err(|_| {
@@ -960,6 +1053,7 @@ impl Validator<'_> {
             structure,
             axisymmetric_modes,
             start,
+            continuation,
         })
     }
 
