@@ -27,6 +27,11 @@ pub struct Curve {
     /// Per point: drawn hollow (a flutter onset whose record says
     /// `converged = false`: the mesh or the basis check exceeded the tolerance).
     pub hollow: Vec<bool>,
+    /// Per point: an unstable orbit (continued branches); a segment touching
+    /// one is drawn dashed. Empty: every segment solid.
+    pub unstable: Vec<bool>,
+    /// Points marked with a cross (the folds of a continued branch).
+    pub folds: Vec<(f64, f64)>,
 }
 
 /// What a figure shows: the curves and their axes.
@@ -79,6 +84,8 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
 fn figure_of_plan(results: &Results) -> Result<Figure, StudyError> {
     if results.has(Analysis::Flutter) {
         Ok(stability_map(results))
+    } else if results.lines.iter().any(|l| l.branch.is_some()) {
+        Ok(continued_branches(results))
     } else if results.lines.iter().any(|l| l.lco_status.is_some()) {
         Ok(bifurcation(results))
     } else if results.has(Analysis::Nonlinear) {
@@ -124,6 +131,8 @@ fn curves<K: PartialEq + Clone>(
                 label: shown.join(", "),
                 hollow: points.iter().map(|q| q.2).collect(),
                 points: points.iter().map(|q| (q.0, q.1)).collect(),
+                unstable: Vec::new(),
+                folds: Vec::new(),
             }
         })
         .collect()
@@ -246,6 +255,63 @@ fn bifurcation(results: &Results) -> Figure {
     }
 }
 
+/// The bifurcation diagram of continued branches (`lco = "continuation"`):
+/// amplitude against p∞, one curve per (n, pm, px, mach) in continuation
+/// order (a fold turns the curve back), stable orbits solid, unstable dashed
+/// and hollow, folds crossed. Failed branches have no points (the table
+/// lists their errors).
+fn continued_branches(results: &Results) -> Figure {
+    let mut lines = sorted(results, Analysis::Nonlinear);
+    lines.sort_by_key(|l| l.n);
+    let lines: Vec<&ResultLine> = lines.into_iter().filter(|l| l.is_ok() && l.branch.is_some()).collect();
+    let parts = |l: &ResultLine| {
+        vec![
+            ("n", l.n.to_string()),
+            ("pm", sig(l.pm)),
+            ("px", sig(l.px)),
+            ("mach", opt(l.mach)),
+        ]
+    };
+    let all: Vec<_> = lines.iter().map(|l| parts(l)).collect();
+    let varies = |i: usize| all.iter().any(|p| p[i].1 != all[0][i].1);
+    let curves = lines
+        .iter()
+        .zip(&all)
+        .map(|(l, p)| {
+            let b = l.branch.as_deref().unwrap_or_default();
+            let mut label: Vec<String> = (0..p.len())
+                .filter(|&i| varies(i) || i == 0)
+                .map(|i| format!("{} = {}", p[i].0, p[i].1))
+                .collect();
+            if let Some(t) = &l.hopf_type {
+                label.push(t.clone());
+            }
+            Curve {
+                label: label.join(", "),
+                points: b.iter().map(|o| (o.p_inf, o.amplitude)).collect(),
+                hollow: b.iter().map(|o| !o.stable).collect(),
+                unstable: b.iter().map(|o| !o.stable).collect(),
+                folds: l
+                    .fold
+                    .as_deref()
+                    .unwrap_or_default()
+                    .iter()
+                    .map(|f| (f.p_inf, f.amplitude))
+                    .collect(),
+            }
+        })
+        .collect();
+    Figure {
+        analysis: Analysis::Nonlinear,
+        title: "Bifurcation diagram: stable orbits solid, unstable dashed, folds x".into(),
+        x_label: "freestream static pressure p_inf (psi, or the study's pressure unit)".into(),
+        y_label: "limit-cycle amplitude A/h (max |q_lead| / h, dimensionless)".into(),
+        x_is_n: false,
+        curves,
+        plans: Vec::new(),
+    }
+}
+
 fn lowest_frequency(results: &Results) -> Figure {
     let curves = curves(
         sorted(results, Analysis::Modes),
@@ -348,16 +414,46 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
     }
     for (i, curve) in fig.curves.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
+        let unstable = |k: usize| curve.unstable.get(k).copied().unwrap_or(false);
+        // Runs of segments of one kind: solid, or dashed where an end is unstable.
+        let n = curve.points.len();
+        let dashed = |k: usize| unstable(k) || unstable(k + 1);
+        let mut runs: Vec<(usize, usize, bool)> = Vec::new();
+        let mut start = 0;
+        while start + 1 < n {
+            let d = dashed(start);
+            let mut end = start + 1;
+            while end + 1 < n && dashed(end) == d {
+                end += 1;
+            }
+            runs.push((start, end, d));
+            start = end;
+        }
+        if runs.is_empty() {
+            runs.push((0, n.saturating_sub(1), false)); // one point, or none
+        }
+        for (k, &(a, b, d)) in runs.iter().enumerate() {
+            let run = curve.points.get(a..=b).unwrap_or_default().iter().copied();
+            let drawn = if d {
+                chart.draw_series(DashedLineSeries::new(run, 8, 6, color.stroke_width(2)))
+            } else {
+                chart.draw_series(LineSeries::new(run, color.stroke_width(2)))
+            }
+            .map_err(|e| err(&e))?;
+            if k == 0 {
+                drawn.label(curve.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            }
+        }
         chart
-            .draw_series(LineSeries::new(
-                curve.points.iter().copied(),
-                color.stroke_width(2),
-            ))
-            .map_err(|e| err(&e))?
-            .label(curve.label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+            .draw_series(
+                curve
+                    .folds
+                    .iter()
+                    .map(|&p| Cross::new(p, 7, BLACK.stroke_width(2))),
+            )
+            .map_err(|e| err(&e))?;
         chart
             .draw_series(
                 curve

@@ -65,6 +65,34 @@ pub struct ResultLine {
     pub lco_freq_hz: Option<f64>,
     #[serde(default)]
     pub beyond_linear_structure: Option<bool>,
+    /// Continued branches (`[nonlinear] lco = "continuation"`): the orbits,
+    /// the folds, the Hopf point's frequency and type.
+    #[serde(default)]
+    pub branch: Option<Vec<OrbitLine>>,
+    #[serde(default)]
+    pub fold: Option<Vec<FoldLine>>,
+    #[serde(default)]
+    pub hopf_freq_hz: Option<f64>,
+    #[serde(default)]
+    pub hopf_type: Option<String>,
+}
+
+/// One orbit of a continued branch as read.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+pub struct OrbitLine {
+    pub p_inf: f64,
+    pub amplitude: f64,
+    pub lco_freq_hz: f64,
+    pub stable: bool,
+    pub floquet_max: f64,
+}
+
+/// A fold of a continued branch as read.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+pub struct FoldLine {
+    pub orbit: usize,
+    pub p_inf: f64,
+    pub amplitude: f64,
 }
 
 impl ResultLine {

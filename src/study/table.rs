@@ -387,6 +387,9 @@ fn modes(lines: &[&ResultLine], format: Format, out: &mut String) {
 }
 
 fn nonlinear(lines: &[&ResultLine], format: Format, out: &mut String) {
+    if lines.iter().any(|l| l.branch.is_some()) {
+        return branches(lines, format, out);
+    }
     if lines.iter().any(|l| l.lco_status.is_some()) {
         return limit_cycles(lines, format, out);
     }
@@ -506,6 +509,92 @@ fn limit_cycles(lines: &[&ResultLine], format: Format, out: &mut String) {
                     beyond(l),
                     md_cell(&message(l))
                 );
+            }
+        }
+    }
+}
+
+/// Continued branches (`lco = "continuation"`): the bifurcation table, one
+/// row per orbit in continuation order under a heading per branch (its Hopf
+/// point and type); a fold is marked on its orbit; a failed branch is one row
+/// with its error.
+fn branches(lines: &[&ResultLine], format: Format, out: &mut String) {
+    let mut lines = lines.to_vec();
+    lines.sort_by(|a, b| {
+        a.n.cmp(&b.n)
+            .then(cmp(a.pm, b.pm))
+            .then(cmp(a.px, b.px))
+            .then(opt_cmp(a.mach, b.mach))
+    });
+    let is_fold = |l: &ResultLine, k: usize| l.fold.as_ref().is_some_and(|f| f.iter().any(|f| f.orbit == k));
+    match format {
+        Format::Csv => {
+            out.push_str("n,pm,px,mach,hopf_p_inf,hopf_freq_hz,hopf_type,orbit,p_inf,amplitude,lco_freq_hz,floquet_max,stable,fold,note\n");
+            for l in &lines {
+                let head = format!(
+                    "{},{},{},{},{},{},{}",
+                    l.n,
+                    l.pm,
+                    l.px,
+                    csv_num(l.mach),
+                    csv_num(l.p_inf),
+                    csv_num(l.hopf_freq_hz),
+                    l.hopf_type.as_deref().unwrap_or("")
+                );
+                match (&l.branch, l.is_ok()) {
+                    (Some(b), true) => {
+                        for (k, o) in b.iter().enumerate() {
+                            let _ = writeln!(
+                                out,
+                                "{head},{k},{},{},{},{},{},{},",
+                                o.p_inf, o.amplitude, o.lco_freq_hz, o.floquet_max, o.stable, is_fold(l, k)
+                            );
+                        }
+                    }
+                    _ => {
+                        let _ = writeln!(out, "{head},,,,,,,,{}", csv_field(&message(l)));
+                    }
+                }
+            }
+        }
+        Format::Markdown => {
+            out.push_str("# Bifurcation diagram (continued periodic orbits)\n\n");
+            out.push_str("Orbits in continuation order from the Hopf point; A/h = max |q_lead| / h; \
+                          floquet_max = largest |μ| other than the trivial multiplier (stable when < 1).\n");
+            let o = |x: Option<f64>| x.map_or("-".to_string(), sig);
+            for l in &lines {
+                let _ = writeln!(
+                    out,
+                    "\n## n = {}, pm = {}, px = {}, mach = {}: Hopf p_inf = {} psi, {} Hz, {}\n",
+                    l.n,
+                    sig(l.pm),
+                    sig(l.px),
+                    o(l.mach),
+                    o(l.p_inf),
+                    o(l.hopf_freq_hz),
+                    l.hopf_type.as_deref().unwrap_or("-")
+                );
+                match (&l.branch, l.is_ok()) {
+                    (Some(b), true) => {
+                        out.push_str("| orbit | p_inf | A/h | lco_freq_hz | floquet_max | stable | fold |\n");
+                        out.push_str("|---:|---:|---:|---:|---:|:---|:---|\n");
+                        for (k, orbit) in b.iter().enumerate() {
+                            let _ = writeln!(
+                                out,
+                                "| {k} | {} | {} | {} | {:.6} | {} | {} |",
+                                sig(orbit.p_inf),
+                                sig(orbit.amplitude),
+                                sig(orbit.lco_freq_hz),
+                                orbit.floquet_max,
+                                if orbit.stable { "yes" } else { "no" },
+                                if is_fold(l, k) { "**fold**" } else { "" }
+                            );
+                        }
+                    }
+                    _ => {
+                        let _ = writeln!(out, "error: {}", md_cell(&message(l)));
+                    }
+                }
             }
         }
     }
