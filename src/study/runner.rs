@@ -931,7 +931,16 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
         * match study.analysis {
             Analysis::Modes => solve,
             Analysis::Flutter => solve + 2.5e-2,
-            Analysis::Nonlinear => 3.0 * solve + 5e-2,
+            Analysis::Nonlinear => match study.nonlinear.continuation {
+                // A branch: ~0.17 s per orbit of a 7-mode basis (shooting with
+                // the variational equations: about cubic in the basis size).
+                Some(c) => {
+                    let nl = &study.nonlinear;
+                    let modes = 2 * nl.axial_modes + nl.axisymmetric_modes.unwrap_or(nl.axial_modes);
+                    3.0 * solve + c.orbits as f64 * 0.17 * (modes as f64 / 7.0).powi(3)
+                }
+                None => 3.0 * solve + 5e-2,
+            },
         };
     let assembly = meshes * (2e-4 + 5e-6 * study.elements.typical() as f64);
     WorkEstimate {
