@@ -379,4 +379,42 @@ mod tests {
         assert_eq!(back, f);
         assert_eq!(v["status"], "ok");
     }
+
+    #[test]
+    fn a_branch_writes_its_orbits_and_folds() {
+        let o = |p_inf: f64, amplitude: f64, stable: bool| OrbitPoint {
+            p_inf,
+            amplitude,
+            q_max: amplitude,
+            q_min: -amplitude,
+            lco_freq_hz: 600.0,
+            floquet_max: if stable { 0.5 } else { 2.0 },
+            stable,
+        };
+        // p rises, turns back (fold at orbit 1), turns again (fold at 3).
+        let orbits = vec![o(1.0, 0.1, false), o(1.5, 0.2, false), o(1.25, 0.3, true), o(1.0, 0.4, true), o(2.0, 0.5, true)];
+        assert_eq!(ContinuedBranch::find_folds(&orbits), vec![1, 3]);
+        assert_eq!(ContinuedBranch::find_folds(&orbits[..2]), Vec::<usize>::new());
+        let b = ContinuedBranch {
+            hopf_p_inf: 0.75,
+            hopf_freq_hz: 600.0,
+            basis_size: 7,
+            folds: ContinuedBranch::find_folds(&orbits[..3]),
+            orbits: orbits[..3].to_vec(),
+        };
+        assert_eq!(b.hopf_type(), "subcritical");
+        let r = Record {
+            job: job(),
+            analysis: Analysis::Nonlinear,
+            model: Some(NonlinearModel::Coupled),
+            mesh: None,
+            structure: None,
+            outcome: Outcome::Branch(b),
+        };
+        let line = String::from_utf8(r.to_json()).unwrap();
+        assert_eq!(
+            line,
+            r#"{"id":"00000000000000ab","analysis":"nonlinear","n":12,"pm":0.5,"px":0.0,"mach":3.0,"p_inf":0.75,"amplitude":null,"model":"coupled","status":"ok","omega_linear_hz":null,"omega_ratio":null,"lco":"continuation","hopf_p_inf":0.75,"hopf_freq_hz":600.0,"hopf_type":"subcritical","basis_size":7,"branch":[{"amplitude":0.1,"floquet_max":2.0,"lco_freq_hz":600.0,"p_inf":1.0,"q_max":0.1,"q_min":-0.1,"stable":false},{"amplitude":0.2,"floquet_max":2.0,"lco_freq_hz":600.0,"p_inf":1.5,"q_max":0.2,"q_min":-0.2,"stable":false},{"amplitude":0.3,"floquet_max":0.5,"lco_freq_hz":600.0,"p_inf":1.25,"q_max":0.3,"q_min":-0.3,"stable":true}],"fold":[{"amplitude":0.2,"orbit":1,"p_inf":1.5}]}"#
+        );
+    }
 }
