@@ -608,22 +608,29 @@ impl StructureTensors {
         }
     }
 
+    /// `∂(C + Q_eff)/∂q_i` of one mode i: its rows of the quadratic and cubic
+    /// force tensors.
+    #[inline]
+    fn force_of(&self, i: usize, q: &[f64]) -> f64 {
+        let mut acc = 0.0;
+        let s = &self.quadratic;
+        for e in s.row_start[i]..s.row_start[i + 1] {
+            let [a, b] = s.idx[e];
+            acc += s.coef[e] * q[a as usize] * q[b as usize];
+        }
+        let c = &self.cubic;
+        for e in c.row_start[i]..c.row_start[i + 1] {
+            let [a, b, g] = c.idx[e];
+            acc += c.coef[e] * q[a as usize] * q[b as usize] * q[g as usize];
+        }
+        acc
+    }
+
     /// `∂(C + Q_eff)/∂q_i` into `out` (N entries).
     #[inline]
     pub fn forces(&self, q: &[f64], out: &mut [f64]) {
         for (i, o) in out.iter_mut().enumerate().take(self.modes) {
-            let mut acc = 0.0;
-            let s = &self.quadratic;
-            for e in s.row_start[i]..s.row_start[i + 1] {
-                let [a, b] = s.idx[e];
-                acc += s.coef[e] * q[a as usize] * q[b as usize];
-            }
-            let c = &self.cubic;
-            for e in c.row_start[i]..c.row_start[i + 1] {
-                let [a, b, g] = c.idx[e];
-                acc += c.coef[e] * q[a as usize] * q[b as usize] * q[g as usize];
-            }
-            *o = acc;
+            *o = self.force_of(i, q);
         }
     }
 
@@ -631,18 +638,7 @@ impl StructureTensors {
     #[inline]
     pub fn subtract_scaled(&self, q: &[f64], scale: &[f64], out: &mut [f64]) {
         for (i, o) in out.iter_mut().enumerate().take(self.modes) {
-            let mut acc = 0.0;
-            let s = &self.quadratic;
-            for e in s.row_start[i]..s.row_start[i + 1] {
-                let [a, b] = s.idx[e];
-                acc += s.coef[e] * q[a as usize] * q[b as usize];
-            }
-            let c = &self.cubic;
-            for e in c.row_start[i]..c.row_start[i + 1] {
-                let [a, b, g] = c.idx[e];
-                acc += c.coef[e] * q[a as usize] * q[b as usize] * q[g as usize];
-            }
-            *o -= scale[i] * acc;
+            *o -= scale[i] * self.force_of(i, q);
         }
     }
 
