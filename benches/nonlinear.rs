@@ -89,7 +89,9 @@ fn backbone_16() -> NonlinearModalSystem {
 /// Modes, piston and structural tensors (in-plane relaxation) of 16 modes.
 #[divan::bench(sample_count = 10)]
 fn donnell_build_16_modes() -> usize {
-    backbone_16().structure.map_or(0, |s| s.quartic_potential.len())
+    backbone_16()
+        .structure
+        .map_or(0, |s| s.quartic_potential.len())
 }
 
 /// One backbone point, A/h = 1, p∞ = 0 (issue 9 target ≤ 100 ms).
@@ -104,7 +106,11 @@ fn donnell_backbone_point_16_modes(bencher: divan::Bencher) {
         s.cubic.nnz(),
         m.dt
     );
-    bencher.bench(|| m.frequency_point(0.0, divan::black_box(1.0)).unwrap().omega_ratio);
+    bencher.bench(|| {
+        m.frequency_point(0.0, divan::black_box(1.0))
+            .unwrap()
+            .omega_ratio
+    });
 }
 
 /// 40 orbits from the Hopf point, 12 modes (issue 9 target ≤ 120 s on one core).

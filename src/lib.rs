@@ -5,8 +5,8 @@
 //! parallelism lives between jobs, in `study`.
 
 pub mod aero;
-pub mod linalg;
 pub mod error;
+pub mod linalg;
 pub mod nonlinear;
 pub mod quadrature;
 pub mod samples;

@@ -31,7 +31,11 @@ use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, Shell, Structural
 
 use shellflutter::samples::Rng;
 
-const ENDS: [EndCondition; 3] = [EndCondition::Clamped, EndCondition::SimplySupported, EndCondition::Free];
+const ENDS: [EndCondition; 3] = [
+    EndCondition::Clamped,
+    EndCondition::SimplySupported,
+    EndCondition::Free,
+];
 
 fn free_vectors(sys: &StructuralSystem, shapes: &Mat<f64>, cols: usize) -> Mat<f64> {
     Mat::from_fn(sys.free.len(), cols, |i, j| shapes[(sys.free[i], j)])
@@ -39,13 +43,22 @@ fn free_vectors(sys: &StructuralSystem, shapes: &Mat<f64>, cols: usize) -> Mat<f
 
 /// Compares the `count` lowest banded pairs with the dense ones; returns the
 /// worst eigenvalue difference.
-fn compare(sys: &StructuralSystem, p: Prestress, count: usize, what: &str, ill: &std::cell::Cell<usize>) -> f64 {
+fn compare(
+    sys: &StructuralSystem,
+    p: Prestress,
+    count: usize,
+    what: &str,
+    ill: &std::cell::Cell<usize>,
+) -> f64 {
     let dense = sys.modes(p);
     let banded = sys.lowest_modes(p, count);
     let (dense, banded) = match (dense, banded) {
         (Ok(d), Ok(b)) => (d, b),
         (Err(Error::Buckled { eigenvalue: a, .. }), Err(Error::Buckled { eigenvalue: b, .. })) => {
-            assert!((a - b).abs() <= 1e-6 * a.abs(), "{what}: buckling eigenvalue {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-6 * a.abs(),
+                "{what}: buckling eigenvalue {a} vs {b}"
+            );
             return 0.0;
         }
         (d, b) => panic!("{what}: dense {:?} vs banded {:?}", d.err(), b.err()),
@@ -108,7 +121,9 @@ fn compare(sys: &StructuralSystem, p: Prestress, count: usize, what: &str, ill: 
             continue; // rigid-body modes: any basis of their null space
         }
         let tol = 1e-6 * lam.abs();
-        let cluster: Vec<usize> = (0..dense.omega2.len()).filter(|&j| (dense.omega2[j] - lam).abs() <= tol).collect();
+        let cluster: Vec<usize> = (0..dense.omega2.len())
+            .filter(|&j| (dense.omega2[j] - lam).abs() <= tol)
+            .collect();
         let gap = dense
             .omega2
             .iter()
@@ -125,7 +140,10 @@ fn compare(sys: &StructuralSystem, p: Prestress, count: usize, what: &str, ill: 
         let off = (r.transpose() * &m * &r).max(0.0).sqrt();
         let rho = rel_residual(xd.col(i), lam) + rel_residual(xb.col(i), banded.omega2[i]);
         let bound = 10.0 * rho / gap + 1e-10;
-        assert!(off <= bound, "{what}: vector {i} off its dense eigenspace by {off:e} (bound {bound:e}, gap {gap:e})");
+        assert!(
+            off <= bound,
+            "{what}: vector {i} off its dense eigenspace by {off:e} (bound {bound:e}, gap {gap:e})"
+        );
     }
     worst
 }
@@ -161,14 +179,22 @@ fn banded_lanczos_matches_dense_on_random_prestressed_shells() {
                     rng.uniform(0.0, 1e-4) * d * 2.0 * std::f64::consts::PI * radius,
                 );
                 let count = [6, 10, 20][rng.uniform(0.0, 3.0) as usize];
-                let what = format!("{start}-{end} n={n} h/R={:.1e} L/R={:.2} el={elements} {p:?}", shell.h / radius, shell.length / radius);
+                let what = format!(
+                    "{start}-{end} n={n} h/R={:.1e} L/R={:.2} el={elements} {p:?}",
+                    shell.h / radius,
+                    shell.length / radius
+                );
                 worst = worst.max(compare(&sys, p, count, &what, &ill));
                 cases += 1;
             }
         }
     }
     assert!(cases >= 30, "only {cases} cases ran");
-    assert!(ill.get() <= cases, "{} ill-conditioned eigenvalues", ill.get());
+    assert!(
+        ill.get() <= cases,
+        "{} ill-conditioned eigenvalues",
+        ill.get()
+    );
     eprintln!(
         "{cases} cases, worst relative eigenvalue difference {worst:.1e}; {} eigenvalues of ill-conditioned pencils agreed within their residuals",
         ill.get()
@@ -187,7 +213,13 @@ fn free_free_rigid_modes_are_found() {
         let zeros = f.iter().filter(|v| **v < 1e-6 * f[5]).count();
         assert_eq!(zeros, if n < 2 { 2 } else { 0 }, "n = {n}: {f:?}");
         let ill = std::cell::Cell::new(0);
-        compare(&sys, Prestress::default(), 6, &format!("free-free n={n}"), &ill);
+        compare(
+            &sys,
+            Prestress::default(),
+            6,
+            &format!("free-free n={n}"),
+            &ill,
+        );
         assert_eq!(ill.get(), 0, "free-free n = {n}");
     }
 }
@@ -200,10 +232,15 @@ fn buckled_shells_give_the_same_error() {
     let shell = Shell::OLSON_FUNG;
     let mesh = Mesh::uniform(shell.length, 40).unwrap();
     for n in [5usize, 12, 20] {
-        let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, n).unwrap();
+        let sys =
+            StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, n)
+                .unwrap();
         let p = Prestress::new(0.0, 3000.0);
         match (sys.modes(p), sys.lowest_modes(p, 10)) {
-            (Err(Error::Buckled { eigenvalue: a, .. }), Err(Error::Buckled { eigenvalue: b, .. })) => {
+            (
+                Err(Error::Buckled { eigenvalue: a, .. }),
+                Err(Error::Buckled { eigenvalue: b, .. }),
+            ) => {
                 assert!((a - b).abs() <= 1e-6 * a.abs(), "n = {n}: {a} vs {b}")
             }
             (d, b) => panic!("n = {n}: dense {:?} vs banded {:?}", d.err(), b.err()),

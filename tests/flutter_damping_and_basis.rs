@@ -21,7 +21,8 @@ use study_support::*;
 fn modal_damping_gives_damped_oscillator_eigenvalues_without_flow() {
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
     let zeta = |i: usize| 0.001 * (1 + i) as f64;
     let aero = AeroelasticSystem::new(&sys, Prestress::new(0.5, 0.0), &seed_flow(), 10)
         .unwrap()
@@ -33,7 +34,10 @@ fn modal_damping_gives_damped_oscillator_eigenvalues_without_flow() {
     for (i, (v, w)) in s.iter().zip(&aero.omega).enumerate() {
         let z = zeta(i);
         let want = (-z * w, w * (1.0 - z * z).sqrt());
-        assert!((v.re - want.0).abs() < 1e-9 * w && (v.im - want.1).abs() < 1e-9 * w, "mode {i}: {v} vs {want:?}");
+        assert!(
+            (v.re - want.0).abs() < 1e-9 * w && (v.im - want.1).abs() < 1e-9 * w,
+            "mode {i}: {v} vs {want:?}"
+        );
     }
 }
 
@@ -49,7 +53,12 @@ fn one_record(name: &str, elements: &str) -> serde_json::Value {
     let dir = tmpdir(name);
     let study = write(&dir, "s.toml", &flutter_study(name, elements));
     let out = dir.join("out.jsonl");
-    run_ok(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    run_ok(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     records(&[&out]).into_values().next().unwrap()
 }
 
@@ -63,11 +72,24 @@ fn auto_flutter_records_say_mesh_and_basis() {
     let mesh_error = auto["mesh_error"].as_f64().unwrap();
     let converged = auto["converged"].as_bool().unwrap();
     let basis_change = auto["basis_change"].as_f64().unwrap();
-    assert_eq!(converged, mesh_error <= 1e-4 && basis_change <= 1e-4, "{auto}");
-    assert!(fixed["mesh_error"].is_null() && fixed["elements_used"] == 160, "{fixed}");
-    let (pa, pf) = (auto["p_inf_crit"].as_f64().unwrap(), fixed["p_inf_crit"].as_f64().unwrap());
+    assert_eq!(
+        converged,
+        mesh_error <= 1e-4 && basis_change <= 1e-4,
+        "{auto}"
+    );
+    assert!(
+        fixed["mesh_error"].is_null() && fixed["elements_used"] == 160,
+        "{fixed}"
+    );
+    let (pa, pf) = (
+        auto["p_inf_crit"].as_f64().unwrap(),
+        fixed["p_inf_crit"].as_f64().unwrap(),
+    );
     if auto["elements_used"].as_u64().unwrap() >= 160 {
-        assert!((pa - pf).abs() <= (1e-4 + 2e-6) * pf, "auto {pa} vs 160 elements {pf}");
+        assert!(
+            (pa - pf).abs() <= (1e-4 + 2e-6) * pf,
+            "auto {pa} vs 160 elements {pf}"
+        );
     }
     eprintln!(
         "n = 23, pm = 0.5: auto {} elements, p = {pa}, mesh_error {mesh_error:.1e}, basis_change {basis_change:.1e}; 160 elements p = {pf}",

@@ -96,15 +96,16 @@ fn eigen_residuals_are_round_off() {
         let p = Prestress::new(0.5, 10.0);
         // Dense (all modes) and banded Lanczos (the 10 lowest) alike.
         for modes in [sys.modes(p).unwrap(), sys.lowest_modes(p, 10).unwrap()] {
-        // Residual on the free dofs (the fixed rows carry the support reactions).
-        let k = sys.reduce(&sys.total_stiffness(p)).to_dense();
-        let m = sys.reduce(&sys.mass).to_dense();
-        for j in 0..10 {
-            let x = Mat::<f64>::from_fn(sys.free.len(), 1, |i, _| modes.shapes[(sys.free[i], j)]);
-            let r = &k * &x - (&m * &x) * modes.omega2[j];
-            let res = r.norm_l2() / (k.norm_l2() * x.norm_l2());
-            assert!(res < 1e-10, "{ends:?} mode {j}: residual {res:e}");
-        }
+            // Residual on the free dofs (the fixed rows carry the support reactions).
+            let k = sys.reduce(&sys.total_stiffness(p)).to_dense();
+            let m = sys.reduce(&sys.mass).to_dense();
+            for j in 0..10 {
+                let x =
+                    Mat::<f64>::from_fn(sys.free.len(), 1, |i, _| modes.shapes[(sys.free[i], j)]);
+                let r = &k * &x - (&m * &x) * modes.omega2[j];
+                let res = r.norm_l2() / (k.norm_l2() * x.norm_l2());
+                assert!(res < 1e-10, "{ends:?} mode {j}: residual {res:e}");
+            }
         }
     }
 }

@@ -26,7 +26,13 @@ fn section(shell: &Shell, ends: [&str; 2]) -> String {
 }
 
 /// Runs a modes study with "auto" and returns (n, pm, freqs, elements, mesh_error) per record.
-fn auto_modes(name: &str, shell: &Shell, ends: [&str; 2], n: &str, pm: &str) -> Vec<(usize, f64, Vec<f64>, u64, f64)> {
+fn auto_modes(
+    name: &str,
+    shell: &Shell,
+    ends: [&str; 2],
+    n: &str,
+    pm: &str,
+) -> Vec<(usize, f64, Vec<f64>, u64, f64)> {
     let dir = tmpdir(name);
     let text = format!(
         "name = \"{name}\"\nanalysis = \"modes\"\n\n{}\n[grid]\nn = {n}\npm = {pm}\npx = [0.0]\n",
@@ -34,17 +40,33 @@ fn auto_modes(name: &str, shell: &Shell, ends: [&str; 2], n: &str, pm: &str) -> 
     );
     let study = write(&dir, "s.toml", &text);
     let out = dir.join("out.jsonl");
-    run_ok(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    run_ok(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     records(&[&out])
         .values()
         .map(|r| {
             assert_eq!(r["status"], "ok", "{r}");
-            let f: Vec<f64> = r["freqs_hz"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            let f: Vec<f64> = r["freqs_hz"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
             let e = r["elements_used"].as_u64().unwrap();
             let err = r["mesh_error"].as_f64().unwrap();
             assert!([20, 40, 80, 160, 320, 640].contains(&e), "{r}");
             assert!(err <= 1e-4, "estimated error above the tolerance: {r}");
-            (r["n"].as_u64().unwrap() as usize, r["pm"].as_f64().unwrap(), f, e, err)
+            (
+                r["n"].as_u64().unwrap() as usize,
+                r["pm"].as_f64().unwrap(),
+                f,
+                e,
+                err,
+            )
         })
         .collect()
 }
@@ -52,10 +74,26 @@ fn auto_modes(name: &str, shell: &Shell, ends: [&str; 2], n: &str, pm: &str) -> 
 #[test]
 fn simply_supported_six_lowest_within_2e_4_of_the_exact_solution() {
     for (name, shell, n, pm) in [
-        ("auto-seed", seed_shell(), "{ from = 1, to = 40, step = 1 }", "[0.0, 0.5]"),
-        ("auto-thick", thick_shell(), "{ from = 1, to = 20, step = 1 }", "[0.0]"),
+        (
+            "auto-seed",
+            seed_shell(),
+            "{ from = 1, to = 40, step = 1 }",
+            "[0.0, 0.5]",
+        ),
+        (
+            "auto-thick",
+            thick_shell(),
+            "{ from = 1, to = 20, step = 1 }",
+            "[0.0]",
+        ),
     ] {
-        let rows = auto_modes(name, &shell, ["simply-supported", "simply-supported"], n, pm);
+        let rows = auto_modes(
+            name,
+            &shell,
+            ["simply-supported", "simply-supported"],
+            n,
+            pm,
+        );
         let mut worst = (0.0f64, 0, 0.0);
         for (n, pm, f, _, _) in &rows {
             let exact = closed_form_lowest_hz(&shell, *n, Prestress::new(*pm, 0.0), 6);
@@ -67,8 +105,17 @@ fn simply_supported_six_lowest_within_2e_4_of_the_exact_solution() {
             }
         }
         let meshes: Vec<u64> = rows.iter().map(|r| r.3).collect();
-        eprintln!("{name}: worst {:.2e} (n = {}, pm = {}); elements used {meshes:?}", worst.0, worst.1, worst.2);
-        assert!(worst.0 <= 2e-4, "{name}: worst error {:.2e} at n = {}, pm = {}", worst.0, worst.1, worst.2);
+        eprintln!(
+            "{name}: worst {:.2e} (n = {}, pm = {}); elements used {meshes:?}",
+            worst.0, worst.1, worst.2
+        );
+        assert!(
+            worst.0 <= 2e-4,
+            "{name}: worst error {:.2e} at n = {}, pm = {}",
+            worst.0,
+            worst.1,
+            worst.2
+        );
     }
 }
 
@@ -76,8 +123,16 @@ fn simply_supported_six_lowest_within_2e_4_of_the_exact_solution() {
 fn clamped_ends_within_2e_4_of_640_elements() {
     let shell = seed_shell();
     for (name, ends, cond) in [
-        ("auto-cc", ["clamped", "clamped"], Ends::both(EndCondition::Clamped)),
-        ("auto-cf", ["clamped", "free"], Ends::new(EndCondition::Clamped, EndCondition::Free)),
+        (
+            "auto-cc",
+            ["clamped", "clamped"],
+            Ends::both(EndCondition::Clamped),
+        ),
+        (
+            "auto-cf",
+            ["clamped", "free"],
+            Ends::new(EndCondition::Clamped, EndCondition::Free),
+        ),
     ] {
         let rows = auto_modes(name, &shell, ends, "[1, 2, 4, 8, 15, 23, 30, 40]", "[0.0]");
         let mesh = Mesh::uniform(shell.length, 640).unwrap();

@@ -29,34 +29,75 @@ use shellflutter::solve::flutter::FlutterOptions;
 fn setup(pm: f64) -> (NonlinearModalSystem, f64) {
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
     let flow = Flow::classical(3.0, 8400.0);
     let p = Prestress::new(pm, 0.0);
     let opts = NonlinearOptions {
-        basis: BasisSpec { axial_modes: 2, companion: false, axisymmetric_modes: Some(3), ..Default::default() },
+        basis: BasisSpec {
+            axial_modes: 2,
+            companion: false,
+            axisymmetric_modes: Some(3),
+            ..Default::default()
+        },
         structure: StructureOptions::donnell(),
         ..Default::default()
     };
     let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts).unwrap();
-    let onset = linear_onset(&sys, p, &flow, &FlutterOptions { modes: 2, ..Default::default() }).unwrap();
+    let onset = linear_onset(
+        &sys,
+        p,
+        &flow,
+        &FlutterOptions {
+            modes: 2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     (m, onset)
 }
 
-fn branch_checks(pm: f64, orbits: usize) -> (NonlinearModalSystem, f64, Vec<continuation::PeriodicOrbit>) {
+fn branch_checks(
+    pm: f64,
+    orbits: usize,
+) -> (NonlinearModalSystem, f64, Vec<continuation::PeriodicOrbit>) {
     let (m, onset) = setup(pm);
     let (pc, w) = m.hopf_point(2.0, 1e-10).unwrap();
-    println!("pm = {pm}: flutter onset {onset:.8}, Hopf {pc:.8} ({:+.2e}), {:.4} Hz", pc / onset - 1.0, w / (2.0 * std::f64::consts::PI));
+    println!(
+        "pm = {pm}: flutter onset {onset:.8}, Hopf {pc:.8} ({:+.2e}), {:.4} Hz",
+        pc / onset - 1.0,
+        w / (2.0 * std::f64::consts::PI)
+    );
     assert!((pc / onset - 1.0).abs() < 1e-4);
-    let branch = m.continue_branch(pc, w, &ContinuationOptions { orbits, ..Default::default() }).unwrap();
+    let branch = m
+        .continue_branch(
+            pc,
+            w,
+            &ContinuationOptions {
+                orbits,
+                ..Default::default()
+            },
+        )
+        .unwrap();
     for o in &branch {
-        println!("  p/p_c = {:.6}  A/h = {:.5}  {:.4} Hz  floquet_max = {:.6}  stable = {}", o.p_inf / pc, o.amplitude, o.freq_hz(), o.floquet_max, o.stable);
+        println!(
+            "  p/p_c = {:.6}  A/h = {:.5}  {:.4} Hz  floquet_max = {:.6}  stable = {}",
+            o.p_inf / pc,
+            o.amplitude,
+            o.freq_hz(),
+            o.floquet_max,
+            o.stable
+        );
     }
     let (a, b) = (&branch[0], &branch[1]);
     let exponent = (b.amplitude / a.amplitude).ln() / ((b.p_inf - pc) / (a.p_inf - pc)).ln();
     println!("  exponent {exponent:.5}");
     assert!((exponent - 0.5).abs() < 0.02, "{exponent}");
     for w in branch.windows(2) {
-        assert!(w[1].p_inf > w[0].p_inf, "a fold: p decreases along the branch");
+        assert!(
+            w[1].p_inf > w[0].p_inf,
+            "a fold: p decreases along the branch"
+        );
         assert!(w[1].amplitude > w[0].amplitude);
     }
     assert!(branch.iter().all(|o| o.stable));
@@ -68,19 +109,43 @@ fn hopf_branch_is_supercritical_and_matches_the_settled_limit_cycle() {
     let (m, pc, branch) = branch_checks(0.5, 10);
     // Shooting at 1.1 p_c from the nearest orbit of the branch.
     let p = 1.1 * pc;
-    let near = branch.iter().min_by(|a, b| (a.p_inf - p).abs().total_cmp(&(b.p_inf - p).abs())).unwrap();
+    let near = branch
+        .iter()
+        .min_by(|a, b| (a.p_inf - p).abs().total_cmp(&(b.p_inf - p).abs()))
+        .unwrap();
     let steps = ((near.period / m.dt).ceil() as usize).max(50);
-    let orbit = m.periodic_orbit(p, &near.y0, near.period, steps, &ContinuationOptions::default()).unwrap();
+    let orbit = m
+        .periodic_orbit(
+            p,
+            &near.y0,
+            near.period,
+            steps,
+            &ContinuationOptions::default(),
+        )
+        .unwrap();
     // From near the cycle, settled to 1e-6: with the default 1e-4 the run stops
     // 2.6e-3 short of it (the approach is slow, μ = 0.9964 per period, and the
     // settling test also accepts a previous window's change below the tolerance).
     let lco = m
-        .limit_cycle(p, &LcoOptions { max_periods: 8000, disturbance_over_h: 0.25, settle_tol: 1e-6, ..Default::default() })
+        .limit_cycle(
+            p,
+            &LcoOptions {
+                max_periods: 8000,
+                disturbance_over_h: 0.25,
+                settle_tol: 1e-6,
+                ..Default::default()
+            },
+        )
         .unwrap();
     assert_eq!(lco.status, LcoStatus::Settled);
     println!(
         "p = 1.1 p_c: shooting q_lead/h in [{:.6}, {:.6}], {:.5} Hz, floquet_max {:.6}; RK4 settled last peak A/h = {:.6}, {:.5} Hz",
-        orbit.q_min, orbit.q_max, orbit.freq_hz(), orbit.floquet_max, lco.amplitude, lco.freq_hz
+        orbit.q_min,
+        orbit.q_max,
+        orbit.freq_hz(),
+        orbit.floquet_max,
+        lco.amplitude,
+        lco.freq_hz
     );
     assert!(orbit.stable);
     // The RK4 envelope's last extremum is one side of the orbit (they differ by
@@ -107,7 +172,13 @@ fn rhs_jacobian_equals_finite_differences() {
     let n2 = 2 * m.basis_size();
     let h = 0.004;
     let y: Vec<f64> = (0..n2)
-        .map(|i| if i < n2 / 2 { 0.3 * h * (1.0 + i as f64).sin() } else { 200.0 * h * (0.5 + i as f64).cos() })
+        .map(|i| {
+            if i < n2 / 2 {
+                0.3 * h * (1.0 + i as f64).sin()
+            } else {
+                200.0 * h * (0.5 + i as f64).cos()
+            }
+        })
         .collect();
     let p = 1.3 * pc;
     let j = m.rhs_jacobian(p, &y);
@@ -142,12 +213,18 @@ fn rhs_jacobian_equals_finite_differences() {
 fn many_axisymmetric_modes_flutter_on_their_own() {
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, 20).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
     let flow = Flow::classical(3.0, 8400.0);
     let p = Prestress::new(0.5, 0.0);
     let hopf = |zeta: f64| {
         let opts = NonlinearOptions {
-            basis: BasisSpec { axial_modes: 8, companion: false, axisymmetric_modes: Some(8), ..Default::default() },
+            basis: BasisSpec {
+                axial_modes: 8,
+                companion: false,
+                axisymmetric_modes: Some(8),
+                ..Default::default()
+            },
             structure: StructureOptions::donnell(),
             damping_ratio: zeta,
             ..Default::default()
@@ -155,11 +232,24 @@ fn many_axisymmetric_modes_flutter_on_their_own() {
         let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts).unwrap();
         m.hopf_point(4.0, 1e-6).unwrap()
     };
-    let onset = linear_onset(&sys, p, &flow, &FlutterOptions { modes: 8, ..Default::default() }).unwrap();
+    let onset = linear_onset(
+        &sys,
+        p,
+        &flow,
+        &FlutterOptions {
+            modes: 8,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let (p0, w0) = hopf(0.0);
     let (p1, w1) = hopf(0.002);
     let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
-    println!("n = 23 onset {onset:.4}; axisymmetric Hopf {p0:.4} ({:.1} Hz), with ζ = 0.002: {p1:.4} ({:.1} Hz)", hz(w0), hz(w1));
+    println!(
+        "n = 23 onset {onset:.4}; axisymmetric Hopf {p0:.4} ({:.1} Hz), with ζ = 0.002: {p1:.4} ({:.1} Hz)",
+        hz(w0),
+        hz(w1)
+    );
     assert!((p0 / 0.0545 - 1.0).abs() < 0.05 && (hz(w0) / 2757.8 - 1.0).abs() < 0.01);
     assert!(p0 < 0.1 * onset);
     assert!((p1 / 1.499 - 1.0).abs() < 0.05);

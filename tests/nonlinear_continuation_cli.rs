@@ -61,7 +61,10 @@ fn continuation_study_records_resumes_tables_and_plots() {
     assert!(dir.join("out.jsonl.meta.json").exists());
     assert_eq!(r["p_inf"], r["hopf_p_inf"]);
     assert_eq!(r["hopf_type"], "supercritical");
-    assert_eq!(r["basis_size"], 7, "cos nθ, cos 2nθ (2 each), 3 axisymmetric: no companion");
+    assert_eq!(
+        r["basis_size"], 7,
+        "cos nθ, cos 2nθ (2 each), 3 axisymmetric: no companion"
+    );
     assert_eq!(r["fold"], serde_json::json!([]));
     let branch = r["branch"].as_array().unwrap();
     assert_eq!(branch.len(), 5);
@@ -75,16 +78,37 @@ fn continuation_study_records_resumes_tables_and_plots() {
     // The kernel on the same system.
     let shell = shellflutter::samples::seed_shell();
     let mesh = Mesh::uniform(shell.length, 20).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 26).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 26)
+        .unwrap();
     let opts = NonlinearOptions {
-        basis: BasisSpec { axial_modes: 2, companion: false, axisymmetric_modes: Some(3), ..Default::default() },
+        basis: BasisSpec {
+            axial_modes: 2,
+            companion: false,
+            axisymmetric_modes: Some(3),
+            ..Default::default()
+        },
         structure: StructureOptions::donnell(),
         ..Default::default()
     };
-    let m = NonlinearModalSystem::new(&sys, Prestress::new(0.5, 0.0), &Flow::classical(3.0, 8400.0), NonlinearModel::Coupled, &opts)
-        .unwrap();
+    let m = NonlinearModalSystem::new(
+        &sys,
+        Prestress::new(0.5, 0.0),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
     let (pc, w) = m.hopf_point(20.0, 1e-10).unwrap();
-    let kernel = m.continue_branch(pc, w, &ContinuationOptions { orbits: 5, ..Default::default() }).unwrap();
+    let kernel = m
+        .continue_branch(
+            pc,
+            w,
+            &ContinuationOptions {
+                orbits: 5,
+                ..Default::default()
+            },
+        )
+        .unwrap();
     let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(1e-300);
     assert!(close(r["p_inf"].as_f64().unwrap(), pc));
     for (orbit, k) in branch.iter().zip(&kernel) {
@@ -98,31 +122,65 @@ fn continuation_study_records_resumes_tables_and_plots() {
     // Resume: the job is skipped, the file unchanged.
     let before = std::fs::read(&out).unwrap();
     let again = run_ok(&["run", s, "--out", o]);
-    assert!(stderr(&again).contains("0 ok, 0 errors, 1 skipped"), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains("0 ok, 0 errors, 1 skipped"),
+        "{}",
+        stderr(&again)
+    );
     assert_eq!(std::fs::read(&out).unwrap(), before);
 
     // Table: one row per orbit; CSV too.
     let md = stdout(&run_ok(&["table", o]));
-    assert!(md.contains("# Bifurcation diagram") && md.contains("supercritical"), "{md}");
-    assert_eq!(md.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| orbit")).count(), 5, "{md}");
+    assert!(
+        md.contains("# Bifurcation diagram") && md.contains("supercritical"),
+        "{md}"
+    );
+    assert_eq!(
+        md.lines()
+            .filter(|l| l.starts_with("| ") && !l.starts_with("| orbit"))
+            .count(),
+        5,
+        "{md}"
+    );
     let csv = stdout(&run_ok(&["table", o, "--format", "csv"]));
-    assert!(csv.lines().any(|l| l.starts_with("n,pm,px,mach,hopf_p_inf")), "{csv}");
-    assert_eq!(csv.lines().filter(|l| l.starts_with("26,")).count(), 5, "{csv}");
+    assert!(
+        csv.lines()
+            .any(|l| l.starts_with("n,pm,px,mach,hopf_p_inf")),
+        "{csv}"
+    );
+    assert_eq!(
+        csv.lines().filter(|l| l.starts_with("26,")).count(),
+        5,
+        "{csv}"
+    );
     // Plot: a bifurcation diagram with units on its axes.
     let svg = dir.join("out.svg");
     run_ok(&["plot", o, "--out", svg.to_str().unwrap()]);
     let text = std::fs::read_to_string(&svg).unwrap();
     svg_elements(&text);
-    assert!(text.contains("Bifurcation diagram") && text.contains("(psi") && text.contains("dimensionless"));
+    assert!(
+        text.contains("Bifurcation diagram")
+            && text.contains("(psi")
+            && text.contains("dimensionless")
+    );
 
     // No Hopf point below p_inf_max: the record's error says so.
     let s2 = write(&dir, "e.toml", &study("\n[flutter]\np_inf_max = 0.01\n"));
     let out2 = dir.join("e.jsonl");
-    let _ = run(&["run", s2.to_str().unwrap(), "--out", out2.to_str().unwrap(), "--fresh"]);
+    let _ = run(&[
+        "run",
+        s2.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+        "--fresh",
+    ]);
     let recs = records(&[&out2]);
     let e = recs.values().next().unwrap();
     assert_eq!(e["status"], "error", "{e}");
-    assert!(e["error"].as_str().unwrap().contains("no Hopf point"), "{e}");
+    assert!(
+        e["error"].as_str().unwrap().contains("no Hopf point"),
+        "{e}"
+    );
 }
 
 /// A branch that folds back (hand-made record): the figure keeps the
@@ -132,9 +190,7 @@ fn continuation_study_records_resumes_tables_and_plots() {
 fn folded_branch_is_drawn_in_order_with_its_fold() {
     use shellflutter::study::plot::figure;
     let dir = tmpdir("continuation-fold");
-    let orbit = |p: f64, a: f64, stable: bool| {
-        serde_json::json!({"p_inf": p, "amplitude": a, "lco_freq_hz": 600.0, "stable": stable, "floquet_max": if stable {0.9} else {1.1}})
-    };
+    let orbit = |p: f64, a: f64, stable: bool| serde_json::json!({"p_inf": p, "amplitude": a, "lco_freq_hz": 600.0, "stable": stable, "floquet_max": if stable {0.9} else {1.1}});
     let line = serde_json::json!({
         "id": "00000000000000aa", "analysis": "nonlinear", "n": 26, "pm": 0.5, "px": 0.0, "mach": 3.0,
         "p_inf": 1.0, "amplitude": null, "status": "ok", "lco": "continuation", "hopf_p_inf": 1.0,
@@ -147,7 +203,10 @@ fn folded_branch_is_drawn_in_order_with_its_fold() {
     let fig = figure(&res).unwrap();
     assert_eq!(fig.curves.len(), 1);
     let c = &fig.curves[0];
-    assert_eq!(c.points, vec![(0.99, 0.1), (0.95, 0.3), (0.97, 0.5), (1.05, 0.7)]);
+    assert_eq!(
+        c.points,
+        vec![(0.99, 0.1), (0.95, 0.3), (0.97, 0.5), (1.05, 0.7)]
+    );
     assert_eq!(c.unstable, vec![true, true, false, false]);
     assert_eq!(c.folds, vec![(0.95, 0.3)]);
     assert!(c.label.contains("subcritical"));
@@ -155,6 +214,7 @@ fn folded_branch_is_drawn_in_order_with_its_fold() {
     shellflutter::study::plot::write_svg(&fig, &svg).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
     svg_elements(&text);
-    let table = shellflutter::study::table::render(&res, shellflutter::study::table::Format::Markdown);
+    let table =
+        shellflutter::study::table::render(&res, shellflutter::study::table::Format::Markdown);
     assert!(table.contains("**fold**"), "{table}");
 }

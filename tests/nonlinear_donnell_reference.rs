@@ -25,14 +25,23 @@
 
 use shellflutter::aero::Flow;
 use shellflutter::nonlinear::structure::StructureOptions;
-use shellflutter::nonlinear::{BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, Start};
+use shellflutter::nonlinear::{
+    BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, Start,
+};
 use shellflutter::reference::donnell_backbone as dref;
 use shellflutter::samples::{seed_shell, thick_shell};
 use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, Shell, StructuralSystem};
 
-fn fe_model(shell: &Shell, n: usize, elements: usize, axi: usize, start: Start) -> NonlinearModalSystem {
+fn fe_model(
+    shell: &Shell,
+    n: usize,
+    elements: usize,
+    axi: usize,
+    start: Start,
+) -> NonlinearModalSystem {
     let mesh = Mesh::uniform(shell.length, elements).unwrap();
-    let sys = StructuralSystem::new(shell, Ends::both(EndCondition::SimplySupported), &mesh, n).unwrap();
+    let sys =
+        StructuralSystem::new(shell, Ends::both(EndCondition::SimplySupported), &mesh, n).unwrap();
     let opts = NonlinearOptions {
         basis: BasisSpec {
             axial_modes: 1,
@@ -46,8 +55,14 @@ fn fe_model(shell: &Shell, n: usize, elements: usize, axi: usize, start: Start) 
         start,
         ..Default::default()
     };
-    NonlinearModalSystem::new(&sys, Prestress::default(), &Flow::classical(3.0, 8400.0), NonlinearModel::Coupled, &opts)
-        .unwrap()
+    NonlinearModalSystem::new(
+        &sys,
+        Prestress::default(),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap()
 }
 
 fn reference(shell: &dref::DonnellShell, n: u32, k: usize) -> dref::Equations {
@@ -70,11 +85,20 @@ fn compare(fe: &NonlinearModalSystem, eq: &dref::Equations, start: Start) -> Vec
         .map(|&a| {
             let f = fe.frequency_point(0.0, a).unwrap().omega_ratio - 1.0;
             let r = eq
-                .backbone_point(a, &dref::BackboneOptions { start: rs, ..Default::default() })
+                .backbone_point(
+                    a,
+                    &dref::BackboneOptions {
+                        start: rs,
+                        ..Default::default()
+                    },
+                )
                 .unwrap()
                 .ratio
                 - 1.0;
-            println!("    A/h {a:3}: FE {f:+.5e}  reference {r:+.5e}  ({:+.2} %)", 100.0 * (f - r) / r.abs());
+            println!(
+                "    A/h {a:3}: FE {f:+.5e}  reference {r:+.5e}  ({:+.2} %)",
+                100.0 * (f - r) / r.abs()
+            );
             (a, f, r)
         })
         .collect()
@@ -95,8 +119,15 @@ fn seed_shell_backbones_within_one_percent_of_the_reference() {
                 if start == Start::LeadOnly && a == 1.0 && k > 0 {
                     continue; // the turning point: both ~1e-4 (module docs)
                 }
-                let tol = if start == Start::LeadOnly && a == 0.1 && k > 0 { 0.011 } else { 0.01 };
-                assert!((f - r).abs() <= tol * r.abs(), "A/h {a}: FE {f} vs reference {r}");
+                let tol = if start == Start::LeadOnly && a == 0.1 && k > 0 {
+                    0.011
+                } else {
+                    0.01
+                };
+                assert!(
+                    (f - r).abs() <= tol * r.abs(),
+                    "A/h {a}: FE {f} vs reference {r}"
+                );
             }
         }
     }
@@ -105,15 +136,24 @@ fn seed_shell_backbones_within_one_percent_of_the_reference() {
 #[test]
 fn thick_shell_backbones_within_the_linear_theory_difference() {
     let shell = thick_shell();
-    let rshell = dref::DonnellShell { h: 0.08, ..dref::DonnellShell::OLSON_FUNG };
+    let rshell = dref::DonnellShell {
+        h: 0.08,
+        ..dref::DonnellShell::OLSON_FUNG
+    };
     for (k, axi) in [(0usize, 0usize), (3, 5)] {
         let fe = fe_model(&shell, 5, 40, axi, Start::QuasiStatic);
         let eq = reference(&rshell, 5, k);
         let (w_fe, w_ref) = (fe.basis[0].omega2, eq.linear_omegas()[0].powi(2));
         let bound = ((w_fe - w_ref) / w_ref).abs();
-        println!("thick (1, 5), {k} axisymmetric terms: ω_L² differ by {:.2} %", 100.0 * bound);
+        println!(
+            "thick (1, 5), {k} axisymmetric terms: ω_L² differ by {:.2} %",
+            100.0 * bound
+        );
         for (a, f, r) in compare(&fe, &eq, Start::QuasiStatic) {
-            assert!((f - r).abs() <= bound * r.abs(), "A/h {a}: FE {f} vs reference {r}");
+            assert!(
+                (f - r).abs() <= bound * r.abs(),
+                "A/h {a}: FE {f} vs reference {r}"
+            );
             assert!(f.signum() == r.signum());
         }
     }

@@ -30,9 +30,7 @@
 
 use shellflutter::aero::Flow;
 use shellflutter::nonlinear::structure::{InplaneBasis, StructureModel, StructureOptions};
-use shellflutter::nonlinear::{
-    BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions,
-};
+use shellflutter::nonlinear::{BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions};
 use shellflutter::samples::{seed_shell, thick_shell};
 use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, Shell, StructuralSystem};
 use std::f64::consts::PI;
@@ -109,7 +107,14 @@ fn energy_by_quadrature(
                 };
                 let raw = &f.raw[g];
                 // u = U Θc, v = V Θs, w = W Θc; Θc' = −k Θs, Θs' = k Θc.
-                let (u, ux, v, vx, ww, wx) = (raw[0] * c, raw[1] * c, raw[2] * sn, raw[3] * sn, raw[4] * c, raw[5] * c);
+                let (u, ux, v, vx, ww, wx) = (
+                    raw[0] * c,
+                    raw[1] * c,
+                    raw[2] * sn,
+                    raw[3] * sn,
+                    raw[4] * c,
+                    raw[5] * c,
+                );
                 let (u_t, v_t, w_t) = (-k * raw[0] * sn, k * raw[2] * c, -k * raw[4] * sn);
                 let _ = u;
                 el[0] += qa * ux;
@@ -127,7 +132,12 @@ fn energy_by_quadrature(
             }
             let p2 = 0.5 * s[2] * s[2];
             let en = [0.5 * s[0] * s[0] + p2, 0.5 * s[1] * s[1] + p2, s[0] * s[1]];
-            let form = |a: [f64; 3], b: [f64; 3]| d * (a[0] * b[0] + a[1] * b[1] + nu * (a[0] * b[1] + a[1] * b[0]) + 0.5 * (1.0 - nu) * a[2] * b[2]);
+            let form = |a: [f64; 3], b: [f64; 3]| {
+                d * (a[0] * b[0]
+                    + a[1] * b[1]
+                    + nu * (a[0] * b[1] + a[1] * b[0])
+                    + 0.5 * (1.0 - nu) * a[2] * b[2])
+            };
             let tot = [el[0] + en[0], el[1] + en[1], el[2] + en[2]];
             e += 0.5 * (form(tot, tot) - form(el, el)) * w * r * (2.0 * PI / nt as f64);
         }
@@ -146,7 +156,10 @@ fn potential_check(model: StructureModel) {
     let shell = seed_shell();
     let sys = system(&shell, 23, 20);
     // Locked (no condensation): the stored potential is C + Q exactly.
-    let opts = |relaxed| StructureOptions { model, ..donnell(relaxed) };
+    let opts = |relaxed| StructureOptions {
+        model,
+        ..donnell(relaxed)
+    };
     let m = modal(&sys, basis(2, true, true), opts(false));
     let st = m.structure.as_ref().unwrap();
     let n = m.basis_size();
@@ -154,10 +167,18 @@ fn potential_check(model: StructureModel) {
         .basis
         .iter()
         .map(|b| match &b.ritz_fields {
-            Some(raw) => shellflutter::nonlinear::structure::ModeFields::from_raw(b.n, b.trig, raw.clone(), shell.radius, model),
+            Some(raw) => shellflutter::nonlinear::structure::ModeFields::from_raw(
+                b.n,
+                b.trig,
+                raw.clone(),
+                shell.radius,
+                model,
+            ),
             None => {
                 let s = system(&shell, b.n, 20);
-                shellflutter::nonlinear::structure::ModeFields::new(&s, &m.rule, &b.dofs, b.trig, model)
+                shellflutter::nonlinear::structure::ModeFields::new(
+                    &s, &m.rule, &b.dofs, b.trig, model,
+                )
             }
         })
         .collect();
@@ -180,7 +201,11 @@ fn potential_check(model: StructureModel) {
         qp[i] += eps;
         qm[i] -= eps;
         let fd = (sr.energy(&qp) - sr.energy(&qm)) / (2.0 * eps);
-        assert!((fd - f[i]).abs() < 1e-6 * fmax, "force {i}: {} vs fd {fd}", f[i]);
+        assert!(
+            (fd - f[i]).abs() < 1e-6 * fmax,
+            "force {i}: {} vs fd {fd}",
+            f[i]
+        );
     }
     // Jacobian symmetry.
     let jac = |i: usize, j: usize| {
@@ -214,7 +239,14 @@ fn energy_is_conserved_over_100_periods() {
         start: shellflutter::nonlinear::Start::QuasiStatic,
         ..options(basis(3, true, false), donnell(true))
     };
-    let m = NonlinearModalSystem::new(&sys, Prestress::default(), &Flow::classical(3.0, 8400.0), NonlinearModel::Coupled, &opts).unwrap();
+    let m = NonlinearModalSystem::new(
+        &sys,
+        Prestress::default(),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
     let n = m.basis_size();
     let period = 2.0 * PI / m.basis[m.lead].omega2.sqrt();
     let steps = (100.0 * period / m.dt).ceil() as usize;
@@ -246,8 +278,12 @@ fn inplane_relaxation_removes_the_locking_and_converges() {
     let shell = seed_shell();
     let sys = system(&shell, 23, 20);
     let single = basis(0, false, false);
-    let locked = modal(&sys, single, donnell(false)).frequency_point(0.0, 0.1).unwrap();
-    let relaxed = modal(&sys, single, donnell(true)).frequency_point(0.0, 0.1).unwrap();
+    let locked = modal(&sys, single, donnell(false))
+        .frequency_point(0.0, 0.1)
+        .unwrap();
+    let relaxed = modal(&sys, single, donnell(true))
+        .frequency_point(0.0, 0.1)
+        .unwrap();
     let ratio = (relaxed.omega_ratio - 1.0) / (locked.omega_ratio - 1.0);
     println!(
         "single (1, 23), A/h = 0.1: locked {:+.5e}, relaxed {:+.5e}, ratio {ratio:.4} (hand: 2/3 (1 − ν²) = {:.4})",
@@ -262,12 +298,33 @@ fn inplane_relaxation_removes_the_locking_and_converges() {
     };
     let sys = system(&shell, 23, 100);
     let b = basis(3, false, false);
-    let r8 = modal(&sys, b, with(8)).frequency_point(0.0, 0.5).unwrap().omega_ratio - 1.0;
-    let r16 = modal(&sys, b, with(16)).frequency_point(0.0, 0.5).unwrap().omega_ratio - 1.0;
-    let r32 = modal(&sys, b, with(32)).frequency_point(0.0, 0.5).unwrap().omega_ratio - 1.0;
-    let l = modal(&sys, b, donnell(false)).frequency_point(0.0, 0.5).unwrap().omega_ratio - 1.0;
-    println!("axisymmetric 3, A/h = 0.5: locked {l:+.6e}, Legendre 8 {r8:+.6e}, 16 {r16:+.6e}, 32 {r32:+.6e}");
-    assert!(l > 0.0 && r32 < 0.0, "the locked model hardens, the relaxed softens");
+    let r8 = modal(&sys, b, with(8))
+        .frequency_point(0.0, 0.5)
+        .unwrap()
+        .omega_ratio
+        - 1.0;
+    let r16 = modal(&sys, b, with(16))
+        .frequency_point(0.0, 0.5)
+        .unwrap()
+        .omega_ratio
+        - 1.0;
+    let r32 = modal(&sys, b, with(32))
+        .frequency_point(0.0, 0.5)
+        .unwrap()
+        .omega_ratio
+        - 1.0;
+    let l = modal(&sys, b, donnell(false))
+        .frequency_point(0.0, 0.5)
+        .unwrap()
+        .omega_ratio
+        - 1.0;
+    println!(
+        "axisymmetric 3, A/h = 0.5: locked {l:+.6e}, Legendre 8 {r8:+.6e}, 16 {r16:+.6e}, 32 {r32:+.6e}"
+    );
+    assert!(
+        l > 0.0 && r32 < 0.0,
+        "the locked model hardens, the relaxed softens"
+    );
     // The default degree 16 is converged to 1e-4 of the degree-32 value.
     assert!(((r16 - r32) / r32).abs() < 1e-4, "{r16} vs {r32}");
 }
@@ -303,11 +360,28 @@ fn linear_structure_is_the_default_and_adds_nothing() {
     let flow = Flow::classical(3.0, 8400.0);
     let opts = NonlinearOptions::default();
     assert_eq!(opts.structure.model, StructureModel::Linear);
-    let m = NonlinearModalSystem::new(&sys, Prestress::new(0.5, 0.0), &flow, NonlinearModel::Coupled, &opts).unwrap();
+    let m = NonlinearModalSystem::new(
+        &sys,
+        Prestress::new(0.5, 0.0),
+        &flow,
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
     assert!(m.structure.is_none() && m.lead_structure.is_none());
     // A nonlinear structure with the uncoupled model is refused with the key named.
-    let bad = NonlinearOptions { structure: donnell(true), ..Default::default() };
-    let err = NonlinearModalSystem::new(&sys, Prestress::default(), &flow, NonlinearModel::Uncoupled, &bad).unwrap_err();
+    let bad = NonlinearOptions {
+        structure: donnell(true),
+        ..Default::default()
+    };
+    let err = NonlinearModalSystem::new(
+        &sys,
+        Prestress::default(),
+        &flow,
+        NonlinearModel::Uncoupled,
+        &bad,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("nonlinear.structure"), "{err}");
 }
 
@@ -318,10 +392,21 @@ fn sanders_koiter_is_close_to_donnell_for_the_seed_shell() {
     // softening (measured, printed); both soften at A/h = 0.5.
     let shell = seed_shell();
     let sys = system(&shell, 23, 100);
-    let sk = StructureOptions { model: StructureModel::SandersKoiter, ..donnell(true) };
+    let sk = StructureOptions {
+        model: StructureModel::SandersKoiter,
+        ..donnell(true)
+    };
     let b = basis(5, false, false);
-    let rd = modal(&sys, b, donnell(true)).frequency_point(0.0, 0.5).unwrap().omega_ratio - 1.0;
-    let rs = modal(&sys, b, sk).frequency_point(0.0, 0.5).unwrap().omega_ratio - 1.0;
+    let rd = modal(&sys, b, donnell(true))
+        .frequency_point(0.0, 0.5)
+        .unwrap()
+        .omega_ratio
+        - 1.0;
+    let rs = modal(&sys, b, sk)
+        .frequency_point(0.0, 0.5)
+        .unwrap()
+        .omega_ratio
+        - 1.0;
     println!("(1, 23), A/h = 0.5: Donnell {rd:+.5e}, Sanders–Koiter {rs:+.5e}");
     assert!(rd < 0.0 && rs < 0.0);
     assert!(((rs - rd) / rd).abs() < 1.0 / 23.0, "{rs} vs {rd}");
@@ -340,7 +425,14 @@ fn modal_damping_decays_at_zeta_omega() {
         damping_ratio: zeta,
         ..options(basis(0, false, false), donnell(true))
     };
-    let m = NonlinearModalSystem::new(&sys, Prestress::default(), &Flow::classical(3.0, 8400.0), NonlinearModel::Coupled, &opts).unwrap();
+    let m = NonlinearModalSystem::new(
+        &sys,
+        Prestress::default(),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
     let w = m.basis[0].omega2.sqrt();
     let wd = w * (1.0 - zeta * zeta).sqrt();
     // Linear equations (nonlinear = false), from q = 1e-3 h: 10 damped periods.
@@ -348,12 +440,27 @@ fn modal_damping_decays_at_zeta_omega() {
     let steps = (t_end / m.dt).round() as usize;
     let dt = t_end / steps as f64;
     let y0 = [1e-3 * shell.h, 0.0];
-    let y = shellflutter::nonlinear::rk4::rk4_integrate(|y, dy| m.coupled_rhs(0.0, false, y, dy), &y0, dt, steps);
+    let y = shellflutter::nonlinear::rk4::rk4_integrate(
+        |y, dy| m.coupled_rhs(0.0, false, y, dy),
+        &y0,
+        dt,
+        steps,
+    );
     // Exact: q(t) = q0 e^{−ζωt} (cos ω_d t + ζω/ω_d sin ω_d t): at 10 periods, q0 e^{−ζωt}.
     let exact = y0[0] * (-zeta * w * t_end).exp();
     println!("q(10 T_d) = {:.9e}, exact {exact:.9e}", y[0]);
     assert!(((y[0] - exact) / exact).abs() < 1e-4);
-    let bad = NonlinearOptions { damping_ratio: -0.1, ..Default::default() };
-    let err = NonlinearModalSystem::new(&sys, Prestress::default(), &Flow::classical(3.0, 8400.0), NonlinearModel::Coupled, &bad).unwrap_err();
+    let bad = NonlinearOptions {
+        damping_ratio: -0.1,
+        ..Default::default()
+    };
+    let err = NonlinearModalSystem::new(
+        &sys,
+        Prestress::default(),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &bad,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("nonlinear.damping_ratio"), "{err}");
 }

@@ -20,23 +20,49 @@ use shellflutter::solve::flutter::FlutterOptions;
 fn setup() -> (NonlinearModalSystem, f64) {
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
     let flow = Flow::classical(3.0, 8400.0);
     let p = Prestress::new(0.5, 0.0);
     let opts = NonlinearOptions {
-        basis: BasisSpec { axial_modes: 2, companion: false, axisymmetric_modes: Some(3), ..Default::default() },
+        basis: BasisSpec {
+            axial_modes: 2,
+            companion: false,
+            axisymmetric_modes: Some(3),
+            ..Default::default()
+        },
         structure: StructureOptions::donnell(),
         ..Default::default()
     };
     let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts).unwrap();
     // The onset of the basis' own linear part (the cos nθ family of 2 modes).
-    let onset = linear_onset(&sys, p, &flow, &FlutterOptions { modes: 2, ..Default::default() }).unwrap();
+    let onset = linear_onset(
+        &sys,
+        p,
+        &flow,
+        &FlutterOptions {
+            modes: 2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     (m, onset)
 }
 
 fn amplitude(m: &NonlinearModalSystem, p: f64) -> f64 {
-    let c = m.limit_cycle(p, &LcoOptions { max_periods: 4000, ..Default::default() }).unwrap();
-    println!("p = {p:.5}: {:?}, A/h = {:.5}, {:.3} Hz, {:.0} periods", c.status, c.amplitude, c.freq_hz, c.periods);
+    let c = m
+        .limit_cycle(
+            p,
+            &LcoOptions {
+                max_periods: 4000,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+    println!(
+        "p = {p:.5}: {:?}, A/h = {:.5}, {:.3} Hz, {:.0} periods",
+        c.status, c.amplitude, c.freq_hz, c.periods
+    );
     assert_eq!(c.status, LcoStatus::Settled);
     assert!(c.amplitude < 1.0);
     c.amplitude
@@ -57,6 +83,9 @@ fn closer_to_the_hopf_point() {
     let (m, pc) = setup();
     let a = [1.05, 1.1, 1.2].map(|f| amplitude(&m, f * pc));
     for (f, a) in [1.05, 1.1, 1.2].iter().zip(a) {
-        println!("p/p_c = {f}: A/h / √(p/p_c − 1) = {:.4}", a / (f - 1.0f64).sqrt());
+        println!(
+            "p/p_c = {f}: A/h / √(p/p_c − 1) = {:.4}",
+            a / (f - 1.0f64).sqrt()
+        );
     }
 }

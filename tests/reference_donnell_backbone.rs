@@ -41,7 +41,10 @@ use shellflutter::reference::donnell_backbone::*;
 use std::f64::consts::PI;
 
 const SEED: DonnellShell = DonnellShell::OLSON_FUNG;
-const THICK: DonnellShell = DonnellShell { h: 0.08, ..DonnellShell::OLSON_FUNG };
+const THICK: DonnellShell = DonnellShell {
+    h: 0.08,
+    ..DonnellShell::OLSON_FUNG
+};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
@@ -63,11 +66,18 @@ fn linear_frequencies_equal_donnell_closed_form() {
     for shell in [SEED, THICK] {
         for n in [1u32, 5, 10, 23, 40] {
             for m in [1u32, 2, 3] {
-                let basis = DonnellBasis { axial_driven: vec![m], ..DonnellBasis::driven_only(n) };
+                let basis = DonnellBasis {
+                    axial_driven: vec![m],
+                    ..DonnellBasis::driven_only(n)
+                };
                 let eq = modal_equations(&shell, &basis).unwrap();
                 let w = eq.linear_omegas()[0];
                 let exact = donnell_linear_omega(&shell, m, n);
-                assert!(rel(w, exact) < 1e-12, "h {} n {n} m {m}: {w} vs {exact}", shell.h);
+                assert!(
+                    rel(w, exact) < 1e-12,
+                    "h {} n {n} m {m}: {w} vs {exact}",
+                    shell.h
+                );
             }
         }
         let eq = modal_equations(&shell, &DonnellBasis::with_axisymmetric(23, 4, true)).unwrap();
@@ -75,10 +85,16 @@ fn linear_frequencies_equal_donnell_closed_form() {
         for (i, md) in eq.modes.iter().enumerate() {
             if md.kind == ModeKind::Axisymmetric {
                 let a = md.m as f64 * PI / shell.l;
-                let exact = ((shell.bending_stiffness() * a.powi(4) + shell.e * shell.h / (shell.r * shell.r))
+                let exact = ((shell.bending_stiffness() * a.powi(4)
+                    + shell.e * shell.h / (shell.r * shell.r))
                     / (shell.rho * shell.h))
                     .sqrt();
-                assert!(rel(om[i], exact) < 1e-12, "axisymmetric k {}: {} vs {exact}", md.m, om[i]);
+                assert!(
+                    rel(om[i], exact) < 1e-12,
+                    "axisymmetric k {}: {} vs {exact}",
+                    md.m,
+                    om[i]
+                );
             }
         }
         // The linear part of the closure force vanishes (N_y = E h w/R for the axisymmetric terms).
@@ -96,12 +112,18 @@ fn single_mode_cubic_coefficient_and_duffing_period() {
     for shell in [SEED, THICK] {
         for (m, n) in [(1u32, 23u32), (1, 5), (2, 10)] {
             for proj in [Projection::Energy, Projection::Galerkin] {
-                let basis = DonnellBasis { axial_driven: vec![m], ..DonnellBasis::driven_only(n) };
+                let basis = DonnellBasis {
+                    axial_driven: vec![m],
+                    ..DonnellBasis::driven_only(n)
+                };
                 let eq = modal_equations_with(&shell, &basis, proj).unwrap();
                 let (a, b) = (m as f64 * PI / shell.l, n as f64 / shell.r);
                 let exact = shell.e * (a.powi(4) + 3.0 * b.powi(4)) / (16.0 * shell.rho);
                 let c = eq.cubic_normalised(0, 0, 0, 0);
-                assert!(rel(c, exact) < 1e-12, "{proj:?} m {m} n {n}: C̃ {c} vs {exact}");
+                assert!(
+                    rel(c, exact) < 1e-12,
+                    "{proj:?} m {m} n {n}: C̃ {c} vs {exact}"
+                );
                 assert_eq!(eq.quadratic_normalised(0, 0, 0), 0.0);
             }
         }
@@ -114,13 +136,28 @@ fn single_mode_cubic_coefficient_and_duffing_period() {
         let a = a_over_h * SEED.h;
         let om2 = w * w + c * a * a;
         let exact = PI * om2.sqrt() / (2.0 * elliptic_k(c * a * a / (2.0 * om2))) / w;
-        let p = eq.backbone_point(a_over_h, &BackboneOptions { steps_per_period: spp, ..Default::default() }).unwrap();
+        let p = eq
+            .backbone_point(
+                a_over_h,
+                &BackboneOptions {
+                    steps_per_period: spp,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
         assert!(p.ratio > 1.0, "one driven mode must harden");
-        assert!(rel(p.ratio, exact) < tol, "A/h {a_over_h} spp {spp}: RK4 {} exact {exact}", p.ratio);
+        assert!(
+            rel(p.ratio, exact) < tol,
+            "A/h {a_over_h} spp {spp}: RK4 {} exact {exact}",
+            p.ratio
+        );
         let hb = lindstedt_ratio(&eq, a_over_h);
         if a_over_h < 0.5 {
             // O(A²) Lindstedt vs the exact: next order relative O(C̃a²/ω²).
-            assert!(rel(hb - 1.0, exact - 1.0) < 5.0 * c * a * a / (w * w), "Lindstedt {hb} exact {exact}");
+            assert!(
+                rel(hb - 1.0, exact - 1.0) < 5.0 * c * a * a / (w * w),
+                "Lindstedt {hb} exact {exact}"
+            );
         }
     }
 }
@@ -132,7 +169,10 @@ fn tensors_are_the_gradient_of_the_strain_energy() {
     for shell in [SEED, THICK] {
         let eq = modal_equations_with(&shell, &basis, Projection::Energy).unwrap();
         let (aq, ac) = eq.potential_asymmetry();
-        assert!(aq < 1e-13 && ac < 1e-13, "Energy projection asymmetry {aq:e} {ac:e}");
+        assert!(
+            aq < 1e-13 && ac < 1e-13,
+            "Energy projection asymmetry {aq:e} {ac:e}"
+        );
         let n = eq.len();
         let q: Vec<f64> = (0..n).map(|i| shell.h * (0.7 - 0.23 * i as f64)).collect();
         let (v, u) = (eq.potential(&q), eq.strain_energy(&q));
@@ -147,7 +187,11 @@ fn tensors_are_the_gradient_of_the_strain_energy() {
             qp[i] += d;
             qm[i] -= d;
             let g = (eq.strain_energy(&qp) - eq.strain_energy(&qm)) / (2.0 * d);
-            assert!((g - f[i]).abs() < 1e-7 * fmax, "i {i}: dU/dq {g} vs f {}", f[i]);
+            assert!(
+                (g - f[i]).abs() < 1e-7 * fmax,
+                "i {i}: dU/dq {g} vs f {}",
+                f[i]
+            );
         }
         // Galerkin: same K and C, Q nearly symmetric (boundary work of the mean end conditions).
         let gal = modal_equations_with(&shell, &basis, Projection::Galerkin).unwrap();
@@ -155,14 +199,29 @@ fn tensors_are_the_gradient_of_the_strain_energy() {
         assert!(gc < 1e-13, "Galerkin cubic asymmetry {gc:e}");
         // Measured 5.58e-3 (n = 5 with cos 2nθ, both shells): a property of the
         // Galerkin projection, not an error of the algebra (the Energy tensors above are exact).
-        assert!(gq > 1e-4 && gq < 1e-2, "Galerkin quadratic asymmetry {gq:e}");
+        assert!(
+            gq > 1e-4 && gq < 1e-2,
+            "Galerkin quadratic asymmetry {gq:e}"
+        );
         assert_eq!(gal.stiffness, eq.stiffness);
         let cmax = eq.cubic.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let dc = eq.cubic.iter().zip(&gal.cubic).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        assert!(dc < 1e-12 * cmax, "Galerkin and Energy cubic tensors differ by {dc:e} of {cmax:e}");
+        let dc = eq
+            .cubic
+            .iter()
+            .zip(&gal.cubic)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            dc < 1e-12 * cmax,
+            "Galerkin and Energy cubic tensors differ by {dc:e} of {cmax:e}"
+        );
     }
     // Seed (1, 23) with 3 axisymmetric terms and companion: measured 6.59e-5.
-    let gal = modal_equations_with(&SEED, &DonnellBasis::with_axisymmetric(23, 3, true), Projection::Galerkin).unwrap();
+    let gal = modal_equations_with(
+        &SEED,
+        &DonnellBasis::with_axisymmetric(23, 3, true),
+        Projection::Galerkin,
+    )
+    .unwrap();
     let (gq, _) = gal.potential_asymmetry();
     assert!(gq < 1e-4, "Galerkin quadratic asymmetry {gq:e}");
 }
@@ -177,7 +236,12 @@ fn companion_stays_at_rest_from_a_standing_wave() {
     for a in [0.5, 2.0] {
         let p = with.backbone_point(a, &opts).unwrap();
         let q = without.backbone_point(a, &opts).unwrap();
-        assert!(rel(p.ratio, q.ratio) < 1e-14, "A/h {a}: {} vs {}", p.ratio, q.ratio);
+        assert!(
+            rel(p.ratio, q.ratio) < 1e-14,
+            "A/h {a}: {} vs {}",
+            p.ratio,
+            q.ratio
+        );
     }
 }
 
@@ -185,9 +249,15 @@ fn companion_stays_at_rest_from_a_standing_wave() {
 fn axisymmetric_terms_make_the_seed_shell_soften() {
     let single = modal_equations(&SEED, &DonnellBasis::driven_only(23)).unwrap();
     let full = modal_equations(&SEED, &DonnellBasis::with_axisymmetric(23, 3, true)).unwrap();
-    let qs = BackboneOptions { start: Start::QuasiStatic, ..Default::default() };
+    let qs = BackboneOptions {
+        start: Start::QuasiStatic,
+        ..Default::default()
+    };
     for a in [0.1, 0.5] {
-        let one = single.backbone_point(a, &BackboneOptions::default()).unwrap().ratio;
+        let one = single
+            .backbone_point(a, &BackboneOptions::default())
+            .unwrap()
+            .ratio;
         assert!(one > 1.0, "single mode at A/h {a}: {one}");
         for opts in [BackboneOptions::default(), qs] {
             let r = full.backbone_point(a, &opts).unwrap().ratio;
@@ -207,11 +277,23 @@ fn lindstedt_matches_rk4_at_small_amplitude() {
         let eq = modal_equations(&shell, &basis).unwrap();
         let a = 0.05;
         let p = eq
-            .backbone_point(a, &BackboneOptions { start: Start::QuasiStatic, periods: 24, ..Default::default() })
+            .backbone_point(
+                a,
+                &BackboneOptions {
+                    start: Start::QuasiStatic,
+                    periods: 24,
+                    ..Default::default()
+                },
+            )
             .unwrap();
         let hb = lindstedt_ratio(&eq, a);
         let e = rel(p.ratio - 1.0, hb - 1.0);
-        assert!(e < 1e-3, "h {}: RK4 {} vs Lindstedt {hb}: {e:e}", shell.h, p.ratio);
+        assert!(
+            e < 1e-3,
+            "h {}: RK4 {} vs Lindstedt {hb}: {e:e}",
+            shell.h,
+            p.ratio
+        );
     }
 }
 
@@ -230,17 +312,37 @@ fn energy_is_conserved_and_rk4_converges() {
         eq.energy_drift(&y0, dt, (100.0 * period / dt).ceil() as usize)
     };
     let d = run(Start::QuasiStatic, 150);
-    assert!(d < 1e-8, "quasi-static start, 150 steps per fastest period: drift {d:e} over 100 periods");
+    assert!(
+        d < 1e-8,
+        "quasi-static start, 150 steps per fastest period: drift {d:e} over 100 periods"
+    );
     // From the kernel's start the breathing terms ring at ω_s and RK4 damps them like (ω_s dt)⁵.
     let (d1, d2) = (run(Start::LeadOnly, 100), run(Start::LeadOnly, 200));
-    assert!((20.0..45.0).contains(&(d1 / d2)), "drift ratio {} ({d1:e}, {d2:e})", d1 / d2);
+    assert!(
+        (20.0..45.0).contains(&(d1 / d2)),
+        "drift ratio {} ({d1:e}, {d2:e})",
+        d1 / d2
+    );
     // Step convergence of the measured ratio: O(dt⁴), so halving dt divides the change by ~16.
     let r: Vec<f64> = [100usize, 200, 400]
         .iter()
-        .map(|&spp| eq.backbone_point(1.0, &BackboneOptions { steps_per_period: spp, ..Default::default() }).unwrap().ratio)
+        .map(|&spp| {
+            eq.backbone_point(
+                1.0,
+                &BackboneOptions {
+                    steps_per_period: spp,
+                    ..Default::default()
+                },
+            )
+            .unwrap()
+            .ratio
+        })
         .collect();
     let (c1, c2) = ((r[0] - r[1]).abs(), (r[1] - r[2]).abs());
-    assert!(c1 < 1e-7 && (8.0..40.0).contains(&(c1 / c2)), "ratios {r:?}: changes {c1:e} {c2:e}");
+    assert!(
+        c1 < 1e-7 && (8.0..40.0).contains(&(c1 / c2)),
+        "ratios {r:?}: changes {c1:e} {c2:e}"
+    );
 }
 
 #[test]
@@ -248,7 +350,10 @@ fn bad_input_is_rejected_with_the_value() {
     let bad_h = DonnellShell { h: 0.0, ..SEED };
     assert_eq!(
         modal_equations(&bad_h, &DonnellBasis::driven_only(23)).unwrap_err(),
-        DonnellError::InvalidShell { field: "h", value: 0.0 }
+        DonnellError::InvalidShell {
+            field: "h",
+            value: 0.0
+        }
     );
     let bad_nu = DonnellShell { nu: 0.5, ..SEED };
     assert!(matches!(
@@ -257,19 +362,46 @@ fn bad_input_is_rejected_with_the_value() {
     ));
     for basis in [
         DonnellBasis::driven_only(0),
-        DonnellBasis { axial_driven: vec![], ..DonnellBasis::driven_only(23) },
-        DonnellBasis { axial_driven: vec![1, 1], ..DonnellBasis::driven_only(23) },
-        DonnellBasis { axisymmetric: vec![0], ..DonnellBasis::driven_only(23) },
+        DonnellBasis {
+            axial_driven: vec![],
+            ..DonnellBasis::driven_only(23)
+        },
+        DonnellBasis {
+            axial_driven: vec![1, 1],
+            ..DonnellBasis::driven_only(23)
+        },
+        DonnellBasis {
+            axisymmetric: vec![0],
+            ..DonnellBasis::driven_only(23)
+        },
     ] {
-        assert!(matches!(modal_equations(&SEED, &basis), Err(DonnellError::InvalidBasis { .. })), "{basis:?}");
+        assert!(
+            matches!(
+                modal_equations(&SEED, &basis),
+                Err(DonnellError::InvalidBasis { .. })
+            ),
+            "{basis:?}"
+        );
     }
     let eq = modal_equations(&SEED, &DonnellBasis::driven_only(23)).unwrap();
     assert!(matches!(
         eq.backbone_point(0.0, &BackboneOptions::default()),
-        Err(DonnellError::InvalidOption { field: "a_over_h", .. })
+        Err(DonnellError::InvalidOption {
+            field: "a_over_h",
+            ..
+        })
     ));
     assert!(matches!(
-        eq.backbone_point(1.0, &BackboneOptions { periods: 0, ..Default::default() }),
-        Err(DonnellError::InvalidOption { field: "periods", .. })
+        eq.backbone_point(
+            1.0,
+            &BackboneOptions {
+                periods: 0,
+                ..Default::default()
+            }
+        ),
+        Err(DonnellError::InvalidOption {
+            field: "periods",
+            ..
+        })
     ));
 }

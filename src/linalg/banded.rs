@@ -56,9 +56,12 @@ impl Banded {
     /// `a_ij += v`. Panics outside the band: an assembly error, not a value.
     #[inline]
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
-        let s = self
-            .slot(i, j)
-            .unwrap_or_else(|| panic!("({i}, {j}) outside the band {} of a {}-matrix", self.b, self.n));
+        let s = self.slot(i, j).unwrap_or_else(|| {
+            panic!(
+                "({i}, {j}) outside the band {} of a {}-matrix",
+                self.b, self.n
+            )
+        });
         self.data[s] += v;
     }
 
@@ -96,7 +99,10 @@ impl Banded {
         let first = terms[0].1;
         let mut out = Banded::zeros(first.n, first.b);
         for (c, a) in terms {
-            assert!(a.n == first.n && a.b == first.b, "combination of banded matrices of different shapes");
+            assert!(
+                a.n == first.n && a.b == first.b,
+                "combination of banded matrices of different shapes"
+            );
             for (o, v) in out.data.iter_mut().zip(&a.data) {
                 *o += c * v;
             }
@@ -110,7 +116,12 @@ impl Banded {
         let mut out = Banded::zeros(keep.len(), self.b);
         for (i, &gi) in keep.iter().enumerate() {
             let hi = (i + self.b).min(keep.len().saturating_sub(1));
-            for (j, &gj) in keep.iter().enumerate().take(hi + 1).skip(i.saturating_sub(self.b)) {
+            for (j, &gj) in keep
+                .iter()
+                .enumerate()
+                .take(hi + 1)
+                .skip(i.saturating_sub(self.b))
+            {
                 let v = self.get(gi, gj);
                 if v != 0.0 {
                     out.add(i, j, v);
@@ -184,7 +195,11 @@ impl std::ops::Index<(usize, usize)> for Banded {
         match self.slot(i, j) {
             Some(s) => &self.data[s],
             None => {
-                assert!(i < self.n && j < self.n, "({i}, {j}) outside a {}-matrix", self.n);
+                assert!(
+                    i < self.n && j < self.n,
+                    "({i}, {j}) outside a {}-matrix",
+                    self.n
+                );
                 &ZERO
             }
         }
@@ -300,7 +315,9 @@ mod tests {
     fn random_spd(n: usize, b: usize, seed: u64) -> Banded {
         let mut s = seed;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let mut a = Banded::zeros(n, b);
@@ -323,7 +340,12 @@ mod tests {
         let mut x = f.clone();
         BandCholesky::factor(&a).unwrap().solve_in_place(&mut x);
         let r = a.times(&x);
-        let err = r.iter().zip(&f).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        let err = r
+            .iter()
+            .zip(&f)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
         let norm = f.iter().map(|v| v * v).sum::<f64>().sqrt();
         assert!(err < 1e-14 * norm, "residual {err:e}");
         // Same product as the dense matrix.
@@ -345,8 +367,16 @@ mod tests {
     fn inertia_counts_the_eigenvalues_below_a_shift() {
         // Sylvester's law against the dense eigenvalues of A − μI.
         let a = random_spd(40, 5, 13);
-        let ev = a.to_dense().self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
-        for mu in [ev[0] - 1.0, 0.5 * (ev[3] + ev[4]), 0.5 * (ev[20] + ev[21]), ev[39] + 1.0] {
+        let ev = a
+            .to_dense()
+            .self_adjoint_eigenvalues(faer::Side::Lower)
+            .unwrap();
+        for mu in [
+            ev[0] - 1.0,
+            0.5 * (ev[3] + ev[4]),
+            0.5 * (ev[20] + ev[21]),
+            ev[39] + 1.0,
+        ] {
             let mut shifted = a.clone();
             for i in 0..40 {
                 shifted.add(i, i, -mu);

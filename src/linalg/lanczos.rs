@@ -73,7 +73,9 @@ pub fn lowest_eigenpairs(k: &Banded, m: &Banded, count: usize) -> Result<Symmetr
         let better = 0.5 * elastic;
         let a = Banded::combination(&[(1.0, &ks), (better, &ms)]);
         let chol = BandCholesky::factor(&a).map_err(|pivot| {
-            Error::Eigen(format!("K + σM lost definiteness at pivot {pivot} for σ = {better:e}"))
+            Error::Eigen(format!(
+                "K + σM lost definiteness at pivot {pivot} for σ = {better:e}"
+            ))
         })?;
         (values, vectors) = shift_invert(&ks, &ms, &chol, better, shift, count)?;
     }
@@ -153,7 +155,11 @@ fn shift_invert(
                         None => mu += 1e-6 * highest.abs().max(floor),
                     }
                 };
-                if std::env::var_os("LANCZOS_DEBUG").is_some() { eprintln!("lanczos: n={n} count={count} columns={processed} wanted={wanted} below={below}"); }
+                if std::env::var_os("LANCZOS_DEBUG").is_some() {
+                    eprintln!(
+                        "lanczos: n={n} count={count} columns={processed} wanted={wanted} below={below}"
+                    );
+                }
                 if below <= wanted {
                     break ritz;
                 }
@@ -177,7 +183,13 @@ fn shift_invert(
     let evd = kr
         .self_adjoint_eigen(Side::Lower)
         .map_err(|e| Error::Eigen(format!("Rayleigh–Ritz of the Lanczos vectors: {e:?}")))?;
-    let values: Vec<f64> = evd.S().column_vector().iter().take(count_out).copied().collect();
+    let values: Vec<f64> = evd
+        .S()
+        .column_vector()
+        .iter()
+        .take(count_out)
+        .copied()
+        .collect();
     Ok((values, &vectors * evd.U().subcols(0, count_out)))
 }
 
@@ -280,7 +292,9 @@ impl<'a> Krylov<'a> {
         if self.len == self.q.ncols() {
             let cap = (2 * self.len).min(self.n).max(self.len + 1);
             let old = std::mem::replace(&mut self.q, Mat::zeros(self.n, cap));
-            self.q.subcols_mut(0, self.len).copy_from(old.subcols(0, self.len));
+            self.q
+                .subcols_mut(0, self.len)
+                .copy_from(old.subcols(0, self.len));
         }
         for (i, v) in w.iter().enumerate() {
             self.q[(i, self.len)] = v / norm;
@@ -355,7 +369,9 @@ mod tests {
     fn chain(nodes: usize, seed: u64, rigid: bool) -> (Banded, Banded) {
         let mut s = seed;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let n = 4 * nodes;
@@ -367,7 +383,9 @@ mod tests {
                 for j in 0..8 {
                     // K_e = Bᵀ B (rank 6 when rigid: two null vectors per element
                     // block are removed by the chain's coupling except globally).
-                    let kij: f64 = (0..if rigid { 6 } else { 8 }).map(|r| b[r * 8 + i] * b[r * 8 + j]).sum();
+                    let kij: f64 = (0..if rigid { 6 } else { 8 })
+                        .map(|r| b[r * 8 + i] * b[r * 8 + j])
+                        .sum();
                     let mij: f64 = (0..8).map(|r| c[r * 8 + i] * c[r * 8 + j]).sum::<f64>()
                         + if i == j { 8.0 } else { 0.0 };
                     k.add(4 * e + i, 4 * e + j, kij);
@@ -383,7 +401,8 @@ mod tests {
         // 200 dofs, 12 pairs: eigenvalues within 1e-10 relative of the dense
         // shift-and-invert solver, M-orthonormal to 1e-10, residuals below 1e-10.
         let (k, m) = chain(50, 11, false);
-        let dense = symmetric_generalized_eigen(k.to_dense().as_ref(), m.to_dense().as_ref()).unwrap();
+        let dense =
+            symmetric_generalized_eigen(k.to_dense().as_ref(), m.to_dense().as_ref()).unwrap();
         let banded = lowest_eigenpairs(&k, &m, 12).unwrap();
         for (i, (a, b)) in banded.values.iter().zip(&dense.values).enumerate() {
             assert!((a - b).abs() <= 1e-10 * b.abs(), "λ_{i}: {a} vs {b}");

@@ -163,7 +163,8 @@ fn hqr(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
                     break;
                 }
                 let u = at(a, n, m, m - 1).abs() * (q.abs() + r.abs());
-                let v = p.abs() * (at(a, n, m - 1, m - 1).abs() + z.abs() + at(a, n, m + 1, m + 1).abs());
+                let v = p.abs()
+                    * (at(a, n, m - 1, m - 1).abs() + z.abs() + at(a, n, m + 1, m + 1).abs());
                 if u + v == v {
                     break;
                 }
@@ -181,7 +182,11 @@ fn hqr(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
                 if k != m {
                     p = at(a, n, k, k - 1);
                     q = at(a, n, k + 1, k - 1);
-                    r = if k != nu - 1 { at(a, n, k + 2, k - 1) } else { 0.0 };
+                    r = if k != nu - 1 {
+                        at(a, n, k + 2, k - 1)
+                    } else {
+                        0.0
+                    };
                     x = p.abs() + q.abs() + r.abs();
                     if x != 0.0 {
                         p /= x;
@@ -228,7 +233,12 @@ fn hqr(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
             }
         }
     }
-    Some(wr.into_iter().zip(wi).map(|(re, im)| C64::new(re, im)).collect())
+    Some(
+        wr.into_iter()
+            .zip(wi)
+            .map(|(re, im)| C64::new(re, im))
+            .collect(),
+    )
 }
 
 #[cfg(test)]
@@ -247,7 +257,9 @@ mod tests {
         // then matched nearest-first).
         let mut seed = 99u64;
         let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         for n in [1usize, 2, 3, 5, 8, 20, 40, 61] {
@@ -263,7 +275,11 @@ mod tests {
                     .map(|(i, t)| (i, (t - z).norm()))
                     .min_by(|a, b| a.1.total_cmp(&b.1))
                     .unwrap();
-                assert!(d < 1e-10 * norm, "n = {n}: {z} nearest {} at {d:e}", theirs[i]);
+                assert!(
+                    d < 1e-10 * norm,
+                    "n = {n}: {z} nearest {} at {d:e}",
+                    theirs[i]
+                );
                 theirs.remove(i);
             }
         }

@@ -273,4 +273,3 @@ pub fn coupled_basis(
     }
     Ok(basis)
 }
-

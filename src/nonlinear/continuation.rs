@@ -139,7 +139,11 @@ impl NonlinearModalSystem {
     fn linear_matrix(&self, p_inf: f64) -> Mat<f64> {
         let n2 = 2 * self.basis.len();
         let zero = vec![0.0; n2];
-        jacobian(&|y: &[f64], dy: &mut [f64]| self.coupled_rhs(p_inf, true, y, dy), &zero, 1e-9 * self.h)
+        jacobian(
+            &|y: &[f64], dy: &mut [f64]| self.coupled_rhs(p_inf, true, y, dy),
+            &zero,
+            1e-9 * self.h,
+        )
     }
 
     /// The Hopf point of the modal system: the lowest p∞ in (0, p_max] where
@@ -351,7 +355,11 @@ impl NonlinearModalSystem {
         let u = evd.U();
         let v: Vec<num_complex::Complex64> = (0..n2).map(|i| u[(i, best)]).collect();
         let phase = num_complex::Complex64::new(0.0, 1.0) * v[vel].conj();
-        let phase = if phase.norm() > 0.0 { phase / phase.norm() } else { phase + 1.0 };
+        let phase = if phase.norm() > 0.0 {
+            phase / phase.norm()
+        } else {
+            phase + 1.0
+        };
         let mut y0: Vec<f64> = v.iter().map(|z| (z * phase).re).collect();
         if y0[self.lead] < 0.0 {
             y0.iter_mut().for_each(|x| *x = -*x);
@@ -392,7 +400,11 @@ impl NonlinearModalSystem {
                 .collect();
             let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
             tau.iter_mut().for_each(|v| *v /= norm);
-            let ds = if k == 2 { norm.max(opts.step.min(norm * 4.0)) } else { opts.step };
+            let ds = if k == 2 {
+                norm.max(opts.step.min(norm * 4.0))
+            } else {
+                opts.step
+            };
             let mut x: Vec<f64> = xb.iter().zip(&tau).map(|(b, t)| b + ds * t).collect();
             let mut done = None;
             for it in 0..opts.max_iterations {
@@ -406,8 +418,17 @@ impl NonlinearModalSystem {
                 let dp = 1e-6 * p_c;
                 let (yp, _, _) = self.period_map(p + dp, &y, t, steps, false);
                 let res: Vec<f64> = (0..n2).map(|i| (yt[i] - y[i]) / self.h).collect();
-                let arc: f64 = x.iter().zip(&xb).zip(&tau).map(|((xi, bi), ti)| ti * (xi - bi)).sum::<f64>() - ds;
-                let norm = res.iter().fold(y[vel].abs() / self.h, |a, v| a.max(v.abs())).max(arc.abs());
+                let arc: f64 = x
+                    .iter()
+                    .zip(&xb)
+                    .zip(&tau)
+                    .map(|((xi, bi), ti)| ti * (xi - bi))
+                    .sum::<f64>()
+                    - ds;
+                let norm = res
+                    .iter()
+                    .fold(y[vel].abs() / self.h, |a, v| a.max(v.abs()))
+                    .max(arc.abs());
                 if norm < opts.tol {
                     done = Some(self.finish(p, y, t, steps, &m, it)?);
                     break;

@@ -271,7 +271,10 @@ impl NonlinearModalSystem {
                 let mut spec = opts.basis;
                 // The geometric nonlinearity feeds the low axial orders of n = 0.
                 spec.axisymmetric_ritz |= opts.structure.model != StructureModel::Linear;
-                (basis::coupled_basis(sys, prestress, &rule, &spec)?, opts.lead_mode)
+                (
+                    basis::coupled_basis(sys, prestress, &rule, &spec)?,
+                    opts.lead_mode,
+                )
             }
         };
         let structure = match opts.structure.model {
@@ -332,7 +335,9 @@ impl NonlinearModalSystem {
     pub fn energy(&self, y: &[f64]) -> f64 {
         let n = self.basis.len();
         let quadratic: f64 = (0..n)
-            .map(|i| 0.5 * self.basis[i].mass * (y[n + i] * y[n + i] + self.omega2[i] * y[i] * y[i]))
+            .map(|i| {
+                0.5 * self.basis[i].mass * (y[n + i] * y[n + i] + self.omega2[i] * y[i] * y[i])
+            })
             .sum();
         quadratic + self.structure.as_ref().map_or(0.0, |s| s.energy(&y[..n]))
     }
@@ -520,7 +525,12 @@ impl NonlinearModalSystem {
     /// `y = (q, 0)` with `q_lead = A` and the other coordinates at rest where
     /// `q̈_s(q, 0) = 0` (Newton, Jacobian by central differences, the lead-mode
     /// operators); see [`Start::QuasiStatic`].
-    pub fn quasi_static_state(&self, p_inf: f64, a_over_h: f64, nonlinear: bool) -> Result<Vec<f64>> {
+    pub fn quasi_static_state(
+        &self,
+        p_inf: f64,
+        a_over_h: f64,
+        nonlinear: bool,
+    ) -> Result<Vec<f64>> {
         use faer::linalg::solvers::Solve;
         let n = self.basis.len();
         let mut y = vec![0.0; 2 * n];

@@ -446,9 +446,11 @@ fn triple_allowed(ka: usize, kb: usize, kc: usize) -> bool {
 fn quad_allowed(k: [usize; 4]) -> bool {
     let [a, b, c, d] = k.map(|v| v as i64);
     [1i64, -1].iter().any(|&sb| {
-        [1i64, -1]
-            .iter()
-            .any(|&sc| [1i64, -1].iter().any(|&sd| a + sb * b + sc * c + sd * d == 0))
+        [1i64, -1].iter().any(|&sc| {
+            [1i64, -1]
+                .iter()
+                .any(|&sd| a + sb * b + sc * c + sd * d == 0)
+        })
     })
 }
 
@@ -482,8 +484,10 @@ impl StructureTensors {
             .iter()
             .map(|&(b, c)| pair_strain(&dynamic[b], &dynamic[c], &h))
             .collect();
-        let stress: Vec<[(ThetaFn, Vec<f64>); 3]> =
-            dynamic.iter().map(|a| weighted_stress(a, &p, &wr)).collect();
+        let stress: Vec<[(ThetaFn, Vec<f64>); 3]> = dynamic
+            .iter()
+            .map(|a| weighted_stress(a, &p, &wr))
+            .collect();
         let k_of = |m: &ModeFields| m.harmonic;
         // Cubic: C(q) = Σ_{a,b,c} K_abc q_a q_b q_c, K_abc = K_acb.
         for a in 0..n {
@@ -662,8 +666,7 @@ impl StructureTensors {
     pub fn activates(&self, i: usize, active: &[bool]) -> bool {
         let s = &self.quadratic;
         let c = &self.cubic;
-        (s.row_start[i]..s.row_start[i + 1])
-            .any(|e| s.idx[e].iter().all(|&k| active[k as usize]))
+        (s.row_start[i]..s.row_start[i + 1]).any(|e| s.idx[e].iter().all(|&k| active[k as usize]))
             || (c.row_start[i]..c.row_start[i + 1])
                 .any(|e| c.idx[e].iter().all(|&k| active[k as usize]))
     }
@@ -672,10 +675,18 @@ impl StructureTensors {
     /// that vanish outside it).
     pub fn restricted(&self, active: &[bool]) -> Self {
         let on = |idx: &[u16]| idx.iter().all(|&k| active[k as usize]);
-        let cubic_potential: Vec<_> =
-            self.cubic_potential.iter().filter(|e| on(&e.0)).cloned().collect();
-        let quartic_potential: Vec<_> =
-            self.quartic_potential.iter().filter(|e| on(&e.0)).cloned().collect();
+        let cubic_potential: Vec<_> = self
+            .cubic_potential
+            .iter()
+            .filter(|e| on(&e.0))
+            .cloned()
+            .collect();
+        let quartic_potential: Vec<_> = self
+            .quartic_potential
+            .iter()
+            .filter(|e| on(&e.0))
+            .cloned()
+            .collect();
         Self {
             model: self.model,
             modes: self.modes,
@@ -769,7 +780,9 @@ pub fn structure_tensors(
     let mut dynamic = Vec::with_capacity(basis.len());
     for m in basis {
         dynamic.push(match &m.ritz_fields {
-            Some(raw) => ModeFields::from_raw(m.n, m.trig, raw.clone(), sys.shell.radius, opts.model),
+            Some(raw) => {
+                ModeFields::from_raw(m.n, m.trig, raw.clone(), sys.shell.radius, opts.model)
+            }
             None => ModeFields::new(&system(m.n)?, rule, &m.dofs, m.trig, opts.model),
         });
     }
@@ -780,7 +793,11 @@ pub fn structure_tensors(
         if !wanted {
             continue;
         }
-        let trigs: &[Trig] = if k == 0 { &[Trig::Cos] } else { &[Trig::Cos, Trig::Sin] };
+        let trigs: &[Trig] = if k == 0 {
+            &[Trig::Cos]
+        } else {
+            &[Trig::Cos, Trig::Sin]
+        };
         match opts.inplane {
             InplaneBasis::FeModes { count } => {
                 let s = system(k)?;
@@ -887,9 +904,14 @@ fn legendre_inplane(
         })
         .collect();
     let m = psi.len();
-    let kpp = faer::Mat::<f64>::from_fn(m, m, |a, b| psi[a].stiffness_with(&psi[b], &form, rule, r));
-    let d: Vec<f64> = (0..m).map(|a| kpp[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE)).collect();
-    let scaled = faer::Mat::<f64>::from_fn(m, m, |a, b| 0.5 * (kpp[(a, b)] + kpp[(b, a)]) / (d[a] * d[b]));
+    let kpp =
+        faer::Mat::<f64>::from_fn(m, m, |a, b| psi[a].stiffness_with(&psi[b], &form, rule, r));
+    let d: Vec<f64> = (0..m)
+        .map(|a| kpp[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
+        .collect();
+    let scaled = faer::Mat::<f64>::from_fn(m, m, |a, b| {
+        0.5 * (kpp[(a, b)] + kpp[(b, a)]) / (d[a] * d[b])
+    });
     let evd = scaled
         .self_adjoint_eigen(faer::Side::Lower)
         .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
@@ -901,8 +923,9 @@ fn legendre_inplane(
         if !(l > 1e-12 * lmax) {
             continue;
         }
-        let parts: Vec<(&ModeFields, f64)> =
-            (0..m).map(|a| (&psi[a], x[(a, c)] / (d[a] * l.sqrt()))).collect();
+        let parts: Vec<(&ModeFields, f64)> = (0..m)
+            .map(|a| (&psi[a], x[(a, c)] / (d[a] * l.sqrt())))
+            .collect();
         out.push((ModeFields::combination(&parts, r, model), 1.0));
     }
     Ok(out)
@@ -1046,13 +1069,19 @@ pub fn ritz_axisymmetric_modes(
     let mut mform = [[0.0; FIELDS]; FIELDS];
     mform[W][W] = shell.rho * shell.h;
     let (nu_, nw) = (us.len(), ws.len());
-    let kuu = Mat::<f64>::from_fn(nu_, nu_, |a, b| us[a].stiffness_with(&us[b], &form, rule, r));
+    let kuu = Mat::<f64>::from_fn(nu_, nu_, |a, b| {
+        us[a].stiffness_with(&us[b], &form, rule, r)
+    });
     let kuw = Mat::<f64>::from_fn(nu_, nw, |a, b| us[a].stiffness_with(&ws[b], &form, rule, r));
     let kww = Mat::<f64>::from_fn(nw, nw, |a, b| ws[a].stiffness_with(&ws[b], &form, rule, r));
     let mww = Mat::<f64>::from_fn(nw, nw, |a, b| ws[a].stiffness_with(&ws[b], &mform, rule, r));
     // K_uu⁺ by its eigen decomposition (the axial translation of free u ends is singular).
-    let d: Vec<f64> = (0..nu_).map(|a| kuu[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE)).collect();
-    let scaled = Mat::<f64>::from_fn(nu_, nu_, |a, b| 0.5 * (kuu[(a, b)] + kuu[(b, a)]) / (d[a] * d[b]));
+    let d: Vec<f64> = (0..nu_)
+        .map(|a| kuu[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
+        .collect();
+    let scaled = Mat::<f64>::from_fn(nu_, nu_, |a, b| {
+        0.5 * (kuu[(a, b)] + kuu[(b, a)]) / (d[a] * d[b])
+    });
     let evd = scaled
         .self_adjoint_eigen(faer::Side::Lower)
         .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
@@ -1080,7 +1109,9 @@ pub fn ritz_axisymmetric_modes(
     let mut out = Vec::with_capacity(count);
     for c in 0..count.min(nw) {
         let bw: Vec<f64> = (0..nw).map(|a| eig.vectors[(a, c)]).collect();
-        let au: Vec<f64> = (0..nu_).map(|a| (0..nw).map(|b| slave[(a, b)] * bw[b]).sum()).collect();
+        let au: Vec<f64> = (0..nu_)
+            .map(|a| (0..nw).map(|b| slave[(a, b)] * bw[b]).sum())
+            .collect();
         let mut parts: Vec<(&ModeFields, f64)> = ws.iter().zip(&bw).map(|(f, c)| (f, *c)).collect();
         parts.extend(us.iter().zip(&au).map(|(f, c)| (f, *c)));
         let fields = ModeFields::combination(&parts, r, StructureModel::Donnell);

@@ -189,7 +189,8 @@ pub fn donnell_linear_omega(shell: &DonnellShell, m: u32, n: u32) -> f64 {
     let a = m as f64 * PI / shell.l;
     let b = n as f64 / shell.r;
     let s = a * a + b * b;
-    let k = shell.bending_stiffness() * s * s + shell.e * shell.h * a.powi(4) / (shell.r * shell.r * s * s);
+    let k = shell.bending_stiffness() * s * s
+        + shell.e * shell.h * a.powi(4) / (shell.r * shell.r * s * s);
     (k / (shell.rho * shell.h)).sqrt()
 }
 
@@ -243,27 +244,55 @@ impl DonnellBasis {
         }
         let mut modes = Vec::new();
         for &m in &self.axial_driven {
-            modes.push(ModeShape { m, p: self.n, theta: Wave::Cos, kind: ModeKind::Driven });
+            modes.push(ModeShape {
+                m,
+                p: self.n,
+                theta: Wave::Cos,
+                kind: ModeKind::Driven,
+            });
         }
         if self.companion {
             for &m in &self.axial_driven {
-                modes.push(ModeShape { m, p: self.n, theta: Wave::Sin, kind: ModeKind::Companion });
+                modes.push(ModeShape {
+                    m,
+                    p: self.n,
+                    theta: Wave::Sin,
+                    kind: ModeKind::Companion,
+                });
             }
         }
         for &m in &self.axisymmetric {
-            modes.push(ModeShape { m, p: 0, theta: Wave::Cos, kind: ModeKind::Axisymmetric });
+            modes.push(ModeShape {
+                m,
+                p: 0,
+                theta: Wave::Cos,
+                kind: ModeKind::Axisymmetric,
+            });
         }
         for &m in &self.second_harmonic {
-            modes.push(ModeShape { m, p: 2 * self.n, theta: Wave::Cos, kind: ModeKind::SecondHarmonic });
+            modes.push(ModeShape {
+                m,
+                p: 2 * self.n,
+                theta: Wave::Cos,
+                kind: ModeKind::SecondHarmonic,
+            });
             if self.companion {
-                modes.push(ModeShape { m, p: 2 * self.n, theta: Wave::Sin, kind: ModeKind::SecondHarmonic });
+                modes.push(ModeShape {
+                    m,
+                    p: 2 * self.n,
+                    theta: Wave::Sin,
+                    kind: ModeKind::SecondHarmonic,
+                });
             }
         }
         for (i, a) in modes.iter().enumerate() {
             if a.m == 0 {
                 return bad(format!("axial order 0 in mode {i}: sin 0ξ vanishes"));
             }
-            if modes[..i].iter().any(|b| b.m == a.m && b.p == a.p && b.theta == a.theta) {
+            if modes[..i]
+                .iter()
+                .any(|b| b.m == a.m && b.p == a.p && b.theta == a.theta)
+            {
                 return bad(format!("mode {i} (m = {}, p = {}) appears twice", a.m, a.p));
             }
         }
@@ -376,9 +405,13 @@ impl Trig2 {
         for (ka, ca) in &self.terms {
             for (kb, cb) in &other.terms {
                 for (jx, sx, cx) in product_1d(ka.j as i64, ka.sx, kb.j as i64, kb.sx) {
-                    let Some((j, sx, cx)) = normalise(jx, sx, cx) else { continue };
+                    let Some((j, sx, cx)) = normalise(jx, sx, cx) else {
+                        continue;
+                    };
                     for (pt, st, ct) in product_1d(ka.p as i64, ka.st, kb.p as i64, kb.st) {
-                        let Some((p, st, ct)) = normalise(pt, st, ct) else { continue };
+                        let Some((p, st, ct)) = normalise(pt, st, ct) else {
+                            continue;
+                        };
                         t.add(Key { j, sx, p, st }, ca * cb * cx * ct);
                     }
                 }
@@ -393,8 +426,20 @@ impl Trig2 {
         for (k, c) in &self.terms {
             let f = k.j as f64 * kappa;
             match k.sx {
-                Wave::Sin => t.add(Key { sx: Wave::Cos, ..*k }, c * f),
-                Wave::Cos if k.j > 0 => t.add(Key { sx: Wave::Sin, ..*k }, -c * f),
+                Wave::Sin => t.add(
+                    Key {
+                        sx: Wave::Cos,
+                        ..*k
+                    },
+                    c * f,
+                ),
+                Wave::Cos if k.j > 0 => t.add(
+                    Key {
+                        sx: Wave::Sin,
+                        ..*k
+                    },
+                    -c * f,
+                ),
                 Wave::Cos => {}
             }
         }
@@ -407,8 +452,20 @@ impl Trig2 {
         for (k, c) in &self.terms {
             let f = k.p as f64 * inv_r;
             match k.st {
-                Wave::Sin => t.add(Key { st: Wave::Cos, ..*k }, c * f),
-                Wave::Cos if k.p > 0 => t.add(Key { st: Wave::Sin, ..*k }, -c * f),
+                Wave::Sin => t.add(
+                    Key {
+                        st: Wave::Cos,
+                        ..*k
+                    },
+                    c * f,
+                ),
+                Wave::Cos if k.p > 0 => t.add(
+                    Key {
+                        st: Wave::Sin,
+                        ..*k
+                    },
+                    -c * f,
+                ),
                 Wave::Cos => {}
             }
         }
@@ -422,7 +479,10 @@ impl Trig2 {
         for (k, c) in &self.terms {
             let s = (k.j as f64 * kappa).powi(2) + (k.p as f64 * inv_r).powi(2);
             if s == 0.0 {
-                assert!(power > 0, "∇⁻⁴ of a constant forcing term {c:e}: compatibility has no trigonometric solution");
+                assert!(
+                    power > 0,
+                    "∇⁻⁴ of a constant forcing term {c:e}: compatibility has no trigonometric solution"
+                );
                 continue;
             }
             t.add(*k, c * (s * s).powi(power));
@@ -541,7 +601,10 @@ pub struct Equations {
 }
 
 /// The modal equations with the default [`Projection::Energy`].
-pub fn modal_equations(shell: &DonnellShell, basis: &DonnellBasis) -> Result<Equations, DonnellError> {
+pub fn modal_equations(
+    shell: &DonnellShell,
+    basis: &DonnellBasis,
+) -> Result<Equations, DonnellError> {
     modal_equations_with(shell, basis, Projection::Energy)
 }
 
@@ -556,7 +619,11 @@ impl Stress {
     fn of(f: &Second, nbar_y: f64) -> Self {
         let mut ny = f.xx.clone();
         ny.axpy(1.0, &Trig2::constant(nbar_y));
-        Self { nx: f.yy.clone(), ny, nxy: f.xy.scaled(-1.0) }
+        Self {
+            nx: f.yy.clone(),
+            ny,
+            nxy: f.xy.scaled(-1.0),
+        }
     }
 
     /// `∫∫ Nᵀ S N' dA` (S as in [`Projection::Energy`], without the 1/(Eh)).
@@ -590,7 +657,10 @@ pub fn modal_equations_with(
         .map(|md| Trig2::monomial(md.m, Wave::Sin, md.p, md.theta, 1.0))
         .collect();
     let dphi: Vec<Second> = phi.iter().map(|f| Second::of(f, kappa, inv_r)).collect();
-    let mass: Vec<f64> = phi.iter().map(|f| shell.rho * shell.h * f.mul(f).integral(l, r)).collect();
+    let mass: Vec<f64> = phi
+        .iter()
+        .map(|f| shell.rho * shell.h * f.mul(f).integral(l, r))
+        .collect();
 
     // Linear stress function F1_j = E h ∇⁻⁴(φ_j,xx / R) and its mean-closure share.
     let f1: Vec<Trig2> = dphi
@@ -620,7 +690,11 @@ pub fn modal_equations_with(
             df2[j * nm + k] = Some(s);
         }
     }
-    let df2_at = |j: usize, k: usize| df2[j.min(k) * nm + j.max(k)].as_ref().expect("filled for j ≤ k");
+    let df2_at = |j: usize, k: usize| {
+        df2[j.min(k) * nm + j.max(k)]
+            .as_ref()
+            .expect("filled for j ≤ k")
+    };
 
     // K_ij = ∫ φ_i [D ∇⁴φ_j + (F1_j,xx + N̄1_j)/R].
     let mut stiffness = vec![0.0; nm * nm];
@@ -682,13 +756,17 @@ pub fn modal_equations_with(
     if projection == Projection::Energy {
         let (nu, ehi) = (shell.nu, 1.0 / eh);
         let n1: Vec<Stress> = (0..nm).map(|i| Stress::of(&df1[i], nbar1[i])).collect();
-        let pairs: Vec<(usize, usize)> = (0..nm).flat_map(|j| (j..nm).map(move |k| (j, k))).collect();
+        let pairs: Vec<(usize, usize)> =
+            (0..nm).flat_map(|j| (j..nm).map(move |k| (j, k))).collect();
         let mut slot = vec![0usize; nm * nm];
         for (p, &(j, k)) in pairs.iter().enumerate() {
             slot[j * nm + k] = p;
             slot[k * nm + j] = p;
         }
-        let n2: Vec<Stress> = pairs.iter().map(|&(j, k)| Stress::of(df2_at(j, k), nbar2[j * nm + k])).collect();
+        let n2: Vec<Stress> = pairs
+            .iter()
+            .map(|&(j, k)| Stress::of(df2_at(j, k), nbar2[j * nm + k]))
+            .collect();
         let mut t3 = vec![0.0; nm * pairs.len()];
         for i in 0..nm {
             for p in 0..pairs.len() {
@@ -712,7 +790,8 @@ pub fn modal_equations_with(
                 z2[q * np + p] = v;
             }
         }
-        let z = |i: usize, j: usize, k: usize, l_: usize| z2[slot[i * nm + j] * np + slot[k * nm + l_]];
+        let z =
+            |i: usize, j: usize, k: usize, l_: usize| z2[slot[i * nm + j] * np + slot[k * nm + l_]];
         for i in 0..nm {
             for j in 0..nm {
                 for k in 0..nm {
@@ -788,7 +867,9 @@ impl Equations {
     /// Linear angular frequencies `√(K_ii / M_i)` (K is diagonal).
     pub fn linear_omegas(&self) -> Vec<f64> {
         let n = self.len();
-        (0..n).map(|i| (self.stiffness[i * n + i] / self.mass[i]).sqrt()).collect()
+        (0..n)
+            .map(|i| (self.stiffness[i * n + i] / self.mass[i]).sqrt())
+            .collect()
     }
 
     /// Generalised restoring force `f(q) = K q + Q q q + C q q q` (`nonlinear = false`: K q only).
@@ -829,7 +910,9 @@ impl Equations {
     /// Total energy `½ q̇ᵀ M q̇ + V(q)` of the state `y = (q, q̇)`.
     pub fn energy(&self, y: &[f64]) -> f64 {
         let n = self.len();
-        let kin: f64 = (0..n).map(|i| 0.5 * self.mass[i] * y[n + i] * y[n + i]).sum();
+        let kin: f64 = (0..n)
+            .map(|i| 0.5 * self.mass[i] * y[n + i] * y[n + i])
+            .sum();
         kin + self.potential(&y[..n])
     }
 
@@ -890,7 +973,9 @@ impl Equations {
         lap.axpy(1.0, &dw.yy);
         let mut gauss = dw.xx.mul(&dw.yy);
         gauss.axpy(-1.0, &dw.xy.mul(&dw.xy));
-        let ub = 0.5 * d * (lap.mul(&lap).integral(s.l, s.r) - 2.0 * (1.0 - s.nu) * gauss.integral(s.l, s.r));
+        let ub = 0.5
+            * d
+            * (lap.mul(&lap).integral(s.l, s.r) - 2.0 * (1.0 - s.nu) * gauss.integral(s.l, s.r));
         let nx = df.yy;
         let mut ny = df.xx;
         ny.axpy(1.0, &Trig2::constant(nbar));
@@ -958,7 +1043,10 @@ pub fn rk4_step(f: &mut impl FnMut(&[f64], &mut [f64]), y: &mut [f64], dt: f64) 
 fn hermite_crossing(x0: f64, v0: f64, x1: f64, v1: f64, dt: f64) -> f64 {
     let p = |s: f64| {
         let (s2, s3) = (s * s, s * s * s);
-        (2.0 * s3 - 3.0 * s2 + 1.0) * x0 + (s3 - 2.0 * s2 + s) * dt * v0 + (-2.0 * s3 + 3.0 * s2) * x1 + (s3 - s2) * dt * v1
+        (2.0 * s3 - 3.0 * s2 + 1.0) * x0
+            + (s3 - 2.0 * s2 + s) * dt * v0
+            + (-2.0 * s3 + 3.0 * s2) * x1
+            + (s3 - s2) * dt * v1
     };
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let neg_lo = x0 < 0.0;
@@ -1063,7 +1151,10 @@ impl Equations {
                 q[i] += dx[(a_, 0)];
             }
         }
-        Err(DonnellError::QuasiStaticFailed { a_over_h: a / self.shell.h, residual: res })
+        Err(DonnellError::QuasiStaticFailed {
+            a_over_h: a / self.shell.h,
+            residual: res,
+        })
     }
 
     /// Angular frequency from `count` zero crossings of the lead coordinate,
@@ -1102,16 +1193,29 @@ impl Equations {
             steps += 1;
         }
         if times.len() < count {
-            return Err(DonnellError::NoOscillation { a_over_h, found: times.len(), wanted: count, steps });
+            return Err(DonnellError::NoOscillation {
+                a_over_h,
+                found: times.len(),
+                wanted: count,
+                steps,
+            });
         }
         let omega = PI * (count - 1) as f64 / (times[count - 1] - times[0]);
         Ok((omega, steps, drift))
     }
 
     /// ω_NL/ω of the lead mode at `A = a_over_h · h` (module documentation).
-    pub fn backbone_point(&self, a_over_h: f64, opts: &BackboneOptions) -> Result<BackbonePoint, DonnellError> {
+    pub fn backbone_point(
+        &self,
+        a_over_h: f64,
+        opts: &BackboneOptions,
+    ) -> Result<BackbonePoint, DonnellError> {
         if !(a_over_h.is_finite() && a_over_h > 0.0) {
-            return Err(DonnellError::InvalidOption { field: "a_over_h", value: a_over_h, reason: "must be finite and > 0" });
+            return Err(DonnellError::InvalidOption {
+                field: "a_over_h",
+                value: a_over_h,
+                reason: "must be finite and > 0",
+            });
         }
         if opts.steps_per_period < 10 {
             return Err(DonnellError::InvalidOption {
@@ -1121,7 +1225,11 @@ impl Equations {
             });
         }
         if opts.periods == 0 {
-            return Err(DonnellError::InvalidOption { field: "periods", value: 0.0, reason: "must be ≥ 1" });
+            return Err(DonnellError::InvalidOption {
+                field: "periods",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
         }
         let n = self.len();
         let a = a_over_h * self.shell.h;
@@ -1165,9 +1273,15 @@ impl Equations {
 
 /// ω_NL/ω of the (m = axial_driven[0], n) driven mode at A/h, default
 /// [`BackboneOptions`] (the kernel's measurement convention).
-pub fn backbone_ratio(shell: &DonnellShell, basis: &DonnellBasis, a_over_h: f64) -> Result<f64, DonnellError> {
+pub fn backbone_ratio(
+    shell: &DonnellShell,
+    basis: &DonnellBasis,
+    a_over_h: f64,
+) -> Result<f64, DonnellError> {
     let eq = modal_equations(shell, basis)?;
-    Ok(eq.backbone_point(a_over_h, &BackboneOptions::default())?.ratio)
+    Ok(eq
+        .backbone_point(a_over_h, &BackboneOptions::default())?
+        .ratio)
 }
 
 /// Small-amplitude ω_NL/ω by one-harmonic balance (Lindstedt to O(A²)) with

@@ -354,7 +354,10 @@ impl StructuralSystem {
             .position(|w| x <= w[1])
             .unwrap_or(self.mesh.elements() - 1);
         let local = x - nodes[e];
-        (e, self.element_functions[self.element_kind[e]].field_shape(local))
+        (
+            e,
+            self.element_functions[self.element_kind[e]].field_shape(local),
+        )
     }
 
     /// Displacements `(u, v, w, w,x)` at axial position x (amplitudes of the

@@ -202,7 +202,11 @@ mod tests {
         // the sum of the terms' moduli: l^{p+1} for Re s ≤ 0, and
         // Σ_k C(p,k) l^{p−k} |E_k(−s)| for the alternating sum of Re s > 0.
         let l = 0.3;
-        for m1 in [C64::new(-40.0, 7.0), C64::new(0.0, 0.0), C64::new(12.0, -3.0)] {
+        for m1 in [
+            C64::new(-40.0, 7.0),
+            C64::new(0.0, 0.0),
+            C64::new(12.0, -3.0),
+        ] {
             for m2 in [C64::new(-3.0, 1.0), C64::new(55.0, 2.0), C64::new(0.0, 0.0)] {
                 let (a1, a2) = (anchor(m1, l), anchor(m2, l));
                 let s = m1 + m2;
@@ -216,7 +220,9 @@ mod tests {
                         let pre = (m1 * (l - a1) + m2 * (l - a2)).exp().norm();
                         (0..=p)
                             .map(|k| {
-                                binomial(p, k) * l.powi((p - k) as i32) * moment_exp(k, -s, l).norm()
+                                binomial(p, k)
+                                    * l.powi((p - k) as i32)
+                                    * moment_exp(k, -s, l).norm()
                             })
                             .sum::<f64>()
                             * pre

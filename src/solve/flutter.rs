@@ -260,7 +260,10 @@ impl AeroelasticSystem {
     pub fn trusted_growth_rate(&self, p_inf: f64) -> Result<(f64, Option<usize>)> {
         let noise = self.noise();
         let values = self.eigenvalues(p_inf)?;
-        let raw = values.iter().map(|s| s.re).fold(f64::NEG_INFINITY, f64::max);
+        let raw = values
+            .iter()
+            .map(|s| s.re)
+            .fold(f64::NEG_INFINITY, f64::max);
         let size = self.basis_size();
         if raw <= noise || size < 5 {
             return Ok((raw, None));

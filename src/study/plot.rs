@@ -263,7 +263,10 @@ fn bifurcation(results: &Results) -> Figure {
 fn continued_branches(results: &Results) -> Figure {
     let mut lines = sorted(results, Analysis::Nonlinear);
     lines.sort_by_key(|l| l.n);
-    let lines: Vec<&ResultLine> = lines.into_iter().filter(|l| l.is_ok() && l.branch.is_some()).collect();
+    let lines: Vec<&ResultLine> = lines
+        .into_iter()
+        .filter(|l| l.is_ok() && l.branch.is_some())
+        .collect();
     let parts = |l: &ResultLine| {
         vec![
             ("n", l.n.to_string()),
@@ -455,19 +458,13 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
             )
             .map_err(|e| err(&e))?;
         chart
-            .draw_series(
-                curve
-                    .points
-                    .iter()
-                    .zip(&curve.hollow)
-                    .map(|(&p, &hollow)| {
-                        if hollow {
-                            Circle::new(p, 4, color.stroke_width(2))
-                        } else {
-                            Circle::new(p, 3, color.filled())
-                        }
-                    }),
-            )
+            .draw_series(curve.points.iter().zip(&curve.hollow).map(|(&p, &hollow)| {
+                if hollow {
+                    Circle::new(p, 4, color.stroke_width(2))
+                } else {
+                    Circle::new(p, 3, color.filled())
+                }
+            }))
             .map_err(|e| err(&e))?;
     }
     if !fig.curves.is_empty() {

@@ -83,7 +83,10 @@ impl ContinuedBranch {
     pub fn find_folds(orbits: &[OrbitPoint]) -> Vec<usize> {
         (1..orbits.len().saturating_sub(1))
             .filter(|&k| {
-                let (a, b) = (orbits[k].p_inf - orbits[k - 1].p_inf, orbits[k + 1].p_inf - orbits[k].p_inf);
+                let (a, b) = (
+                    orbits[k].p_inf - orbits[k - 1].p_inf,
+                    orbits[k + 1].p_inf - orbits[k].p_inf,
+                );
                 a * b < 0.0
             })
             .collect()
@@ -392,9 +395,18 @@ mod tests {
             stable,
         };
         // p rises, turns back (fold at orbit 1), turns again (fold at 3).
-        let orbits = vec![o(1.0, 0.1, false), o(1.5, 0.2, false), o(1.25, 0.3, true), o(1.0, 0.4, true), o(2.0, 0.5, true)];
+        let orbits = vec![
+            o(1.0, 0.1, false),
+            o(1.5, 0.2, false),
+            o(1.25, 0.3, true),
+            o(1.0, 0.4, true),
+            o(2.0, 0.5, true),
+        ];
         assert_eq!(ContinuedBranch::find_folds(&orbits), vec![1, 3]);
-        assert_eq!(ContinuedBranch::find_folds(&orbits[..2]), Vec::<usize>::new());
+        assert_eq!(
+            ContinuedBranch::find_folds(&orbits[..2]),
+            Vec::<usize>::new()
+        );
         let b = ContinuedBranch {
             hopf_p_inf: 0.75,
             hopf_freq_hz: 600.0,

@@ -22,6 +22,7 @@ use rayon::prelude::*;
 use crate::nonlinear::NonlinearModalSystem;
 use crate::shell::{Mesh, Prestress, StructuralSystem};
 use crate::solve::flutter::AeroelasticSystem;
+use crate::solve::mesh::{MeshRefinement, refine_mesh};
 use crate::study::MAX_JOBS_WITHOUT_FORCE;
 use crate::study::collector::{Collector, Existing, OutputLock, scan_existing};
 use crate::study::error::StudyError;
@@ -30,7 +31,6 @@ use crate::study::plan::{Job, JobId, Plan, Shard};
 use crate::study::provenance::{
     self, Meta, MetaFile, RunInfo, meta_path, plan_changes, read_meta, write_meta,
 };
-use crate::solve::mesh::{MeshRefinement, refine_mesh};
 use crate::study::record::{FlutterCheck, MODES_KEPT, MeshUsed, Outcome, Record};
 use crate::study::spec::{Analysis, MeshChoice, Study};
 
@@ -501,7 +501,8 @@ impl GroupContext<'_> {
         cell.get_or_init(|| {
             let study = self.ctx.study;
             let build = || {
-                let mesh = Mesh::uniform(study.shell.length, elements).map_err(|e| e.to_string())?;
+                let mesh =
+                    Mesh::uniform(study.shell.length, elements).map_err(|e| e.to_string())?;
                 StructuralSystem::new(&study.shell, study.ends, &mesh, self.n)
                     .map(Arc::new)
                     .map_err(|e| e.to_string())
@@ -528,7 +529,15 @@ impl GroupContext<'_> {
             MeshChoice::Elements(e) => {
                 let sys = self.system_at(e)?;
                 let (value, _) = eval(&sys)?;
-                Ok((value, MeshUsed { elements: e, error: None, converged: true }, sys))
+                Ok((
+                    value,
+                    MeshUsed {
+                        elements: e,
+                        error: None,
+                        converged: true,
+                    },
+                    sys,
+                ))
             }
             MeshChoice::Auto { tolerance } => {
                 let r = refine_mesh(&MeshRefinement::new(tolerance), |e| {
@@ -617,7 +626,9 @@ fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
 fn evaluate_modes(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), String> {
     let p = Prestress::new(job.pm, job.px);
     let (freqs_hz, mesh, _) = g.on_mesh(|sys| {
-        let f = sys.lowest_frequencies_hz(p, MODES_KEPT).map_err(|e| e.to_string())?;
+        let f = sys
+            .lowest_frequencies_hz(p, MODES_KEPT)
+            .map_err(|e| e.to_string())?;
         Ok((f.clone(), f))
     })?;
     Ok((Outcome::Modes { freqs_hz }, mesh))
@@ -663,7 +674,11 @@ fn evaluate_flutter(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), 
     };
     let ((r, eig), mesh, sys) = g.on_mesh(|sys| {
         // Under "auto" only the search basis on the coarser meshes.
-        let modes = if study.elements.fixed().is_some() { wanted } else { f.flutter_modes };
+        let modes = if study.elements.fixed().is_some() {
+            wanted
+        } else {
+            f.flutter_modes
+        };
         let eig = basis(sys, if f.flutter_modes == 0 { 0 } else { modes })?;
         let r = onset(sys, &eig, f.flutter_modes)?;
         let q = match (r.p_inf_crit, r.flutter_freq_hz) {
@@ -676,7 +691,11 @@ fn evaluate_flutter(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), 
     let check = if f.check_modes == 0 {
         None
     } else {
-        let eig = if eig.values.len() >= f.check_modes { eig } else { basis(&sys, f.check_modes)? };
+        let eig = if eig.values.len() >= f.check_modes {
+            eig
+        } else {
+            basis(&sys, f.check_modes)?
+        };
         Some(onset(&sys, &eig, f.check_modes)?)
     };
     let basis_change = match (&check, r.p_inf_crit) {
@@ -772,16 +791,17 @@ impl GroupContext<'_> {
                 NonlinearModalSystem::new(&sys, prestress, &flow, study.nonlinear.model, &opts)
                     .map_err(|e| e.to_string())?;
             // A continued branch finds its own Hopf point.
-            let onset = (study.grid.p_inf.is_none() && study.nonlinear.continuation.is_none()).then(|| {
-                crate::nonlinear::linear_onset_damped(
-                    &sys,
-                    prestress,
-                    &flow,
-                    &opts.flutter,
-                    opts.damping_ratio,
-                )
+            let onset = (study.grid.p_inf.is_none() && study.nonlinear.continuation.is_none())
+                .then(|| {
+                    crate::nonlinear::linear_onset_damped(
+                        &sys,
+                        prestress,
+                        &flow,
+                        &opts.flutter,
+                        opts.damping_ratio,
+                    )
                     .map_err(|e| e.to_string())
-            });
+                });
             let mesh = self.nonlinear_mesh(&sys);
             Ok(Arc::new(NonlinearShared {
                 system,
@@ -800,7 +820,9 @@ impl GroupContext<'_> {
     fn nonlinear_system(&self, job: &Job) -> SharedSystem {
         let p = Prestress::new(job.pm, job.px);
         let (_, _, sys) = self.on_mesh(|sys| {
-            let f = sys.lowest_frequencies_hz(p, MODES_KEPT).map_err(|e| e.to_string())?;
+            let f = sys
+                .lowest_frequencies_hz(p, MODES_KEPT)
+                .map_err(|e| e.to_string())?;
             Ok(((), f))
         })?;
         Ok(sys)
@@ -822,7 +844,10 @@ fn evaluate_nonlinear(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed)
     let shared = g.nonlinear_shared(job)?;
     let mesh = shared.mesh;
     if let Some(c) = g.study().nonlinear.continuation {
-        return Ok((evaluate_branch(&shared.system, g.study().flutter.p_inf_max, c)?, mesh));
+        return Ok((
+            evaluate_branch(&shared.system, g.study().flutter.p_inf_max, c)?,
+            mesh,
+        ));
     }
     let p_inf = match (job.p_inf, &shared.onset) {
         (Some(p), _) => p,
@@ -926,7 +951,11 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
     // "auto" tries about three meshes per job.
     let d = dof as f64 / 644.0;
     let solve = 3e-3 * d;
-    let meshes = if study.elements.fixed().is_some() { 1.0 } else { 3.0 };
+    let meshes = if study.elements.fixed().is_some() {
+        1.0
+    } else {
+        3.0
+    };
     let per_job = meshes
         * match study.analysis {
             Analysis::Modes => solve,
@@ -936,7 +965,8 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                 // the variational equations: about cubic in the basis size).
                 Some(c) => {
                     let nl = &study.nonlinear;
-                    let modes = 2 * nl.axial_modes + nl.axisymmetric_modes.unwrap_or(nl.axial_modes);
+                    let modes =
+                        2 * nl.axial_modes + nl.axisymmetric_modes.unwrap_or(nl.axial_modes);
                     3.0 * solve + c.orbits as f64 * 0.17 * (modes as f64 / 7.0).powi(3)
                 }
                 None => 3.0 * solve + 5e-2,

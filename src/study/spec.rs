@@ -373,7 +373,11 @@ pub struct FlutterOptions {
 impl FlutterOptions {
     /// The default check basis for a search basis of `modes`.
     pub fn default_check_modes(modes: usize) -> usize {
-        if modes == 0 { 0 } else { (3 * modes).div_ceil(2) }
+        if modes == 0 {
+            0
+        } else {
+            (3 * modes).div_ceil(2)
+        }
     }
 }
 
@@ -574,7 +578,8 @@ impl Study {
             self.end_names[1],
             match self.elements {
                 MeshChoice::Elements(e) => e.to_string(),
-                MeshChoice::Auto { tolerance } => format!("auto;mesh_tolerance={}", bits(tolerance)),
+                MeshChoice::Auto { tolerance } =>
+                    format!("auto;mesh_tolerance={}", bits(tolerance)),
             }
         );
         // Written only when set, so that the ids of undamped studies are those
@@ -697,7 +702,10 @@ impl Validator<'_> {
         )?;
         if nonlinear.continuation.is_some() && analysis == Analysis::Nonlinear {
             // A branch starts at its own Hopf point and sets its own amplitudes.
-            for (key, axis) in [("grid.p_inf", &grid.p_inf), ("grid.amplitude", &grid.amplitude)] {
+            for (key, axis) in [
+                ("grid.p_inf", &grid.p_inf),
+                ("grid.amplitude", &grid.amplitude),
+            ] {
                 if let Some(a) = axis {
                     return Err(self.invalid(
                         key,
@@ -856,7 +864,13 @@ impl Validator<'_> {
             let z = match v {
                 toml::Value::Float(f) => *f,
                 toml::Value::Integer(i) => *i as f64,
-                other => return Err(self.invalid(key, other, "expected a number (ζ, e.g. 0.005 for 0.5 %)")),
+                other => {
+                    return Err(self.invalid(
+                        key,
+                        other,
+                        "expected a number (ζ, e.g. 0.005 for 0.5 %)",
+                    ));
+                }
             };
             if !(z.is_finite() && (0.0..1.0).contains(&z)) {
                 return Err(self.invalid(key, z, "modal damping ratio must lie in [0, 1)"));
@@ -973,7 +987,11 @@ impl Validator<'_> {
         if (lco || continued) && model != NonlinearModel::Coupled {
             return Err(self.invalid(
                 "nonlinear.lco",
-                if continued { "\"continuation\"" } else { "true" },
+                if continued {
+                    "\"continuation\""
+                } else {
+                    "true"
+                },
                 "limit cycles use the coupled model: set model = \"coupled\"",
             ));
         }
@@ -1001,8 +1019,14 @@ impl Validator<'_> {
             })
         } else {
             for (key, given) in [
-                ("nonlinear.continuation_orbits", n.continuation_orbits.map(|v| v.to_string())),
-                ("nonlinear.continuation_step", n.continuation_step.map(|v| v.to_string())),
+                (
+                    "nonlinear.continuation_orbits",
+                    n.continuation_orbits.map(|v| v.to_string()),
+                ),
+                (
+                    "nonlinear.continuation_step",
+                    n.continuation_step.map(|v| v.to_string()),
+                ),
             ] {
                 if let Some(v) = given {
                     return Err(self.invalid(key, v, "only with lco = \"continuation\""));
@@ -1020,7 +1044,8 @@ impl Validator<'_> {
                 )
             })?,
         };
-        if structure != crate::nonlinear::StructureModel::Linear && model != NonlinearModel::Coupled {
+        if structure != crate::nonlinear::StructureModel::Linear && model != NonlinearModel::Coupled
+        {
             return Err(self.invalid(
                 "nonlinear.structure",
                 format!("{:?}", structure.as_str()),

@@ -259,7 +259,8 @@ fn flutter(lines: &[&ResultLine], format: Format, out: &mut String) {
                         md_opt(l, l.flutter_freq_hz),
                         l.elements_used.map_or("-".to_string(), |e| e.to_string()),
                         l.mesh_error.map_or("-".to_string(), |e| format!("{e:.1e}")),
-                        l.basis_change.map_or("-".to_string(), |e| format!("{e:.1e}")),
+                        l.basis_change
+                            .map_or("-".to_string(), |e| format!("{e:.1e}")),
                         flag,
                         md_cell(&message(l)),
                         mark
@@ -526,7 +527,11 @@ fn branches(lines: &[&ResultLine], format: Format, out: &mut String) {
             .then(cmp(a.px, b.px))
             .then(opt_cmp(a.mach, b.mach))
     });
-    let is_fold = |l: &ResultLine, k: usize| l.fold.as_ref().is_some_and(|f| f.iter().any(|f| f.orbit == k));
+    let is_fold = |l: &ResultLine, k: usize| {
+        l.fold
+            .as_ref()
+            .is_some_and(|f| f.iter().any(|f| f.orbit == k))
+    };
     match format {
         Format::Csv => {
             out.push_str("n,pm,px,mach,hopf_p_inf,hopf_freq_hz,hopf_type,orbit,p_inf,amplitude,lco_freq_hz,floquet_max,stable,fold,note\n");
@@ -547,7 +552,12 @@ fn branches(lines: &[&ResultLine], format: Format, out: &mut String) {
                             let _ = writeln!(
                                 out,
                                 "{head},{k},{},{},{},{},{},{},",
-                                o.p_inf, o.amplitude, o.lco_freq_hz, o.floquet_max, o.stable, is_fold(l, k)
+                                o.p_inf,
+                                o.amplitude,
+                                o.lco_freq_hz,
+                                o.floquet_max,
+                                o.stable,
+                                is_fold(l, k)
                             );
                         }
                     }
@@ -576,7 +586,9 @@ fn branches(lines: &[&ResultLine], format: Format, out: &mut String) {
                 );
                 match (&l.branch, l.is_ok()) {
                     (Some(b), true) => {
-                        out.push_str("| orbit | p_inf | A/h | lco_freq_hz | floquet_max | stable | fold |\n");
+                        out.push_str(
+                            "| orbit | p_inf | A/h | lco_freq_hz | floquet_max | stable | fold |\n",
+                        );
                         out.push_str("|---:|---:|---:|---:|---:|:---|:---|\n");
                         for (k, orbit) in b.iter().enumerate() {
                             let _ = writeln!(
