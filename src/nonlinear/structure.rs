@@ -1105,7 +1105,7 @@ pub fn ritz_axisymmetric_modes(
         kww[(a, b)] + (0..nu_).map(|c| kuw[(c, a)] * slave[(c, b)]).sum::<f64>()
     });
     let keff = Mat::<f64>::from_fn(nw, nw, |a, b| 0.5 * (keff[(a, b)] + keff[(b, a)]));
-    let eig = crate::solve::eigen::symmetric_generalized_eigen(keff.as_ref(), mww.as_ref())?;
+    let eig = crate::linalg::symmetric_generalized_eigen(keff.as_ref(), mww.as_ref())?;
     let mut out = Vec::with_capacity(count);
     for c in 0..count.min(nw) {
         let bw: Vec<f64> = (0..nw).map(|a| eig.vectors[(a, c)]).collect();

@@ -1,9 +1,4 @@
-//! Modal bases and the flutter search.
+//! The flutter search in a modal basis, and meshes chosen by tolerance.
 
 pub mod flutter;
 pub mod mesh;
-
-/// The eigen solvers moved to [`crate::linalg`] (below `shell/`, which needs them).
-pub mod eigen {
-    pub use crate::linalg::dense::*;
-}
