@@ -108,3 +108,41 @@ impl Rng {
         lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
     }
 }
+
+/// The limit-cycle case of the nonlinear-structure tests (issue 9): the seed
+/// shell, simply supported, 40 elements, n = 23, Mach 3, internal pressure
+/// `pm`, the Donnell structure on 2 axial modes of cos nθ and cos 2nθ and 3
+/// axisymmetric modes; with the linear flutter onset of the basis' 2-mode
+/// cos nθ family (its Hopf point).
+pub fn seed_donnell_lco(pm: f64) -> crate::Result<(crate::nonlinear::NonlinearModalSystem, f64)> {
+    use crate::nonlinear::{
+        BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
+    };
+    use crate::shell::{EndCondition, Ends, Mesh, StructuralSystem};
+    let shell = seed_shell();
+    let mesh = Mesh::uniform(shell.length, 40)?;
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)?;
+    let flow = seed_flow();
+    let p = Prestress::new(pm, 0.0);
+    let opts = NonlinearOptions {
+        basis: BasisSpec {
+            axial_modes: 2,
+            companion: false,
+            axisymmetric_modes: Some(3),
+            ..Default::default()
+        },
+        structure: StructureOptions::donnell(),
+        ..Default::default()
+    };
+    let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts)?;
+    let onset = crate::nonlinear::linear_onset(
+        &sys,
+        p,
+        &flow,
+        &crate::solve::flutter::FlutterOptions {
+            modes: 2,
+            ..Default::default()
+        },
+    )?;
+    Ok((m, onset))
+}

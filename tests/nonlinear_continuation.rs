@@ -27,34 +27,7 @@ use shellflutter::shell::*;
 use shellflutter::solve::flutter::FlutterOptions;
 
 fn setup(pm: f64) -> (NonlinearModalSystem, f64) {
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
-        .unwrap();
-    let flow = Flow::classical(3.0, 8400.0);
-    let p = Prestress::new(pm, 0.0);
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 2,
-            companion: false,
-            axisymmetric_modes: Some(3),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        ..Default::default()
-    };
-    let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts).unwrap();
-    let onset = linear_onset(
-        &sys,
-        p,
-        &flow,
-        &FlutterOptions {
-            modes: 2,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    (m, onset)
+    shellflutter::samples::seed_donnell_lco(pm).unwrap()
 }
 
 fn branch_checks(

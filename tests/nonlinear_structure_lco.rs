@@ -11,42 +11,10 @@
 //! Heavier: `cargo test --release --test nonlinear_structure_lco -- --ignored`
 //! adds p/p_c = 1.05 (3900 periods to settle).
 
-use shellflutter::aero::Flow;
 use shellflutter::nonlinear::*;
-use shellflutter::samples::seed_shell;
-use shellflutter::shell::*;
-use shellflutter::solve::flutter::FlutterOptions;
 
 fn setup() -> (NonlinearModalSystem, f64) {
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
-        .unwrap();
-    let flow = Flow::classical(3.0, 8400.0);
-    let p = Prestress::new(0.5, 0.0);
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 2,
-            companion: false,
-            axisymmetric_modes: Some(3),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        ..Default::default()
-    };
-    let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts).unwrap();
-    // The onset of the basis' own linear part (the cos nθ family of 2 modes).
-    let onset = linear_onset(
-        &sys,
-        p,
-        &flow,
-        &FlutterOptions {
-            modes: 2,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    (m, onset)
+    shellflutter::samples::seed_donnell_lco(0.5).unwrap()
 }
 
 fn amplitude(m: &NonlinearModalSystem, p: f64) -> f64 {
