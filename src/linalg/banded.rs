@@ -3,7 +3,9 @@
 //! A node couples only to its neighbours: with the nodal dofs `(u, w, w,x, v)`
 //! numbered node after node, every element matrix lands in a band of half
 //! width 7 (`|i − j| ≤ 7`), and removing fixed dofs keeps it there. Storage is
-//! the band only, row by row: `a_ij` at `data[i (2b+1) + (j − i + b)]`.
+//! the band only, diagonal by diagonal: `a_ij` at `data[(j − i + b) N + i]`, so
+//! that a product is 2b + 1 contiguous multiply–adds over the rows (they
+//! vectorise; a row-by-row dot of 15 terms is bound by the add latency).
 //!
 //! ```text
 //! A = L Lᵀ,  l_jj = √(a_jj − Σ_k l_jk²),  l_ij = (a_ij − Σ_k l_ik l_jk) / l_jj,   k ∈ [max(i,j) − b, j)
@@ -43,8 +45,13 @@ impl Banded {
 
     #[inline]
     fn slot(&self, i: usize, j: usize) -> Option<usize> {
-        (i < self.n && j < self.n && i.abs_diff(j) <= self.b)
-            .then(|| i * (2 * self.b + 1) + (j + self.b - i))
+        (i < self.n && j < self.n && i.abs_diff(j) <= self.b).then(|| (j + self.b - i) * self.n + i)
+    }
+
+    /// Diagonal `k − b` (`a_{i, i+k−b}` at index i; entries outside the matrix are zero).
+    #[inline]
+    fn diagonal(&self, k: usize) -> &[f64] {
+        &self.data[k * self.n..(k + 1) * self.n]
     }
 
     /// `a_ij` (zero outside the band).
@@ -67,17 +74,20 @@ impl Banded {
 
     /// `y = A x`.
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
-        let (n, b, w) = (self.n, self.b, 2 * self.b + 1);
+        let (n, b) = (self.n, self.b);
         assert!(x.len() == n && y.len() == n);
-        for (i, (yi, row)) in y.iter_mut().zip(self.data.chunks_exact(w)).enumerate() {
-            *yi = if i >= b && i + b < n {
-                // Interior row: the whole band, no bounds to test.
-                row.iter().zip(&x[i - b..=i + b]).map(|(a, v)| a * v).sum()
-            } else {
-                let lo = i.saturating_sub(b);
-                let hi = (i + b).min(n - 1);
-                (lo..=hi).map(|j| row[j + b - i] * x[j]).sum()
-            };
+        y.fill(0.0);
+        for k in 0..2 * b + 1 {
+            // a_{i, i+k−b} x_{i+k−b} for the rows i where the column exists.
+            let (lo, hi) = (b.saturating_sub(k), (n + b).saturating_sub(k).min(n));
+            if lo >= hi {
+                continue;
+            }
+            let d = &self.diagonal(k)[lo..hi];
+            let xs = &x[lo + k - b..hi + k - b];
+            for ((yi, a), v) in y[lo..hi].iter_mut().zip(d).zip(xs) {
+                *yi += a * v;
+            }
         }
     }
 
@@ -134,13 +144,11 @@ impl Banded {
     /// `D A D`, D = diag(d).
     pub fn scaled(&self, d: &[f64]) -> Banded {
         let mut out = self.clone();
-        let (b, w) = (self.b, 2 * self.b + 1);
-        for i in 0..self.n {
-            for k in 0..w {
-                let j = (i + k) as isize - b as isize;
-                if j >= 0 && (j as usize) < self.n {
-                    out.data[i * w + k] *= d[i] * d[j as usize];
-                }
+        let (n, b) = (self.n, self.b);
+        for k in 0..2 * b + 1 {
+            let (lo, hi) = (b.saturating_sub(k), (n + b).saturating_sub(k).min(n));
+            for i in lo..hi {
+                out.data[k * n + i] *= d[i] * d[i + k - b];
             }
         }
         out
@@ -174,13 +182,19 @@ impl Banded {
 
     /// `Φᵀ A Φ` (a Galerkin projection on the columns of Φ).
     pub fn project(&self, phi: faer::MatRef<'_, f64>) -> Mat<f64> {
-        let cols = phi.ncols();
-        let a_phi: Vec<Vec<f64>> = (0..cols)
-            .map(|c| self.times(&(0..self.n).map(|i| phi[(i, c)]).collect::<Vec<_>>()))
-            .collect();
-        Mat::from_fn(cols, cols, |r, c| {
-            (0..self.n).map(|i| phi[(i, r)] * a_phi[c][i]).sum()
-        })
+        let mut x = vec![0.0; self.n];
+        let mut ax = vec![0.0; self.n];
+        let mut a_phi = Mat::<f64>::zeros(self.n, phi.ncols());
+        for c in 0..phi.ncols() {
+            for (xi, v) in x.iter_mut().zip(phi.col(c).iter()) {
+                *xi = *v;
+            }
+            self.mul_vec(&x, &mut ax);
+            for (o, v) in a_phi.col_mut(c).iter_mut().zip(&ax) {
+                *o = *v;
+            }
+        }
+        phi.transpose() * &a_phi
     }
 
     pub fn to_dense(&self) -> Mat<f64> {
@@ -252,6 +266,10 @@ pub struct BandCholesky {
     b: usize,
     /// `l_ij` for `i − b ≤ j ≤ i` at `l[i (b+1) + (j + b − i)]`.
     l: Vec<f64>,
+    /// `l_ij` for `j ≤ i ≤ j + b` at `lt[j (b+1) + (i − j)]` (Lᵀ by rows).
+    lt: Vec<f64>,
+    /// `1 / l_jj`.
+    inv_diag: Vec<f64>,
 }
 
 impl BandCholesky {
@@ -280,7 +298,20 @@ impl BandCholesky {
                 }
             }
         }
-        Ok(Self { n, b, l })
+        let inv_diag = (0..n).map(|i| 1.0 / l[i * w + b]).collect();
+        let mut lt = vec![0.0; n * w];
+        for i in 0..n {
+            for j in i.saturating_sub(b)..=i {
+                lt[j * w + (i - j)] = l[i * w + (j + b - i)];
+            }
+        }
+        Ok(Self {
+            n,
+            b,
+            l,
+            lt,
+            inv_diag,
+        })
     }
 
     pub fn dim(&self) -> usize {
@@ -288,24 +319,52 @@ impl BandCholesky {
     }
 
     /// `x ← A⁻¹ x`: forward `L y = x`, back `Lᵀ x = y`.
+    ///
+    /// Both sweeps are a chain of dependent rows, so their cost is latency.
+    /// Each row sums the terms of its older unknowns first (off the chain)
+    /// and the newest one last, then multiplies by `1/l_jj`: the chain is one
+    /// multiply, one subtraction and one multiply a row. The back sweep reads
+    /// Lᵀ by rows (a copy), so that it, too, is dot products and not updates.
     pub fn solve_in_place(&self, x: &mut [f64]) {
         let (n, b, w) = (self.n, self.b, self.b + 1);
         assert_eq!(x.len(), n);
         for (i, row) in self.l.chunks_exact(w).enumerate() {
-            let lo = i.saturating_sub(b);
-            let band = &row[lo + b - i..b];
-            let s: f64 = band.iter().zip(&x[lo..i]).map(|(l, v)| l * v).sum();
-            x[i] = (x[i] - s) / row[b];
-        }
-        for (i, row) in self.l.chunks_exact(w).enumerate().rev() {
-            x[i] /= row[b];
-            let xi = x[i];
-            let lo = i.saturating_sub(b);
-            for (xk, l) in x[lo..i].iter_mut().zip(&row[lo + b - i..b]) {
-                *xk -= l * xi;
+            let mut s = x[i];
+            if i > 0 {
+                let lo = i.saturating_sub(b);
+                s -= tree_dot(&row[lo + b - i..b - 1], &x[lo..i - 1]);
+                s -= row[b - 1] * x[i - 1];
             }
+            x[i] = s * self.inv_diag[i];
+        }
+        for (i, row) in self.lt.chunks_exact(w).enumerate().rev() {
+            let hi = (i + b).min(n - 1);
+            let mut s = x[i];
+            if hi > i {
+                s -= tree_dot(&row[2..=hi - i], &x[i + 2..=hi]);
+                s -= row[1] * x[i + 1];
+            }
+            x[i] = s * self.inv_diag[i];
         }
     }
+}
+
+/// `aᵀ b` in four interleaved partial sums (a short latency chain for the
+/// band's seven terms; the order is fixed, so results are reproducible).
+#[inline]
+fn tree_dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
+        acc[k] += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 #[cfg(test)]

@@ -114,16 +114,20 @@ fn shift_invert(
     let mut wanted = count;
     // Convergence takes 2–3 columns per wanted pair: the first check at two.
     let mut next_check = 2 * count + BLOCK;
-    let ritz = loop {
+    loop {
         // T q_j, orthogonalised against the basis: column j of H, and the next q.
-        let mut w = ms.times(&krylov.column(processed));
+        let mut w = krylov.m_column(processed);
         chol.solve_in_place(&mut w);
-        let (mut coeffs, beta) = krylov.orthogonalise(&mut w);
+        let Orthogonalised {
+            mut coeffs,
+            mw,
+            norm: beta,
+        } = krylov.orthogonalise(&mut w);
         let before = coeffs.iter().map(|c| c * c).sum::<f64>().sqrt();
         if krylov.len < n {
             if beta > 1e-10 * before {
                 coeffs.push(beta);
-                krylov.push_normalised(&w, beta);
+                krylov.push_normalised(&w, &mw, beta);
             } else {
                 // T q_j lies in the basis already (an invariant subspace): go
                 // on from a fresh direction; its H entry is round-off zero.
@@ -137,16 +141,16 @@ fn shift_invert(
         // Ritz checks (a dense eigen of H each) every few columns, not every one.
         if complete || (processed >= next_check && processed % BLOCK == 0) {
             next_check = processed + (processed / 8).max(2);
-            let ritz = krylov.ritz(processed, wanted)?;
+            let estimate = krylov.ritz_estimate(processed, wanted)?;
             if complete {
-                break ritz;
+                break;
             }
-            if ritz.converged {
+            if estimate.converged {
                 // Sturm check: as many eigenvalues below (just above) the
                 // highest pair as pairs found, else Lanczos missed some
                 // (a cluster, or a multiple eigenvalue, that a single start
                 // vector reaches late): seek them too, from a fresh direction.
-                let highest = 1.0 / ritz.theta[wanted - 1] - shift;
+                let highest = 1.0 / estimate.theta[wanted - 1] - shift;
                 let mut mu = highest + 1e-6 * highest.abs().max(floor);
                 let below = loop {
                     let a = Banded::combination(&[(1.0, ks), (-mu, ms)]);
@@ -161,7 +165,7 @@ fn shift_invert(
                     );
                 }
                 if below <= wanted {
-                    break ritz;
+                    break;
                 }
                 wanted = below.min(n);
                 next_check = next_check.max(2 * wanted + BLOCK);
@@ -170,7 +174,8 @@ fn shift_invert(
                 }
             }
         }
-    };
+    }
+    let ritz = krylov.ritz(processed, wanted)?;
     let j = ritz.vectors.first().map_or(0, Vec::len);
     let coords = Mat::from_fn(j, ritz.vectors.len(), |r, c| ritz.vectors[c][r]);
     let vectors = krylov.q.subcols(0, j) * &coords;
@@ -215,16 +220,95 @@ struct Krylov<'a> {
     /// `q_1 … q_len` in the first columns (capacity grows by doubling), so
     /// that the reorthogonalisation is two matrix–vector products of faer.
     q: Mat<f64>,
+    /// `M q_1 … M q_len`: the coefficients `q_iᵀ M w` are then `(M q_i)ᵀ w`,
+    /// one product with M per column (that of the new q) instead of one per pass.
+    mq: Mat<f64>,
     len: usize,
     /// `h[j][i] = q_iᵀ M T q_j` for every q_i that existed when column j was made.
     h: Vec<Vec<f64>>,
 }
 
 struct Ritz {
-    /// The `count` largest θ, descending, and their coordinates in Q.
-    theta: Vec<f64>,
+    /// Coordinates in Q of the Ritz vectors of the `count` largest θ, descending.
     vectors: Vec<Vec<f64>>,
+}
+
+/// The largest Ritz values and whether they have converged (no vectors).
+struct RitzEstimate {
+    theta: Vec<f64>,
     converged: bool,
+}
+
+/// Eigenvalues of the symmetric tridiagonal matrix with diagonal `d` and
+/// off-diagonal `e` (`e[i]` couples i and i + 1; `e[n−1]` unused), in place
+/// in `d` (unordered), and the matching components of `z`, a row of the
+/// eigenvector matrix (start it as a row of the identity): the implicit QL
+/// method with Wilkinson shifts (EISPACK tql2; Numerical Recipes §11.3,
+/// `tqli`), its rotations applied to that one row only.
+fn tridiagonal_ql(d: &mut [f64], e: &mut [f64], z: &mut [f64]) -> std::result::Result<(), ()> {
+    let n = d.len();
+    for l in 0..n {
+        let mut iterations = 0;
+        loop {
+            let mut m = l;
+            while m + 1 < n {
+                let dd = d[m].abs() + d[m + 1].abs();
+                if e[m].abs() <= f64::EPSILON * dd {
+                    break;
+                }
+                m += 1;
+            }
+            if m == l {
+                break;
+            }
+            iterations += 1;
+            if iterations > 60 {
+                return Err(());
+            }
+            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+            let mut r = g.hypot(1.0);
+            g = d[m] - d[l] + e[l] / (g + r.copysign(g));
+            let (mut s, mut c, mut p) = (1.0, 1.0, 0.0);
+            let mut deflated = false;
+            for i in (l..m).rev() {
+                let f = s * e[i];
+                let b = c * e[i];
+                r = f.hypot(g);
+                e[i + 1] = r;
+                if r == 0.0 {
+                    d[i + 1] -= p;
+                    e[m] = 0.0;
+                    deflated = true;
+                    break;
+                }
+                s = f / r;
+                c = g / r;
+                g = d[i + 1] - p;
+                r = (d[i] - g) * s + 2.0 * c * b;
+                p = s * r;
+                d[i + 1] = g + p;
+                g = c * r - b;
+                let zf = z[i + 1];
+                z[i + 1] = s * z[i] + c * zf;
+                z[i] = c * z[i] - s * zf;
+            }
+            if deflated {
+                continue;
+            }
+            d[l] -= p;
+            e[l] = g;
+            e[m] = 0.0;
+        }
+    }
+    Ok(())
+}
+
+/// A vector made M-orthogonal to the basis: its coefficients `Qᵀ M w` (summed
+/// over the passes), `M w` and `‖w‖_M`.
+struct Orthogonalised {
+    coeffs: Vec<f64>,
+    mw: Vec<f64>,
+    norm: f64,
 }
 
 impl<'a> Krylov<'a> {
@@ -233,71 +317,75 @@ impl<'a> Krylov<'a> {
             m,
             n,
             q: Mat::zeros(n, 32.min(n)),
+            mq: Mat::zeros(n, 32.min(n)),
             len: 0,
             h: Vec::new(),
         }
     }
 
-    fn column(&self, j: usize) -> Vec<f64> {
-        self.q.col(j).iter().copied().collect()
+    /// `M q_j`.
+    fn m_column(&self, j: usize) -> Vec<f64> {
+        self.mq.col(j).iter().copied().collect()
     }
 
     /// `w ← w − Q Qᵀ M w` after the local step against the newest two q,
-    /// repeated once if a pass cancelled more than half of w ("twice is
-    /// enough", Parlett & Kahan); returns the
-    /// summed coefficients `Qᵀ M w` and `‖w‖_M` of the result (with `M w`
-    /// recomputed from w each pass, never updated: once w has shrunk by
-    /// cancellation an updated `M w` would carry the round-off of the original).
-    fn orthogonalise(&self, w: &mut [f64]) -> (Vec<f64>, f64) {
+    /// repeated once if the pass cancelled more than half of w ("twice is
+    /// enough", Parlett & Kahan). The coefficients are `(M Q)ᵀ w`, and `M w`
+    /// is computed from the final w, never updated (once w has shrunk by
+    /// cancellation an updated `M w` would carry the round-off of the
+    /// original). The norm before a pass is Pythagoras' `‖w‖² + ‖d‖²` (Q is
+    /// M-orthonormal to working precision), so a pass needs no product with M.
+    fn orthogonalise(&self, w: &mut [f64]) -> Orthogonalised {
         let mut coeffs = vec![0.0; self.len];
-        let mut mw = self.m.times(w);
-        let mut norm = dot(w, &mw).max(0.0).sqrt();
-        if self.len == 0 {
-            return (coeffs, norm);
-        }
         // The three-term recurrence first: the newest two directions carry
         // nearly all of T q_j's projection, so that the full pass after them
         // rarely cancels enough to need a second one.
         for j in self.len.saturating_sub(2)..self.len {
-            let q = self.q.col(j);
-            let d: f64 = q.iter().zip(&mw).map(|(a, b)| a * b).sum();
+            let (q, mq) = (self.q.col(j), self.mq.col(j));
+            let d: f64 = mq.iter().zip(w.iter()).map(|(a, b)| a * b).sum();
             for (wi, qi) in w.iter_mut().zip(q.iter()) {
                 *wi -= d * qi;
             }
             coeffs[j] += d;
         }
-        self.m.mul_vec(w, &mut mw);
-        norm = dot(w, &mw).max(0.0).sqrt();
-        let basis = self.q.subcols(0, self.len);
-        for _ in 0..2 {
-            let before = norm;
-            let d = basis.transpose() * ColRef::from_slice(&mw);
-            {
-                let mut wc = ColMut::from_slice_mut(w);
-                wc -= basis * &d;
-            }
-            for (c, di) in coeffs.iter_mut().zip(d.iter()) {
-                *c += di;
+        let mut mw = vec![0.0; self.n];
+        let mut norm = 0.0;
+        let (basis, mbasis) = (self.q.subcols(0, self.len), self.mq.subcols(0, self.len));
+        for pass in 0..2 {
+            let mut removed = 0.0;
+            if self.len > 0 {
+                let d = mbasis.transpose() * ColRef::from_slice(w);
+                {
+                    let mut wc = ColMut::from_slice_mut(w);
+                    wc -= basis * &d;
+                }
+                for (c, di) in coeffs.iter_mut().zip(d.iter()) {
+                    *c += di;
+                    removed += di * di;
+                }
             }
             self.m.mul_vec(w, &mut mw);
             norm = dot(w, &mw).max(0.0).sqrt();
-            if norm > 0.5 * before {
+            if pass == 1 || norm * norm > 0.25 * (norm * norm + removed) {
                 break;
             }
         }
-        (coeffs, norm)
+        Orthogonalised { coeffs, mw, norm }
     }
 
-    fn push_normalised(&mut self, w: &[f64], norm: f64) {
+    fn push_normalised(&mut self, w: &[f64], mw: &[f64], norm: f64) {
         if self.len == self.q.ncols() {
             let cap = (2 * self.len).min(self.n).max(self.len + 1);
-            let old = std::mem::replace(&mut self.q, Mat::zeros(self.n, cap));
-            self.q
-                .subcols_mut(0, self.len)
-                .copy_from(old.subcols(0, self.len));
+            for mat in [&mut self.q, &mut self.mq] {
+                let old = std::mem::replace(mat, Mat::zeros(self.n, cap));
+                mat.subcols_mut(0, self.len)
+                    .copy_from(old.subcols(0, self.len));
+            }
         }
-        for (i, v) in w.iter().enumerate() {
-            self.q[(i, self.len)] = v / norm;
+        let inv = 1.0 / norm;
+        for (i, (v, mv)) in w.iter().zip(mw).enumerate() {
+            self.q[(i, self.len)] = v * inv;
+            self.mq[(i, self.len)] = mv * inv;
         }
         self.len += 1;
     }
@@ -315,16 +403,48 @@ impl<'a> Krylov<'a> {
                 })
                 .collect();
             let start = self.m.bilinear(&w, &w).max(0.0).sqrt();
-            let (_, norm) = self.orthogonalise(&mut w);
-            if norm > 1e-8 * start {
-                self.push_normalised(&w, norm);
+            let o = self.orthogonalise(&mut w);
+            if o.norm > 1e-8 * start {
+                self.push_normalised(&w, &o.mw, o.norm);
                 return;
             }
         }
     }
 
-    /// Rayleigh–Ritz on the first `j` basis vectors: the `count` largest θ,
-    /// converged when `‖T x − θ x‖_M ≤ 1e-12 θ` for each.
+    /// The convergence test, cheaply: the `count` largest θ of the tridiagonal
+    /// part of H (the rest is reorthogonalisation round-off) and their Krylov
+    /// residuals `β_j |s_j|` from the last components of its eigenvectors
+    /// (implicit QL tracking only that row: O(j²), not a dense eigen of H),
+    /// converged when each residual is ≤ 1e-10 θ.
+    fn ritz_estimate(&self, j: usize, count: usize) -> Result<RitzEstimate> {
+        let at = |c: usize, r: usize| self.h[c].get(r).copied().unwrap_or(0.0);
+        let mut d: Vec<f64> = (0..j).map(|c| at(c, c)).collect();
+        let mut e: Vec<f64> = (0..j)
+            .map(|c| {
+                if c + 1 < j {
+                    0.5 * (at(c, c + 1) + at(c + 1, c))
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut last = vec![0.0; j];
+        last[j - 1] = 1.0;
+        tridiagonal_ql(&mut d, &mut e, &mut last)
+            .map_err(|_| Error::Eigen("Lanczos Ritz values: QL did not converge".into()))?;
+        let beta = at(j - 1, j);
+        let mut order: Vec<usize> = (0..j).collect();
+        order.sort_by(|&a, &b| d[b].total_cmp(&d[a]));
+        let theta: Vec<f64> = order.iter().take(count).map(|&i| d[i]).collect();
+        let converged = order
+            .iter()
+            .take(count)
+            .all(|&i| (beta * last[i]).abs() <= 1e-10 * d[i].abs());
+        Ok(RitzEstimate { theta, converged })
+    }
+
+    /// Rayleigh–Ritz on the first `j` basis vectors (the whole H, with its
+    /// reorthogonalisation entries): the vectors of the `count` largest θ.
     fn ritz(&self, j: usize, count: usize) -> Result<Ritz> {
         // Column c has entries for the q that existed when it was made; the
         // later ones are zero (T q_c lies in that span).
@@ -333,30 +453,13 @@ impl<'a> Krylov<'a> {
         let evd = h
             .self_adjoint_eigen(Side::Lower)
             .map_err(|e| Error::Eigen(format!("Lanczos Ritz values: {e:?}")))?;
-        let s = evd.S().column_vector();
         let u = evd.U();
-        let mut theta = Vec::with_capacity(count);
-        let mut vectors = Vec::with_capacity(count);
-        let mut converged = true;
-        for c in (0..j).rev().take(count) {
-            let y: Vec<f64> = (0..j).map(|r| u[(r, c)]).collect();
-            // Components of T Q y outside span(q_1..q_j).
-            let mut outside = vec![0.0; self.len.saturating_sub(j)];
-            for (col, yc) in self.h.iter().take(j).zip(&y) {
-                for (o, hv) in outside.iter_mut().zip(col.iter().skip(j)) {
-                    *o += hv * yc;
-                }
-            }
-            let residual = outside.iter().map(|v| v * v).sum::<f64>().sqrt();
-            converged &= residual <= 1e-10 * s[c].abs();
-            theta.push(s[c]);
-            vectors.push(y);
-        }
-        Ok(Ritz {
-            theta,
-            vectors,
-            converged,
-        })
+        let vectors = (0..j)
+            .rev()
+            .take(count)
+            .map(|c| (0..j).map(|r| u[(r, c)]).collect())
+            .collect();
+        Ok(Ritz { vectors })
     }
 }
 
@@ -394,6 +497,45 @@ mod tests {
             }
         }
         (k, m)
+    }
+
+    #[test]
+    fn tridiagonal_ql_gives_eigenvalues_and_last_components() {
+        // Against faer's dense symmetric eigen of the same tridiagonal matrix:
+        // eigenvalues to 1e-13 of the largest, |last components| to 1e-12.
+        let n = 25;
+        let d0: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin() + 2.0).collect();
+        let e0: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * (i as f64).cos()).collect();
+        let t = Mat::from_fn(n, n, |r, c| {
+            if r == c {
+                d0[r]
+            } else if r + 1 == c {
+                e0[r]
+            } else if c + 1 == r {
+                e0[c]
+            } else {
+                0.0
+            }
+        });
+        let evd = t.self_adjoint_eigen(Side::Lower).unwrap();
+        let (mut d, mut e, mut z) = (d0.clone(), e0.clone(), vec![0.0; n]);
+        e[n - 1] = 0.0;
+        z[n - 1] = 1.0;
+        tridiagonal_ql(&mut d, &mut e, &mut z).unwrap();
+        let mut pairs: Vec<(f64, f64)> = d.iter().copied().zip(z.iter().map(|v| v.abs())).collect();
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (k, (value, last)) in pairs.iter().enumerate() {
+            let exact = evd.S().column_vector()[k];
+            assert!(
+                (value - exact).abs() < 1e-13 * 3.0,
+                "λ_{k}: {value} vs {exact}"
+            );
+            let exact_last = evd.U()[(n - 1, k)].abs();
+            assert!(
+                (last - exact_last).abs() < 1e-12,
+                "z_{k}: {last} vs {exact_last}"
+            );
+        }
     }
 
     #[test]

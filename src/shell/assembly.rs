@@ -167,6 +167,9 @@ pub struct StructuralSystem {
     pub w_w: Banded,
     /// Global dofs left free by the end conditions, ascending.
     pub free: Vec<usize>,
+    /// Ms, Ks, K_pm, K_px restricted to the free dofs, once per system: a
+    /// job's matrices are then one combination, with no restriction.
+    reduced: [Banded; 4],
     /// Displacement functions of each element (shared by equal-length elements).
     element_functions: Vec<ElementFunctions>,
     element_kind: Vec<usize>,
@@ -223,7 +226,9 @@ impl StructuralSystem {
         let last = 4 * mesh.elements();
         let mut fixed: Vec<usize> = ends.start.fixed_dofs().to_vec();
         fixed.extend(ends.end.fixed_dofs().iter().map(|d| last + d));
-        let free = (0..dofs).filter(|d| !fixed.contains(d)).collect();
+        let free: Vec<usize> = (0..dofs).filter(|d| !fixed.contains(d)).collect();
+        let reduced =
+            [&mass, &stiffness, &initial_stress_pm, &initial_stress_px].map(|a| a.restrict(&free));
         let max_condition = kinds.iter().map(|k| k.1.condition).fold(0.0, f64::max);
         Ok(Self {
             shell: *shell,
@@ -237,6 +242,7 @@ impl StructuralSystem {
             w_wx,
             w_w,
             free,
+            reduced,
             element_functions: kinds.into_iter().map(|k| k.2).collect(),
             element_kind,
             max_condition,
@@ -257,6 +263,13 @@ impl StructuralSystem {
         ])
     }
 
+    /// `Ks + KI(pm, px)` on the free dofs (the same entries as
+    /// `reduce(total_stiffness(p))`, from the cached restrictions).
+    fn reduced_stiffness(&self, p: Prestress) -> Banded {
+        let [_, k, k_pm, k_px] = &self.reduced;
+        Banded::combination(&[(1.0, k), (p.pm, k_pm), (p.px, k_px)])
+    }
+
     /// Restricts a global matrix to the free dofs.
     pub fn reduce(&self, a: &Banded) -> Banded {
         a.restrict(&self.free)
@@ -269,17 +282,16 @@ impl StructuralSystem {
     ///
     /// Fails with [`Error::Buckled`] if the prestress makes the stiffness indefinite.
     pub fn in_vacuo_eigen(&self, p: Prestress) -> Result<SymmetricEigen> {
-        let k = self.reduce(&self.total_stiffness(p)).to_dense();
-        let m = self.reduce(&self.mass).to_dense();
+        let k = self.reduced_stiffness(p).to_dense();
+        let m = self.reduced[0].to_dense();
         self.checked_eigen(p, symmetric_generalized_eigen(k.as_ref(), m.as_ref()))
     }
 
     /// The `count` lowest eigenpairs of [`Self::in_vacuo_eigen`] by banded
     /// shift-and-invert Lanczos: the same values to ~1e-12, the same errors.
     pub fn in_vacuo_eigen_lowest(&self, p: Prestress, count: usize) -> Result<SymmetricEigen> {
-        let k = self.reduce(&self.total_stiffness(p));
-        let m = self.reduce(&self.mass);
-        self.checked_eigen(p, lowest_eigenpairs(&k, &m, count))
+        let k = self.reduced_stiffness(p);
+        self.checked_eigen(p, lowest_eigenpairs(&k, &self.reduced[0], count))
     }
 
     /// Names the shell's errors of an eigen solve, and refuses a buckled shell.
