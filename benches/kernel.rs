@@ -11,6 +11,8 @@ use shellflutter::solve::flutter::{AeroelasticSystem, FlutterOptions};
 
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
+    // As `shellflutter run` does (see `study::allocator`).
+    shellflutter::study::allocator::keep_freed_memory();
     divan::main();
 }
 

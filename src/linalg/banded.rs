@@ -72,6 +72,22 @@ impl Banded {
         self.data[s] += v;
     }
 
+    /// `a_{off+i, off+j} += block[i][j]`: an element matrix added into the
+    /// band (it must fit: `N − 1 ≤ b`, `off + N ≤ n`).
+    pub fn add_block<const N: usize>(&mut self, off: usize, block: &[[f64; N]; N]) {
+        assert!(
+            N <= self.b + 1 && off + N <= self.n,
+            "a {N}-block at {off} outside the band {} of a {}-matrix",
+            self.b,
+            self.n
+        );
+        for (i, row) in block.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                self.data[(j + self.b - i) * self.n + off + i] += v;
+            }
+        }
+    }
+
     /// `y = A x`.
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
         let (n, b) = (self.n, self.b);
@@ -123,18 +139,18 @@ impl Banded {
     /// The rows and columns `keep` (ascending): the band of a restriction is no
     /// wider than the original's.
     pub fn restrict(&self, keep: &[usize]) -> Banded {
-        let mut out = Banded::zeros(keep.len(), self.b);
+        let (len, b) = (keep.len(), self.b);
+        let mut out = Banded::zeros(len, b);
         for (i, &gi) in keep.iter().enumerate() {
-            let hi = (i + self.b).min(keep.len().saturating_sub(1));
+            let hi = (i + b).min(len.saturating_sub(1));
             for (j, &gj) in keep
                 .iter()
                 .enumerate()
                 .take(hi + 1)
-                .skip(i.saturating_sub(self.b))
+                .skip(i.saturating_sub(b))
             {
-                let v = self.get(gi, gj);
-                if v != 0.0 {
-                    out.add(i, j, v);
+                if gi.abs_diff(gj) <= b {
+                    out.data[(j + b - i) * len + i] = self.data[(gj + b - gi) * self.n + gi];
                 }
             }
         }
@@ -154,18 +170,18 @@ impl Banded {
         out
     }
 
-    /// `(A + Aᵀ)/2`.
-    pub fn symmetrized(&self) -> Banded {
-        let mut out = self.clone();
-        for i in 0..self.n {
-            for j in i + 1..(i + self.b + 1).min(self.n) {
-                let v = 0.5 * (self.get(i, j) + self.get(j, i));
-                let (a, b) = (self.slot(i, j).unwrap(), self.slot(j, i).unwrap());
-                out.data[a] = v;
-                out.data[b] = v;
+    /// `A ← (A + Aᵀ)/2`.
+    pub fn symmetrize(&mut self) {
+        let (n, b) = (self.n, self.b);
+        for d in 1..=b.min(n.saturating_sub(1)) {
+            // a_{i, i+d} on diagonal b + d, a_{i+d, i} on diagonal b − d (at row i + d).
+            let (up, low) = ((b + d) * n, (b - d) * n + d);
+            for i in 0..n - d {
+                let v = 0.5 * (self.data[up + i] + self.data[low + i]);
+                self.data[up + i] = v;
+                self.data[low + i] = v;
             }
         }
-        out
     }
 
     /// Largest `|a_ij − a_ji|` relative to the largest entry.

@@ -266,14 +266,16 @@ fn tridiagonal_ql(d: &mut [f64], e: &mut [f64], z: &mut [f64]) -> std::result::R
                 return Err(());
             }
             let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
-            let mut r = g.hypot(1.0);
+            // √(g² + 1) and √(f² + g²) without `hypot` (slow in libm): g is
+            // below 1/ε by the deflation test, so nothing overflows.
+            let mut r = (g * g + 1.0).sqrt();
             g = d[m] - d[l] + e[l] / (g + r.copysign(g));
             let (mut s, mut c, mut p) = (1.0, 1.0, 0.0);
             let mut deflated = false;
             for i in (l..m).rev() {
                 let f = s * e[i];
                 let b = c * e[i];
-                r = f.hypot(g);
+                r = (f * f + g * g).sqrt();
                 e[i + 1] = r;
                 if r == 0.0 {
                     d[i + 1] -= p;

@@ -209,14 +209,25 @@ fn hqr(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
                     let z = r / s;
                     q /= p;
                     r /= p;
-                    for j in k..=nu {
-                        let mut pp = a[k * n + j] + q * a[(k + 1) * n + j];
-                        if k != nu - 1 {
-                            pp += r * a[(k + 2) * n + j];
-                            a[(k + 2) * n + j] -= pp * z;
+                    // Rows k, k+1 (and k+2) over columns k..=nu, as slices of
+                    // one length: the loops vectorise across j.
+                    let (top, rest) = a[k * n..].split_at_mut(n);
+                    let (mid, rest) = rest.split_at_mut(n);
+                    let (r0, r1) = (&mut top[k..=nu], &mut mid[k..=nu]);
+                    if k != nu - 1 {
+                        let r2 = &mut rest[k..=nu];
+                        for ((a0, a1), a2) in r0.iter_mut().zip(r1.iter_mut()).zip(r2.iter_mut()) {
+                            let pp = *a0 + q * *a1 + r * *a2;
+                            *a2 -= pp * z;
+                            *a1 -= pp * y;
+                            *a0 -= pp * x;
                         }
-                        a[(k + 1) * n + j] -= pp * y;
-                        a[k * n + j] -= pp * x;
+                    } else {
+                        for (a0, a1) in r0.iter_mut().zip(r1.iter_mut()) {
+                            let pp = *a0 + q * *a1;
+                            *a1 -= pp * y;
+                            *a0 -= pp * x;
+                        }
                     }
                     let mmin = if nu < k + 3 { nu } else { k + 3 };
                     for i in l..=mmin {

@@ -202,13 +202,7 @@ impl StructuralSystem {
         let assemble = |pick: &dyn Fn(&ElementMatrices) -> &Mat8| {
             let mut g = Banded::zeros(dofs, BANDWIDTH);
             for (e, &k) in element_kind.iter().enumerate() {
-                let m = pick(&kinds[k].1);
-                let off = 4 * e;
-                for i in 0..DOFS {
-                    for j in 0..DOFS {
-                        g.add(off + i, off + j, m[i][j]);
-                    }
-                }
+                g.add_block(4 * e, pick(&kinds[k].1));
             }
             g
         };
@@ -216,7 +210,11 @@ impl StructuralSystem {
         // asymmetry is round-off (up to ~1e-6 of an entry for very thin shells
         // at high n, where the exponential terms cancel), which would make the
         // eigenpairs depend on which triangle a solver reads.
-        let symmetric = |pick: &dyn Fn(&ElementMatrices) -> &Mat8| assemble(pick).symmetrized();
+        let symmetric = |pick: &dyn Fn(&ElementMatrices) -> &Mat8| {
+            let mut a = assemble(pick);
+            a.symmetrize();
+            a
+        };
         let mass = symmetric(&|m| &m.mass);
         let stiffness = symmetric(&|m| &m.stiffness);
         let initial_stress_pm = symmetric(&|m| &m.initial_stress_pm);

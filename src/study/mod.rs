@@ -5,6 +5,7 @@
 //! Parallelism lives here, between jobs; each job runs the kernel
 //! sequentially (faer with `Par::Seq`).
 
+pub mod allocator;
 pub mod collector;
 pub mod error;
 pub mod interrupt;

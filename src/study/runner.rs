@@ -222,6 +222,7 @@ struct Work {
 /// Runs (or resumes) a study into `opts.out`.
 pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, StudyError> {
     let start = Instant::now();
+    super::allocator::keep_freed_memory();
     let plan = Plan::new(study, file)?;
     if plan.total() > MAX_JOBS_WITHOUT_FORCE && !opts.force {
         return Err(StudyError::TooManyJobs {
