@@ -347,13 +347,19 @@ impl AeroelasticSystem {
             }
             rates.push(g);
             if g > noise {
-                bracket = Some((if k == 0 { 0.0 } else { grid[k - 1] }, p));
+                // The scan's growth rates at both ends serve the refinement.
+                let below = if k == 0 {
+                    (0.0, Some(-noise))
+                } else {
+                    (grid[k - 1], Some(rates[k - 1] - noise))
+                };
+                bracket = Some((below, (p, Some(g - noise))));
                 break;
             }
             // Peak below zero at k−1: look between k−2 and k for a hidden window.
             if k >= 2 && rates[k - 1] > rates[k - 2] && rates[k - 1] > g {
                 if let Some(b) = self.hidden_window(grid[k - 2], grid[k], noise)? {
-                    bracket = Some(b);
+                    bracket = Some(((b.0, None), (b.1, None)));
                     break;
                 }
             }
@@ -398,50 +404,97 @@ impl AeroelasticSystem {
         })
     }
 
-    /// Brent's root finder on `g(p) = max Re s − noise` over the bracket
-    /// (g(a) ≤ 0 < g(b)); returns the unstable end of a bracket narrower than
-    /// `rel_tol · b`.
-    fn refine_onset(&self, a: f64, b: f64, rel_tol: f64, noise: f64) -> Result<f64> {
+    /// Root finder on `g(p) = max Re s − noise` over the bracket (g(a) ≤ 0 <
+    /// g(b), either value given if known); returns the unstable end of a bracket narrower than `rel_tol · b`.
+    ///
+    /// `g` is smooth on the unstable side only: there it is the real part of
+    /// the critical eigenvalue, below the onset that of another one (a kink at
+    /// the root), so interpolating across the root stalls. The unstable side's
+    /// two points nearest the root give two estimates that straddle it for a
+    /// crossing `g ∝ (p − p_c)^κ`, ½ ≤ κ ≤ 1 (a single mode's, κ = 1, or a
+    /// coalescence, κ = ½):
+    ///
+    /// ```text
+    /// secant on g:   p₁ − g₁ (p₂ − p₁)/(g₂ − g₁)      exact for κ = 1, below p_c for κ < 1
+    /// secant on g²:  p₁ − g₁² (p₂ − p₁)/(g₂² − g₁²)   exact for κ = ½, above p_c for κ > ½
+    /// ```
+    ///
+    /// The first is tried, then the second if it fell stable. Each estimate is
+    /// evaluated just either side (± 0.45 rel_tol), which closes the bracket at
+    /// once when it is right. Brent's steps (inverse quadratic interpolation
+    /// through the last three points, safeguarded by bisection) take over
+    /// while the unstable side has one point, or when two steps did not halve
+    /// the bracket.
+    fn refine_onset(
+        &self,
+        (a, ga): (f64, Option<f64>),
+        (b, gb): (f64, Option<f64>),
+        rel_tol: f64,
+        noise: f64,
+    ) -> Result<f64> {
         let g = |p: f64| -> Result<f64> { Ok(self.trusted_growth_rate(p)?.0 - noise) };
-        // Invariant: lo is stable (g ≤ 0), hi unstable (g > 0).
+        // Invariant: lo is stable (g ≤ 0), hi unstable (g > 0); (hi2, ghi2) the
+        // unstable point next above hi, once there is one. Values the scan
+        // found are not computed again.
         let (mut lo, mut hi) = (a, b);
-        let (mut glo, mut ghi) = (if a > 0.0 { g(a)? } else { -noise }, g(b)?);
+        let mut glo = match ga {
+            Some(v) => v,
+            None if a > 0.0 => g(a)?,
+            None => -noise,
+        };
+        let mut ghi = match gb {
+            Some(v) => v,
+            None => g(b)?,
+        };
+        let mut hi2: Option<(f64, f64)> = None;
         let mut prev: Option<(f64, f64)> = None;
         let mut slow = 0;
+        let mut squared_next = false;
         for _ in 0..100 {
             if hi - lo <= rel_tol * hi {
                 break;
             }
-            // Inverse quadratic interpolation through (lo, hi, prev), else secant,
-            // else (after two steps that did not halve the bracket) bisection.
-            let mut x = match prev {
-                Some((pc, gc)) if gc != glo && gc != ghi && glo != ghi => {
-                    lo * ghi * gc / ((glo - ghi) * (glo - gc))
-                        + hi * glo * gc / ((ghi - glo) * (ghi - gc))
-                        + pc * glo * ghi / ((gc - glo) * (gc - ghi))
-                }
-                _ => lo - glo * (hi - lo) / (ghi - glo),
-            };
             let width = hi - lo;
             let tau = 0.45 * rel_tol * hi;
-            if !(x > lo + tau && x < hi - tau) || !x.is_finite() || slow >= 2 {
+            let inside = |x: f64| x.is_finite() && x > lo + tau && x < hi - tau;
+            let unstable_side = hi2.map(|(p2, g2)| {
+                if squared_next {
+                    hi - ghi * ghi * (p2 - hi) / (g2 * g2 - ghi * ghi)
+                } else {
+                    hi - ghi * (p2 - hi) / (g2 - ghi)
+                }
+            });
+            let (mut x, pair) = match unstable_side {
+                Some(x) if inside(x) && slow < 2 => (x, true),
+                _ => {
+                    let x = match prev {
+                        Some((pc, gc)) if gc != glo && gc != ghi && glo != ghi => {
+                            lo * ghi * gc / ((glo - ghi) * (glo - gc))
+                                + hi * glo * gc / ((ghi - glo) * (ghi - gc))
+                                + pc * glo * ghi / ((gc - glo) * (gc - ghi))
+                        }
+                        _ => lo - glo * (hi - lo) / (ghi - glo),
+                    };
+                    (x, false)
+                }
+            };
+            if !inside(x) || slow >= 2 {
                 x = 0.5 * (lo + hi);
                 slow = 0;
             }
-            // Close to the root an interpolated estimate is good to far better than
-            // the bracket: evaluate just either side of it, which usually closes
-            // the bracket to rel_tol at once.
-            let points: &[f64] = if width < 1e-2 * hi {
+            let points: &[f64] = if pair || width < 1e-2 * hi {
                 &[x - tau, x + tau]
             } else {
                 &[x]
             };
+            let mut fell_stable = false;
             for &xp in points {
                 if !(xp > lo && xp < hi) {
                     continue;
                 }
                 let gx = g(xp)?;
                 if gx > 0.0 {
+                    hi2 = Some((hi, ghi));
                     prev = Some((hi, ghi));
                     hi = xp;
                     ghi = gx;
@@ -449,8 +502,11 @@ impl AeroelasticSystem {
                     prev = Some((lo, glo));
                     lo = xp;
                     glo = gx;
+                    fell_stable = true;
                 }
             }
+            // A secant on g that fell stable overshot a κ < 1 crossing: try g² next.
+            squared_next = pair && fell_stable && !squared_next;
             slow = if hi - lo > 0.5 * width { slow + 1 } else { 0 };
         }
         Ok(hi)
