@@ -103,7 +103,8 @@ fn shift_invert(
     count: usize,
 ) -> Result<(Vec<f64>, Mat<f64>)> {
     let n = ks.dim();
-    let mut krylov = Krylov::new(ms, n);
+    // Room for the 2–3 columns per pair that convergence takes (it grows if not).
+    let mut krylov = Krylov::new(ms, n, 3 * count + 8);
     let mut seed = 0x9e37_79b9_7f4a_7c15u64 ^ n as u64;
     for _ in 0..BLOCK {
         krylov.push_random(&mut seed);
@@ -314,12 +315,12 @@ struct Orthogonalised {
 }
 
 impl<'a> Krylov<'a> {
-    fn new(m: &'a Banded, n: usize) -> Self {
+    fn new(m: &'a Banded, n: usize, columns: usize) -> Self {
         Self {
             m,
             n,
-            q: Mat::zeros(n, 32.min(n)),
-            mq: Mat::zeros(n, 32.min(n)),
+            q: Mat::zeros(n, columns.min(n)),
+            mq: Mat::zeros(n, columns.min(n)),
             len: 0,
             h: Vec::new(),
         }
