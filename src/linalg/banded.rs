@@ -48,6 +48,12 @@ impl Banded {
         (i < self.n && j < self.n && i.abs_diff(j) <= self.b).then(|| (j + self.b - i) * self.n + i)
     }
 
+    /// `a_ij` for `i − b ≤ j ≤ i` (in range: no test beyond the slice's).
+    #[inline]
+    fn lower(&self, i: usize, j: usize) -> f64 {
+        self.data[(j + self.b - i) * self.n + i]
+    }
+
     /// Diagonal `k − b` (`a_{i, i+k−b}` at index i; entries outside the matrix are zero).
     #[inline]
     fn diagonal(&self, k: usize) -> &[f64] {
@@ -247,27 +253,29 @@ impl std::ops::Index<(usize, usize)> for Banded {
 pub fn negative_eigenvalues(a: &Banded) -> Option<usize> {
     let (n, b) = (a.n, a.b);
     let w = b + 1;
+    // Row i of L, and of L D (`l_ik d_k`), at `[i w + (k + b − i)]`.
     let mut l = vec![0.0; n * w];
-    let mut d = vec![0.0; n];
+    let mut ld = vec![0.0; n * w];
     let mut negative = 0;
-    let scale = (0..n).map(|i| a.get(i, i).abs()).fold(0.0, f64::max);
+    let scale = (0..n).map(|i| a.lower(i, i).abs()).fold(0.0, f64::max);
     for i in 0..n {
         let lo = i.saturating_sub(b);
         for j in lo..=i {
-            let k0 = lo.max(j.saturating_sub(b));
-            let mut s = a.get(i, j);
-            for k in k0..j {
-                s -= l[i * w + (k + b - i)] * l[j * w + (k + b - j)] * d[k];
-            }
+            // Σ_{k ∈ [lo, j)} l_ik l_jk d_k: two contiguous row pieces.
+            let li = &l[i * w + (lo + b - i)..i * w + (j + b - i)];
+            let ldj = &ld[j * w + (lo + b - j)..j * w + b];
+            let s = a.lower(i, j) - tree_dot(li, ldj);
             if i == j {
                 if !(s.is_finite() && s.abs() > 1e-14 * scale) {
                     return None;
                 }
-                d[i] = s;
                 negative += usize::from(s < 0.0);
                 l[i * w + b] = 1.0;
+                ld[i * w + b] = s;
             } else {
-                l[i * w + (j + b - i)] = s / d[j];
+                let dj = ld[j * w + b];
+                l[i * w + (j + b - i)] = s / dj;
+                ld[i * w + (j + b - i)] = s;
             }
         }
     }
@@ -298,12 +306,11 @@ impl BandCholesky {
         for i in 0..n {
             let lo = i.saturating_sub(b);
             for j in lo..=i {
-                // l_ij = (a_ij − Σ_{k ∈ [lo_ij, j)} l_ik l_jk) / l_jj
-                let k0 = lo.max(j.saturating_sub(b));
-                let mut s = a.get(i, j);
-                for k in k0..j {
-                    s -= l[i * w + (k + b - i)] * l[j * w + (k + b - j)];
-                }
+                // l_ij = (a_ij − Σ_{k ∈ [lo, j)} l_ik l_jk) / l_jj: two
+                // contiguous row pieces (j − b ≤ lo, as j ≤ i).
+                let li = &l[i * w + (lo + b - i)..i * w + (j + b - i)];
+                let lj = &l[j * w + (lo + b - j)..j * w + b];
+                let s = a.lower(i, j) - tree_dot(li, lj);
                 if i == j {
                     if !(s > 0.0 && s.is_finite()) {
                         return Err(i);
