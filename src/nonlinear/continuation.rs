@@ -10,11 +10,28 @@
 //!               Ẏ = J(y) Y in the same RK4, J exact from the tensors' entries)
 //! continuation: X = (y₀/h, T/T₀, p/p_c), [R(X) ; τᵀ(X − X_k) − Δs] = 0, τ the unit secant
 //!               of (q_lead/h, T/T₀, p/p_c) (the other components of τ are 0)
+//! amplitude:    the same system with τ = e_{q lead}, X_k = 0, Δs = a: q_lead(0)/h = a, p free
 //! ```
+//!
+//! Start (Seydel §7.6; Kuznetsov, *Elements of Applied Bifurcation Theory*,
+//! §3.5): the first orbit has its amplitude prescribed (q_lead(0)/h =
+//! `first_amplitude`, from the Hopf eigenvector) and p free, which is regular
+//! on both sides of the Hopf point. Its side tells the Hopf point's type: p > p_c
+//! supercritical, p < p_c subcritical (the small orbits exist before the onset
+//! and are unstable; the branch turns back at a fold to larger, stable ones).
+//! Past a supercritical point the branch then starts as it always did, by
+//! shooting at the fixed p = p_c(1 + 10⁻³), p_c(1 + 2·10⁻³) (its outputs are
+//! unchanged); before a subcritical one its first two orbits are the
+//! amplitude-prescribed ones at a and √2 a. Pseudo-arclength then passes folds;
+//! [`fold_point`] locates one (the extremum of p along the branch) by
+//! successive parabolic interpolation of p(a) over amplitude-prescribed orbits.
 //!
 //! Floquet multipliers: the eigenvalues μ of the monodromy matrix M; one is
 //! the trivial μ = 1 (the phase shift), the orbit is stable when every other
 //! |μ| < 1 (`floquet_max`). A fold is where the branch's dp/ds changes sign.
+//!
+//! The kernel works on any [`PeriodicSystem`] (the shell's
+//! [`NonlinearModalSystem`], or a given small system in the tests).
 
 use super::NonlinearModalSystem;
 use super::rk4::Rk4;
@@ -22,6 +39,76 @@ use crate::error::{Error, Result};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 use std::f64::consts::PI;
+
+/// A one-parameter autonomous system `ẏ = f(y, p)` whose periodic orbits
+/// the kernel finds and continues: `y` has `2n` entries, `y[lead]` is the
+/// measured coordinate (its amplitude is reported in units of
+/// `length_scale`) and `y[n + lead]` is zero at the start of each orbit (the
+/// phase condition: for a modal system `y = (q, q̇)`, a turning point of q_lead).
+pub trait PeriodicSystem {
+    /// n: half the state's length.
+    fn coordinates(&self) -> usize;
+    /// Index of the measured coordinate, < n.
+    fn lead(&self) -> usize;
+    /// Unit of amplitudes (the shell's thickness h).
+    fn length_scale(&self) -> f64;
+    /// Largest RK4 step: a period T is integrated in max(⌈T/dt⌉, 50) steps.
+    fn time_step(&self) -> f64;
+    /// `dy = f(y, p)`.
+    fn vector_field(&self, p: f64, y: &[f64], dy: &mut [f64]);
+    /// `∂f/∂y` at (y, p), exact (the monodromy matrix is integrated with it).
+    fn vector_field_jacobian(&self, p: f64, y: &[f64]) -> Mat<f64>;
+}
+
+impl PeriodicSystem for NonlinearModalSystem {
+    fn coordinates(&self) -> usize {
+        self.basis.len()
+    }
+    fn lead(&self) -> usize {
+        self.lead
+    }
+    fn length_scale(&self) -> f64 {
+        self.h
+    }
+    fn time_step(&self) -> f64 {
+        self.dt
+    }
+    #[inline]
+    fn vector_field(&self, p: f64, y: &[f64], dy: &mut [f64]) {
+        self.coupled_rhs(p, true, y, dy)
+    }
+    fn vector_field_jacobian(&self, p: f64, y: &[f64]) -> Mat<f64> {
+        NonlinearModalSystem::rhs_jacobian(self, p, y)
+    }
+}
+
+/// Which side of the Hopf point the small orbits lie on (normal form,
+/// Kuznetsov §3.5: the sign of the first Lyapunov coefficient).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HopfType {
+    /// Small orbits for p > p_c, stable: the amplitude grows like √(p − p_c).
+    Supercritical,
+    /// Small orbits for p < p_c, unstable: flutter jumps to a large orbit.
+    Subcritical,
+}
+
+impl HopfType {
+    /// From the Hopf point and the first (small) orbit of its branch.
+    pub fn from_first_orbit(p_c: f64, first_p: f64) -> Self {
+        if first_p >= p_c {
+            HopfType::Supercritical
+        } else {
+            HopfType::Subcritical
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            HopfType::Supercritical => "supercritical",
+            HopfType::Subcritical => "subcritical",
+        }
+    }
+}
 
 /// One periodic orbit.
 #[derive(Debug, Clone, PartialEq)]
@@ -135,113 +222,12 @@ impl NonlinearModalSystem {
         j
     }
 
-    /// Eigenvalues of the linearised modal system at p∞ (state-space matrix at y = 0).
-    fn linear_matrix(&self, p_inf: f64) -> Mat<f64> {
-        let n2 = 2 * self.basis.len();
-        let zero = vec![0.0; n2];
-        jacobian(
-            &|y: &[f64], dy: &mut [f64]| self.coupled_rhs(p_inf, true, y, dy),
-            &zero,
-            1e-9 * self.h,
-        )
-    }
-
-    /// The Hopf point of the modal system: the lowest p∞ in (0, p_max] where
-    /// a complex pair crosses to Re s > 0 (bisection to `rel` relative), and ω there.
+    /// The Hopf point of the modal system ([`hopf_point`]).
     pub fn hopf_point(&self, p_max: f64, rel: f64) -> Result<(f64, f64)> {
-        let growth = |p: f64| -> Result<(f64, f64)> {
-            let ev = self
-                .linear_matrix(p)
-                .eigenvalues()
-                .map_err(|e| Error::Eigen(format!("{e:?}")))?;
-            let best = ev
-                .iter()
-                .filter(|z| z.im.abs() > 0.0)
-                .max_by(|a, b| a.re.total_cmp(&b.re))
-                .copied()
-                .ok_or_else(|| Error::Other("no oscillatory eigenvalue".into()))?;
-            Ok((best.re, best.im.abs()))
-        };
-        let samples = 200;
-        let mut lo = 0.0;
-        let mut hi = None;
-        for k in 1..=samples {
-            let p = p_max * k as f64 / samples as f64;
-            if growth(p)?.0 > 0.0 {
-                hi = Some(p);
-                break;
-            }
-            lo = p;
-        }
-        let mut hi = hi.ok_or(Error::FlutterNotBracketed { p_inf_max: p_max })?;
-        while hi - lo > rel * hi {
-            let mid = 0.5 * (lo + hi);
-            if growth(mid)?.0 > 0.0 {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        let p = 0.5 * (lo + hi);
-        Ok((p, growth(p)?.1))
+        hopf_point(self, p_max, rel)
     }
 
-    /// RK4 over one period T in `steps` steps from y0, with the monodromy
-    /// matrix when `variational`; returns (y(T), M, max |q_lead|).
-    fn period_map(
-        &self,
-        p_inf: f64,
-        y0: &[f64],
-        period: f64,
-        steps: usize,
-        variational: bool,
-    ) -> (Vec<f64>, Option<Mat<f64>>, (f64, f64)) {
-        let n2 = y0.len();
-        let lead = self.lead;
-        let dt = period / steps as f64;
-        let f = |y: &[f64], dy: &mut [f64]| self.coupled_rhs(p_inf, true, y, dy);
-        let mut peak = (y0[lead], y0[lead]);
-        if !variational {
-            let mut y = y0.to_vec();
-            let mut rk = Rk4::new(n2);
-            let mut g = f;
-            for _ in 0..steps {
-                rk.step(&mut g, &mut y, dt);
-                peak = (peak.0.max(y[lead]), peak.1.min(y[lead]));
-            }
-            return (y, None, peak);
-        }
-        // Augmented state (y, Y), Y = ∂y/∂y0 column-major, Ẏ = J(y) Y.
-        let mut aug = vec![0.0; n2 * (n2 + 1)];
-        aug[..n2].copy_from_slice(y0);
-        for i in 0..n2 {
-            aug[n2 + i * n2 + i] = 1.0;
-        }
-        let mut g = |z: &[f64], dz: &mut [f64]| {
-            let (y, yy) = z.split_at(n2);
-            f(y, &mut dz[..n2]);
-            let j = self.rhs_jacobian(p_inf, y);
-            let (_, dyy) = dz.split_at_mut(n2);
-            for c in 0..n2 {
-                for r in 0..n2 {
-                    let mut s = 0.0;
-                    for k in 0..n2 {
-                        s += j[(r, k)] * yy[c * n2 + k];
-                    }
-                    dyy[c * n2 + r] = s;
-                }
-            }
-        };
-        let mut rk = Rk4::new(aug.len());
-        for _ in 0..steps {
-            rk.step(&mut g, &mut aug, dt);
-            peak = (peak.0.max(aug[lead]), peak.1.min(aug[lead]));
-        }
-        let m = Mat::from_fn(n2, n2, |r, c| aug[n2 + c * n2 + r]);
-        (aug[..n2].to_vec(), Some(m), peak)
-    }
-
-    /// Newton on the period map at fixed p∞ (shooting) from (y0, T).
+    /// Newton on the period map at fixed p∞ ([`periodic_orbit`]).
     pub fn periodic_orbit(
         &self,
         p_inf: f64,
@@ -250,232 +236,509 @@ impl NonlinearModalSystem {
         steps: usize,
         opts: &ContinuationOptions,
     ) -> Result<PeriodicOrbit> {
-        let n2 = y0.len();
-        let vel = self.basis.len() + self.lead;
-        let mut y = y0.to_vec();
-        let mut t = period;
-        for it in 0..opts.max_iterations {
-            let (yt, m, _) = self.period_map(p_inf, &y, t, steps, true);
-            let m = m.expect("variational");
-            let mut ft = vec![0.0; n2];
-            self.coupled_rhs(p_inf, true, &yt, &mut ft);
-            let res: Vec<f64> = (0..n2).map(|i| yt[i] - y[i]).collect();
-            let norm = res.iter().fold(y[vel].abs(), |a, v| a.max(v.abs())) / self.h;
-            let jac = Mat::from_fn(n2 + 1, n2 + 1, |r, c| match (r < n2, c < n2) {
-                (true, true) => m[(r, c)] - if r == c { 1.0 } else { 0.0 },
-                (true, false) => ft[r],
-                (false, true) => (c == vel) as u8 as f64,
-                (false, false) => 0.0,
-            });
-            if norm < opts.tol {
-                return self.finish(p_inf, y, t, steps, &m, it);
-            }
-            let rhs = Mat::from_fn(n2 + 1, 1, |r, _| if r < n2 { -res[r] } else { -y[vel] });
-            let dx = jac.partial_piv_lu().solve(&rhs);
-            for i in 0..n2 {
-                y[i] += dx[(i, 0)];
-            }
-            t += dx[(n2, 0)];
-        }
-        Err(Error::Other(format!(
-            "shooting did not converge at p_inf = {p_inf} in {} iterations",
-            opts.max_iterations
-        )))
+        periodic_orbit(self, p_inf, y0, period, steps, opts)
     }
 
-    fn finish(
-        &self,
-        p_inf: f64,
-        y: Vec<f64>,
-        t: f64,
-        steps: usize,
-        m: &Mat<f64>,
-        it: usize,
-    ) -> Result<PeriodicOrbit> {
-        let (_, _, peak) = self.period_map(p_inf, &y, t, steps, false);
-        let finite = y.iter().all(|v| v.is_finite()) && t.is_finite() && t > 0.0;
-        if !finite || !(peak.0.is_finite() && peak.1.is_finite()) {
-            return Err(Error::Other(format!(
-                "continuation: the orbit at p_inf = {p_inf} is not finite (period {t})"
-            )));
-        }
-        let mu = m
-            .eigenvalues()
-            .map_err(|e| Error::Eigen(format!("Floquet multipliers at p_inf = {p_inf}: {e:?}")))?;
-        let trivial = mu
-            .iter()
-            .enumerate()
-            .min_by(|a, b| (a.1 - 1.0).norm().total_cmp(&(b.1 - 1.0).norm()))
-            .map(|(i, _)| i);
-        let floquet_max = mu
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| Some(*i) != trivial)
-            .map(|(_, z)| z.norm())
-            .fold(0.0, f64::max);
-        Ok(PeriodicOrbit {
-            p_inf,
-            y0: y,
-            period: t,
-            amplitude: peak.0.abs().max(peak.1.abs()) / self.h,
-            q_max: peak.0 / self.h,
-            q_min: peak.1 / self.h,
-            floquet_max,
-            stable: floquet_max < 1.0 + 1e-6,
-            iterations: it,
-        })
-    }
-
-    /// The branch of periodic orbits born at the Hopf point `(p_c, ω)`, by
-    /// pseudo-arclength continuation (module docs).
+    /// The branch born at the Hopf point `(p_c, ω)` ([`continue_branch`]).
     pub fn continue_branch(
         &self,
         p_c: f64,
         omega: f64,
         opts: &ContinuationOptions,
     ) -> Result<Vec<PeriodicOrbit>> {
-        let n = self.basis.len();
-        let n2 = 2 * n;
-        let vel = n + self.lead;
-        let t0 = 2.0 * PI / omega;
-        let steps = ((t0 / self.dt).ceil() as usize).max(50);
-        // Hopf eigenvector: A v = iω v, phase so that q̇_lead = 0 and q_lead > 0.
-        let a = self.linear_matrix(p_c);
-        let evd = a.eigen().map_err(|e| Error::Eigen(format!("{e:?}")))?;
-        let s = evd.S().column_vector();
-        let (mut best, mut dist) = (0, f64::INFINITY);
-        for k in 0..n2 {
-            let z = s[k];
-            let d = (z.re).abs() + (z.im - omega).abs();
-            if d < dist {
-                dist = d;
-                best = k;
-            }
-        }
-        let u = evd.U();
-        let v: Vec<num_complex::Complex64> = (0..n2).map(|i| u[(i, best)]).collect();
-        let phase = num_complex::Complex64::new(0.0, 1.0) * v[vel].conj();
-        let phase = if phase.norm() > 0.0 {
-            phase / phase.norm()
-        } else {
-            phase + 1.0
-        };
-        let mut y0: Vec<f64> = v.iter().map(|z| (z * phase).re).collect();
-        if y0[self.lead] < 0.0 {
-            y0.iter_mut().for_each(|x| *x = -*x);
-        }
-        let scale = opts.first_amplitude * self.h / y0[self.lead].abs();
-        y0.iter_mut().for_each(|x| *x *= scale);
-        y0[vel] = 0.0;
-        // First orbit: shooting at fixed p slightly above p_c, then a second one.
-        let mut branch = Vec::new();
-        let first = self.periodic_orbit(p_c * (1.0 + 1e-3), &y0, t0, steps, opts)?;
-        branch.push(first);
-        let second = {
-            let f = &branch[0];
-            let y: Vec<f64> = f.y0.iter().map(|x| x * 1.3).collect();
-            self.periodic_orbit(p_c * (1.0 + 2e-3), &y, f.period, steps, opts)?
-        };
-        branch.push(second);
-        // Scaled unknowns X = (y/h, T/T0, p/p_c).
-        let pack = |o: &PeriodicOrbit| -> Vec<f64> {
-            let mut x: Vec<f64> = o.y0.iter().map(|v| v / self.h).collect();
-            x.push(o.period / t0);
-            x.push(o.p_inf / p_c);
-            x
-        };
-        while branch.len() < opts.orbits {
-            let k = branch.len();
-            let (xa, xb) = (pack(&branch[k - 2]), pack(&branch[k - 1]));
-            // The arclength is measured in (q_lead/h, T/T₀, p/p_c) only: the
-            // other coordinates include membrane-stiff modes whose multipliers
-            // can lie near 1 (ring frequency ≈ 5 ω here), so their components of
-            // the secant are ill-determined and would absorb the step.
-            let lead = self.lead;
-            let mut tau: Vec<f64> = xb
-                .iter()
-                .zip(&xa)
-                .enumerate()
-                .map(|(i, (b, a))| if i == lead || i >= n2 { b - a } else { 0.0 })
-                .collect();
-            let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
-            tau.iter_mut().for_each(|v| *v /= norm);
-            let ds = if k == 2 {
-                norm.max(opts.step.min(norm * 4.0))
-            } else {
-                opts.step
-            };
-            let mut x: Vec<f64> = xb.iter().zip(&tau).map(|(b, t)| b + ds * t).collect();
-            let mut done = None;
-            for it in 0..opts.max_iterations {
-                let y: Vec<f64> = x[..n2].iter().map(|v| v * self.h).collect();
-                let (t, p) = (x[n2] * t0, x[n2 + 1] * p_c);
-                let (yt, m, _) = self.period_map(p, &y, t, steps, true);
-                let m = m.expect("variational");
-                let mut ft = vec![0.0; n2];
-                self.coupled_rhs(p, true, &yt, &mut ft);
-                // ∂φ/∂p by a forward difference (one more period).
-                let dp = 1e-6 * p_c;
-                let (yp, _, _) = self.period_map(p + dp, &y, t, steps, false);
-                let res: Vec<f64> = (0..n2).map(|i| (yt[i] - y[i]) / self.h).collect();
-                let arc: f64 = x
-                    .iter()
-                    .zip(&xb)
-                    .zip(&tau)
-                    .map(|((xi, bi), ti)| ti * (xi - bi))
-                    .sum::<f64>()
-                    - ds;
-                let norm = res
-                    .iter()
-                    .fold(y[vel].abs() / self.h, |a, v| a.max(v.abs()))
-                    .max(arc.abs());
-                if norm < opts.tol {
-                    done = Some(self.finish(p, y, t, steps, &m, it)?);
-                    break;
-                }
-                let dim = n2 + 2;
-                let jac = Mat::from_fn(dim, dim, |r, c| {
-                    if r < n2 {
-                        if c < n2 {
-                            m[(r, c)] - if r == c { 1.0 } else { 0.0 }
-                        } else if c == n2 {
-                            ft[r] * t0 / self.h
-                        } else {
-                            (yp[r] - yt[r]) / dp * p_c / self.h
-                        }
-                    } else if r == n2 {
-                        (c == vel) as u8 as f64
-                    } else {
-                        tau[c]
-                    }
-                });
-                let rhs = Mat::from_fn(dim, 1, |r, _| {
-                    if r < n2 {
-                        -res[r]
-                    } else if r == n2 {
-                        -y[vel] / self.h
-                    } else {
-                        -arc
-                    }
-                });
-                let dx = jac.partial_piv_lu().solve(&rhs);
-                for i in 0..dim {
-                    x[i] += dx[(i, 0)];
-                }
-            }
-            match done {
-                Some(o) => branch.push(o),
-                None => {
-                    return Err(Error::Other(format!(
-                        "continuation: corrector did not converge after orbit {} (p_inf = {:.6})",
-                        k,
-                        branch[k - 1].p_inf
-                    )));
-                }
-            }
-        }
-        Ok(branch)
+        continue_branch(self, p_c, omega, opts)
     }
+}
+
+/// State-space matrix of the linearised system at y = 0 (central differences).
+fn linear_matrix<S: PeriodicSystem + ?Sized>(s: &S, p_inf: f64) -> Mat<f64> {
+    let n2 = 2 * s.coordinates();
+    let zero = vec![0.0; n2];
+    jacobian(
+        &|y: &[f64], dy: &mut [f64]| s.vector_field(p_inf, y, dy),
+        &zero,
+        1e-9 * s.length_scale(),
+    )
+}
+
+/// The Hopf point: the lowest p∞ in (0, p_max] where a complex pair of the
+/// linearised system crosses to Re s > 0 (200 samples, then bisection to
+/// `rel` relative), and ω = Im s there.
+pub fn hopf_point<S: PeriodicSystem + ?Sized>(s: &S, p_max: f64, rel: f64) -> Result<(f64, f64)> {
+    let growth = |p: f64| -> Result<(f64, f64)> {
+        let ev = linear_matrix(s, p)
+            .eigenvalues()
+            .map_err(|e| Error::Eigen(format!("{e:?}")))?;
+        let best = ev
+            .iter()
+            .filter(|z| z.im.abs() > 0.0)
+            .max_by(|a, b| a.re.total_cmp(&b.re))
+            .copied()
+            .ok_or_else(|| Error::Other("no oscillatory eigenvalue".into()))?;
+        Ok((best.re, best.im.abs()))
+    };
+    let samples = 200;
+    let mut lo = 0.0;
+    let mut hi = None;
+    for k in 1..=samples {
+        let p = p_max * k as f64 / samples as f64;
+        if growth(p)?.0 > 0.0 {
+            hi = Some(p);
+            break;
+        }
+        lo = p;
+    }
+    let mut hi = hi.ok_or(Error::FlutterNotBracketed { p_inf_max: p_max })?;
+    while hi - lo > rel * hi {
+        let mid = 0.5 * (lo + hi);
+        if growth(mid)?.0 > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let p = 0.5 * (lo + hi);
+    Ok((p, growth(p)?.1))
+}
+
+/// RK4 over one period T in `steps` steps from y0, with the monodromy
+/// matrix when `variational`; returns (y(T), M, (max, min) of q_lead).
+fn period_map<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    p_inf: f64,
+    y0: &[f64],
+    period: f64,
+    steps: usize,
+    variational: bool,
+) -> (Vec<f64>, Option<Mat<f64>>, (f64, f64)) {
+    let n2 = y0.len();
+    let lead = s.lead();
+    let dt = period / steps as f64;
+    let f = |y: &[f64], dy: &mut [f64]| s.vector_field(p_inf, y, dy);
+    let mut peak = (y0[lead], y0[lead]);
+    if !variational {
+        let mut y = y0.to_vec();
+        let mut rk = Rk4::new(n2);
+        let mut g = f;
+        for _ in 0..steps {
+            rk.step(&mut g, &mut y, dt);
+            peak = (peak.0.max(y[lead]), peak.1.min(y[lead]));
+        }
+        return (y, None, peak);
+    }
+    // Augmented state (y, Y), Y = ∂y/∂y0 column-major, Ẏ = J(y) Y.
+    let mut aug = vec![0.0; n2 * (n2 + 1)];
+    aug[..n2].copy_from_slice(y0);
+    for i in 0..n2 {
+        aug[n2 + i * n2 + i] = 1.0;
+    }
+    let mut g = |z: &[f64], dz: &mut [f64]| {
+        let (y, yy) = z.split_at(n2);
+        f(y, &mut dz[..n2]);
+        let j = s.vector_field_jacobian(p_inf, y);
+        let (_, dyy) = dz.split_at_mut(n2);
+        for c in 0..n2 {
+            for r in 0..n2 {
+                let mut s = 0.0;
+                for k in 0..n2 {
+                    s += j[(r, k)] * yy[c * n2 + k];
+                }
+                dyy[c * n2 + r] = s;
+            }
+        }
+    };
+    let mut rk = Rk4::new(aug.len());
+    for _ in 0..steps {
+        rk.step(&mut g, &mut aug, dt);
+        peak = (peak.0.max(aug[lead]), peak.1.min(aug[lead]));
+    }
+    let m = Mat::from_fn(n2, n2, |r, c| aug[n2 + c * n2 + r]);
+    (aug[..n2].to_vec(), Some(m), peak)
+}
+
+/// Newton on the period map at fixed p∞ (shooting) from (y0, T).
+pub fn periodic_orbit<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    p_inf: f64,
+    y0: &[f64],
+    period: f64,
+    steps: usize,
+    opts: &ContinuationOptions,
+) -> Result<PeriodicOrbit> {
+    let n2 = y0.len();
+    let h = s.length_scale();
+    let vel = s.coordinates() + s.lead();
+    let mut y = y0.to_vec();
+    let mut t = period;
+    for it in 0..opts.max_iterations {
+        let (yt, m, _) = period_map(s, p_inf, &y, t, steps, true);
+        let m = m.expect("variational");
+        let mut ft = vec![0.0; n2];
+        s.vector_field(p_inf, &yt, &mut ft);
+        let res: Vec<f64> = (0..n2).map(|i| yt[i] - y[i]).collect();
+        let norm = res.iter().fold(y[vel].abs(), |a, v| a.max(v.abs())) / h;
+        let jac = Mat::from_fn(n2 + 1, n2 + 1, |r, c| match (r < n2, c < n2) {
+            (true, true) => m[(r, c)] - if r == c { 1.0 } else { 0.0 },
+            (true, false) => ft[r],
+            (false, true) => (c == vel) as u8 as f64,
+            (false, false) => 0.0,
+        });
+        if norm < opts.tol {
+            return finish(s, p_inf, y, t, steps, &m, it);
+        }
+        let rhs = Mat::from_fn(n2 + 1, 1, |r, _| if r < n2 { -res[r] } else { -y[vel] });
+        let dx = jac.partial_piv_lu().solve(&rhs);
+        for i in 0..n2 {
+            y[i] += dx[(i, 0)];
+        }
+        t += dx[(n2, 0)];
+    }
+    Err(Error::Other(format!(
+        "shooting did not converge at p_inf = {p_inf} in {} iterations",
+        opts.max_iterations
+    )))
+}
+
+fn finish<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    p_inf: f64,
+    y: Vec<f64>,
+    t: f64,
+    steps: usize,
+    m: &Mat<f64>,
+    it: usize,
+) -> Result<PeriodicOrbit> {
+    let h = s.length_scale();
+    let (_, _, peak) = period_map(s, p_inf, &y, t, steps, false);
+    let finite = y.iter().all(|v| v.is_finite()) && t.is_finite() && t > 0.0;
+    if !finite || !(peak.0.is_finite() && peak.1.is_finite()) {
+        return Err(Error::Other(format!(
+            "continuation: the orbit at p_inf = {p_inf} is not finite (period {t})"
+        )));
+    }
+    let mu = m
+        .eigenvalues()
+        .map_err(|e| Error::Eigen(format!("Floquet multipliers at p_inf = {p_inf}: {e:?}")))?;
+    let trivial = mu
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - 1.0).norm().total_cmp(&(b.1 - 1.0).norm()))
+        .map(|(i, _)| i);
+    let floquet_max = mu
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| Some(*i) != trivial)
+        .map(|(_, z)| z.norm())
+        .fold(0.0, f64::max);
+    Ok(PeriodicOrbit {
+        p_inf,
+        y0: y,
+        period: t,
+        amplitude: peak.0.abs().max(peak.1.abs()) / h,
+        q_max: peak.0 / h,
+        q_min: peak.1 / h,
+        floquet_max,
+        stable: floquet_max < 1.0 + 1e-6,
+        iterations: it,
+    })
+}
+
+/// The scales of the unknowns X = (y/h, T/T₀, p/p_c) of a branch.
+#[derive(Debug, Clone, Copy)]
+struct Scales {
+    p_c: f64,
+    t0: f64,
+    steps: usize,
+}
+
+impl Scales {
+    fn pack<S: PeriodicSystem + ?Sized>(&self, s: &S, o: &PeriodicOrbit) -> Vec<f64> {
+        let mut x: Vec<f64> = o.y0.iter().map(|v| v / s.length_scale()).collect();
+        x.push(o.period / self.t0);
+        x.push(o.p_inf / self.p_c);
+        x
+    }
+}
+
+/// Newton on `[R(X) ; τᵀ(X − X_b) − Δs] = 0` from the predictor `x`
+/// (module docs); `None` when it does not converge in `max_iterations`.
+#[allow(clippy::too_many_arguments)]
+fn correct<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    mut x: Vec<f64>,
+    xb: &[f64],
+    tau: &[f64],
+    ds: f64,
+    opts: &ContinuationOptions,
+) -> Result<Option<PeriodicOrbit>> {
+    let n2 = 2 * s.coordinates();
+    let h = s.length_scale();
+    let vel = s.coordinates() + s.lead();
+    let (p_c, t0, steps) = (sc.p_c, sc.t0, sc.steps);
+    for it in 0..opts.max_iterations {
+        let y: Vec<f64> = x[..n2].iter().map(|v| v * h).collect();
+        let (t, p) = (x[n2] * t0, x[n2 + 1] * p_c);
+        let (yt, m, _) = period_map(s, p, &y, t, steps, true);
+        let m = m.expect("variational");
+        let mut ft = vec![0.0; n2];
+        s.vector_field(p, &yt, &mut ft);
+        // ∂φ/∂p by a forward difference (one more period).
+        let dp = 1e-6 * p_c;
+        let (yp, _, _) = period_map(s, p + dp, &y, t, steps, false);
+        let res: Vec<f64> = (0..n2).map(|i| (yt[i] - y[i]) / h).collect();
+        let arc: f64 = x
+            .iter()
+            .zip(xb)
+            .zip(tau)
+            .map(|((xi, bi), ti)| ti * (xi - bi))
+            .sum::<f64>()
+            - ds;
+        let norm = res
+            .iter()
+            .fold(y[vel].abs() / h, |a, v| a.max(v.abs()))
+            .max(arc.abs());
+        if norm < opts.tol {
+            return finish(s, p, y, t, steps, &m, it).map(Some);
+        }
+        let dim = n2 + 2;
+        let jac = Mat::from_fn(dim, dim, |r, c| {
+            if r < n2 {
+                if c < n2 {
+                    m[(r, c)] - if r == c { 1.0 } else { 0.0 }
+                } else if c == n2 {
+                    ft[r] * t0 / h
+                } else {
+                    (yp[r] - yt[r]) / dp * p_c / h
+                }
+            } else if r == n2 {
+                (c == vel) as u8 as f64
+            } else {
+                tau[c]
+            }
+        });
+        let rhs = Mat::from_fn(dim, 1, |r, _| {
+            if r < n2 {
+                -res[r]
+            } else if r == n2 {
+                -y[vel] / h
+            } else {
+                -arc
+            }
+        });
+        let dx = jac.partial_piv_lu().solve(&rhs);
+        for i in 0..dim {
+            x[i] += dx[(i, 0)];
+        }
+    }
+    Ok(None)
+}
+
+/// The orbit with `q_lead(0)/h = a` and p free, by Newton from the scaled
+/// predictor `x` (module docs: the amplitude condition).
+fn orbit_at_amplitude<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    mut x: Vec<f64>,
+    a: f64,
+    opts: &ContinuationOptions,
+) -> Result<PeriodicOrbit> {
+    let lead = s.lead();
+    let mut tau = vec![0.0; x.len()];
+    tau[lead] = 1.0;
+    x[lead] = a;
+    let zero = vec![0.0; x.len()];
+    correct(s, sc, x, &zero, &tau, a, opts)?.ok_or_else(|| {
+        Error::Other(format!(
+            "continuation: the orbit of amplitude q_lead/h = {a} did not converge in {} iterations",
+            opts.max_iterations
+        ))
+    })
+}
+
+/// The Hopf eigenvector as a real initial state: `A v = iω v`, phased so that
+/// q̇_lead = 0 and q_lead > 0 (unscaled; the caller scales it).
+fn hopf_state<S: PeriodicSystem + ?Sized>(s: &S, p_c: f64, omega: f64) -> Result<Vec<f64>> {
+    let n2 = 2 * s.coordinates();
+    let (lead, vel) = (s.lead(), s.coordinates() + s.lead());
+    let a = linear_matrix(s, p_c);
+    let evd = a.eigen().map_err(|e| Error::Eigen(format!("{e:?}")))?;
+    let ev = evd.S().column_vector();
+    let (mut best, mut dist) = (0, f64::INFINITY);
+    for k in 0..n2 {
+        let z = ev[k];
+        let d = (z.re).abs() + (z.im - omega).abs();
+        if d < dist {
+            dist = d;
+            best = k;
+        }
+    }
+    let u = evd.U();
+    let v: Vec<num_complex::Complex64> = (0..n2).map(|i| u[(i, best)]).collect();
+    let phase = num_complex::Complex64::new(0.0, 1.0) * v[vel].conj();
+    let phase = if phase.norm() > 0.0 {
+        phase / phase.norm()
+    } else {
+        phase + 1.0
+    };
+    let mut y0: Vec<f64> = v.iter().map(|z| (z * phase).re).collect();
+    if y0[lead] < 0.0 {
+        y0.iter_mut().for_each(|x| *x = -*x);
+    }
+    y0[vel] = 0.0;
+    Ok(y0)
+}
+
+/// The branch of periodic orbits born at the Hopf point `(p_c, ω)`, by
+/// pseudo-arclength continuation from the start of the module docs (either
+/// side of p_c); its first orbit's side is the Hopf point's [`HopfType`].
+pub fn continue_branch<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+) -> Result<Vec<PeriodicOrbit>> {
+    let n2 = 2 * s.coordinates();
+    let h = s.length_scale();
+    let lead = s.lead();
+    let t0 = 2.0 * PI / omega;
+    let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
+    let sc = Scales { p_c, t0, steps };
+    let v = hopf_state(s, p_c, omega)?;
+    let vel = s.coordinates() + lead;
+    // Which side: the orbit of the prescribed amplitude, p free.
+    let a1 = opts.first_amplitude;
+    let mut x: Vec<f64> = v.iter().map(|x| x * (a1 / v[lead].abs())).collect();
+    x.push(1.0);
+    x.push(1.0);
+    let probe = orbit_at_amplitude(s, &sc, x, a1, opts)?;
+    let mut branch = Vec::new();
+    match HopfType::from_first_orbit(p_c, probe.p_inf) {
+        HopfType::Supercritical => {
+            // Shooting at fixed p slightly above p_c, then a second one.
+            let scale = a1 * h / v[lead].abs();
+            let mut y0: Vec<f64> = v.iter().map(|x| x * scale).collect();
+            y0[vel] = 0.0;
+            let first = periodic_orbit(s, p_c * (1.0 + 1e-3), &y0, t0, steps, opts)?;
+            branch.push(first);
+            let second = {
+                let f = &branch[0];
+                let y: Vec<f64> = f.y0.iter().map(|x| x * 1.3).collect();
+                periodic_orbit(s, p_c * (1.0 + 2e-3), &y, f.period, steps, opts)?
+            };
+            branch.push(second);
+        }
+        HopfType::Subcritical => {
+            // p − p_c ∝ a² near the Hopf point: predictor at √2 a is 2 (p₁ − p_c).
+            let a2 = std::f64::consts::SQRT_2 * a1;
+            let mut x: Vec<f64> = sc
+                .pack(s, &probe)
+                .iter()
+                .map(|v| v * std::f64::consts::SQRT_2)
+                .collect();
+            x[n2] = probe.period / t0;
+            x[n2 + 1] = (p_c + 2.0 * (probe.p_inf - p_c)) / p_c;
+            let second = orbit_at_amplitude(s, &sc, x, a2, opts)?;
+            branch.push(probe);
+            branch.push(second);
+        }
+    }
+    while branch.len() < opts.orbits {
+        let k = branch.len();
+        let (xa, xb) = (sc.pack(s, &branch[k - 2]), sc.pack(s, &branch[k - 1]));
+        // The arclength is measured in (q_lead/h, T/T₀, p/p_c) only: the
+        // other coordinates include membrane-stiff modes whose multipliers
+        // can lie near 1 (ring frequency ≈ 5 ω here), so their components of
+        // the secant are ill-determined and would absorb the step.
+        let mut tau: Vec<f64> = xb
+            .iter()
+            .zip(&xa)
+            .enumerate()
+            .map(|(i, (b, a))| if i == lead || i >= n2 { b - a } else { 0.0 })
+            .collect();
+        let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
+        tau.iter_mut().for_each(|v| *v /= norm);
+        let ds = if k == 2 {
+            norm.max(opts.step.min(norm * 4.0))
+        } else {
+            opts.step
+        };
+        let x: Vec<f64> = xb.iter().zip(&tau).map(|(b, t)| b + ds * t).collect();
+        match correct(s, &sc, x, &xb, &tau, ds, opts)? {
+            Some(o) => branch.push(o),
+            None => {
+                return Err(Error::Other(format!(
+                    "continuation: corrector did not converge after orbit {} (p_inf = {:.6})",
+                    k,
+                    branch[k - 1].p_inf
+                )));
+            }
+        }
+    }
+    Ok(branch)
+}
+
+/// The fold of a branch near its orbit `k` (an extremum of p along it, as
+/// `find_folds` of the study reports): successive parabolic interpolation of
+/// p(a) over amplitude-prescribed orbits (a = q_lead(0)/h), from orbits
+/// k − 1, k, k + 1, until a moves by less than `1e-9 (1 + |a|)`. Returns the
+/// orbit at the fold (its largest non-trivial |μ| is 1 there).
+pub fn fold_point<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    branch: &[PeriodicOrbit],
+    k: usize,
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+) -> Result<PeriodicOrbit> {
+    if k == 0 || k + 1 >= branch.len() {
+        return Err(Error::Other(format!(
+            "fold_point: orbit {k} has no neighbours on a branch of {}",
+            branch.len()
+        )));
+    }
+    let lead = s.lead();
+    let t0 = 2.0 * PI / omega;
+    let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
+    let sc = Scales { p_c, t0, steps };
+    let h = s.length_scale();
+    let mut pts: Vec<PeriodicOrbit> = branch[k - 1..=k + 1].to_vec();
+    let a_of = |o: &PeriodicOrbit| o.y0[lead] / h;
+    let mut last = f64::NAN;
+    for _ in 0..30 {
+        pts.sort_by(|u, v| a_of(u).total_cmp(&a_of(v)));
+        let (a, b, c) = (a_of(&pts[0]), a_of(&pts[1]), a_of(&pts[2]));
+        let (fa, fb, fc) = (pts[0].p_inf, pts[1].p_inf, pts[2].p_inf);
+        // Vertex of the parabola through (a, fa), (b, fb), (c, fc).
+        let num = (b - a).powi(2) * (fb - fc) - (b - c).powi(2) * (fb - fa);
+        let den = (b - a) * (fb - fc) - (b - c) * (fb - fa);
+        if den == 0.0 || !num.is_finite() {
+            break;
+        }
+        let v = b - 0.5 * num / den;
+        if !(v.is_finite() && v > a - (c - a) && v < c + (c - a)) {
+            return Err(Error::Other(format!(
+                "fold_point: no extremum of p between a = {a} and {c}"
+            )));
+        }
+        let near = pts
+            .iter()
+            .min_by(|u, w| (a_of(u) - v).abs().total_cmp(&(a_of(w) - v).abs()))
+            .expect("three points");
+        let o = orbit_at_amplitude(s, &sc, sc.pack(s, near), v, opts)?;
+        let done = (v - last).abs() < 1e-9 * (1.0 + v.abs());
+        last = v;
+        if done {
+            return Ok(o);
+        }
+        // Keep the three points nearest the vertex.
+        pts.push(o);
+        pts.sort_by(|u, w| (a_of(u) - v).abs().total_cmp(&(a_of(w) - v).abs()));
+        pts.truncate(3);
+    }
+    Err(Error::Other(format!(
+        "fold_point: the parabolic search near orbit {k} did not settle (last a = {last})"
+    )))
 }
 
 /// Central-difference Jacobian of `f` at y.

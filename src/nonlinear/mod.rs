@@ -14,8 +14,9 @@
 //! - [`rk4`], [`frequency`]: classical RK4 and zero crossings by cubic Hermite.
 //! - [`lco`]: limit cycles above the linear onset.
 //! - [`continuation`]: periodic orbits by shooting, Floquet multipliers,
-//!   pseudo-arclength continuation in p∞ from the Hopf point (kernel only: not
-//!   yet a study option).
+//!   pseudo-arclength continuation in p∞ from the Hopf point, either side of
+//!   it (sub- and supercritical), through folds; on any
+//!   [`continuation::PeriodicSystem`] (`lco = "continuation"` in studies).
 //! - [`structure`]: the shell's geometric nonlinearity (Donnell, Sanders–Koiter
 //!   strains) as a condensed cubic + quartic potential; with it the equations are
 //!   `m_j q̈_j + m_j ω_j² q_j + ∂U_NL/∂q_j = Q_j` (the default `linear` adds nothing).

@@ -92,12 +92,16 @@ impl ContinuedBranch {
             .collect()
     }
 
-    /// The small orbits near a Hopf point are stable past a supercritical
-    /// one, unstable before a subcritical one (normal form; Seydel §2.6).
+    /// The small orbits near a Hopf point lie past a supercritical one
+    /// (p > p_c, stable) and before a subcritical one (p < p_c, unstable):
+    /// the side of the first orbit (normal form; Seydel §2.6), not its
+    /// stability, which other unstable modes of the basis can spoil.
     pub fn hopf_type(&self) -> &'static str {
         match self.orbits.first() {
-            Some(o) if o.stable => "supercritical",
-            Some(_) => "subcritical",
+            Some(o) => {
+                crate::nonlinear::continuation::HopfType::from_first_orbit(self.hopf_p_inf, o.p_inf)
+                    .as_str()
+            }
             None => "unknown",
         }
     }
@@ -414,7 +418,13 @@ mod tests {
             folds: ContinuedBranch::find_folds(&orbits[..3]),
             orbits: orbits[..3].to_vec(),
         };
-        assert_eq!(b.hopf_type(), "subcritical");
+        // The type is the first orbit's side of the Hopf point (p = 1 > 0.75).
+        assert_eq!(b.hopf_type(), "supercritical");
+        let before = ContinuedBranch {
+            hopf_p_inf: 1.05,
+            ..b.clone()
+        };
+        assert_eq!(before.hopf_type(), "subcritical");
         let r = Record {
             job: job(),
             analysis: Analysis::Nonlinear,
@@ -426,7 +436,7 @@ mod tests {
         let line = String::from_utf8(r.to_json()).unwrap();
         assert_eq!(
             line,
-            r#"{"id":"00000000000000ab","analysis":"nonlinear","n":12,"pm":0.5,"px":0.0,"mach":3.0,"p_inf":0.75,"amplitude":null,"model":"coupled","status":"ok","omega_linear_hz":null,"omega_ratio":null,"lco":"continuation","hopf_p_inf":0.75,"hopf_freq_hz":600.0,"hopf_type":"subcritical","basis_size":7,"branch":[{"amplitude":0.1,"floquet_max":2.0,"lco_freq_hz":600.0,"p_inf":1.0,"q_max":0.1,"q_min":-0.1,"stable":false},{"amplitude":0.2,"floquet_max":2.0,"lco_freq_hz":600.0,"p_inf":1.5,"q_max":0.2,"q_min":-0.2,"stable":false},{"amplitude":0.3,"floquet_max":0.5,"lco_freq_hz":600.0,"p_inf":1.25,"q_max":0.3,"q_min":-0.3,"stable":true}],"fold":[{"amplitude":0.2,"orbit":1,"p_inf":1.5}]}"#
+            r#"{"id":"00000000000000ab","analysis":"nonlinear","n":12,"pm":0.5,"px":0.0,"mach":3.0,"p_inf":0.75,"amplitude":null,"model":"coupled","status":"ok","omega_linear_hz":null,"omega_ratio":null,"lco":"continuation","hopf_p_inf":0.75,"hopf_freq_hz":600.0,"hopf_type":"supercritical","basis_size":7,"branch":[{"amplitude":0.1,"floquet_max":2.0,"lco_freq_hz":600.0,"p_inf":1.0,"q_max":0.1,"q_min":-0.1,"stable":false},{"amplitude":0.2,"floquet_max":2.0,"lco_freq_hz":600.0,"p_inf":1.5,"q_max":0.2,"q_min":-0.2,"stable":false},{"amplitude":0.3,"floquet_max":0.5,"lco_freq_hz":600.0,"p_inf":1.25,"q_max":0.3,"q_min":-0.3,"stable":true}],"fold":[{"amplitude":0.2,"orbit":1,"p_inf":1.5}]}"#
         );
     }
 }
