@@ -22,7 +22,9 @@
 //! Past a supercritical point the branch then starts as it always did, by
 //! shooting at the fixed p = p_c(1 + 10⁻³), p_c(1 + 2·10⁻³) (its outputs are
 //! unchanged); before a subcritical one its first two orbits are the
-//! amplitude-prescribed ones at a and √2 a. Pseudo-arclength then passes folds;
+//! amplitude-prescribed ones at a and √2 a (if the amplitude-prescribed orbit
+//! does not converge, the fixed-p start is tried, and both reasons reported
+//! if it fails too). Pseudo-arclength then passes folds;
 //! [`fold_point`] locates one (the extremum of p along the branch) by
 //! successive parabolic interpolation of p(a) over amplitude-prescribed orbits.
 //!
@@ -611,15 +613,27 @@ pub fn continue_branch<S: PeriodicSystem + ?Sized>(
     let mut x: Vec<f64> = v.iter().map(|x| x * (a1 / v[lead].abs())).collect();
     x.push(1.0);
     x.push(1.0);
-    let probe = orbit_at_amplitude(s, &sc, x, a1, opts)?;
+    // If this orbit does not converge, the branch tries the start it always
+    // had (past the Hopf point), and reports both failures if that fails too.
+    let probe = orbit_at_amplitude(s, &sc, x, a1, opts);
+    let side = match &probe {
+        Ok(o) => HopfType::from_first_orbit(p_c, o.p_inf),
+        Err(_) => HopfType::Supercritical,
+    };
     let mut branch = Vec::new();
-    match HopfType::from_first_orbit(p_c, probe.p_inf) {
+    match side {
         HopfType::Supercritical => {
             // Shooting at fixed p slightly above p_c, then a second one.
             let scale = a1 * h / v[lead].abs();
             let mut y0: Vec<f64> = v.iter().map(|x| x * scale).collect();
             y0[vel] = 0.0;
-            let first = periodic_orbit(s, p_c * (1.0 + 1e-3), &y0, t0, steps, opts)?;
+            let first = periodic_orbit(s, p_c * (1.0 + 1e-3), &y0, t0, steps, opts)
+                .map_err(|e| match &probe {
+                    Ok(_) => e,
+                    Err(p) => Error::Other(format!(
+                        "no first orbit: with the amplitude prescribed: {p}; at p = p_c(1 + 1e-3): {e}"
+                    )),
+                })?;
             branch.push(first);
             let second = {
                 let f = &branch[0];
@@ -629,6 +643,7 @@ pub fn continue_branch<S: PeriodicSystem + ?Sized>(
             branch.push(second);
         }
         HopfType::Subcritical => {
+            let probe = probe?;
             // p − p_c ∝ a² near the Hopf point: predictor at √2 a is 2 (p₁ − p_c).
             let a2 = std::f64::consts::SQRT_2 * a1;
             let mut x: Vec<f64> = sc
