@@ -31,13 +31,15 @@
 //!   and Newton errors: 1e-5 relative in ρ_f and 1 − p_f at ε = 10⁻³, 5·10⁻⁴
 //!   (measured ≤ 5.7e-7).
 //! - With c₃ = −0.01, c₅ = 10⁻³ the orbit carries harmonics of relative size
-//!   ~|c₃|ρ²/32 and the averaged amplitude equation errs by O(c₃ρ², c₅ρ⁴)/8
-//!   (2.5e-3 at the fold): 2e-3 on ρ_f and 1 − p_f (measured 1.4e-4, 5.1e-4,
+//!   ~|c₃|ρ²/32 and the averaged amplitude equation errs by about
+//!   (|c₃|ρ² + c₅ρ⁴)/8 (3e-3 at the fold): 3e-3 on ρ_f and 1 − p_f (measured 1.4e-4, 5.1e-4,
 //!   the same at ε/2: not an O(ε) error); ln μ within 2 % (+2e-6) of the
 //!   closed form (c₃ρ², c₅ρ⁴ reach 0.06 at ρ = 2.5; measured ≤ 1.3 %); the
 //!   frequency within 2e-4 relative (the neglected (c₃ρ²)² terms, measured
 //!   ≤ 6.7e-5); the stability changes exactly at the fold (|μ| = 1 there to 1e-5);
 //!   the exponent of A in p_c − p from the first two orbits within 0.02 of ½.
+//! - The study's record of the branch (`study::record::ContinuedBranch`)
+//!   finds the same fold and says `hopf_type = "subcritical"`.
 //! - The supercritical mirror (a < 0) keeps the fixed-p start (first orbits
 //!   at p_c(1 + 10⁻³), p_c(1 + 2·10⁻³) exactly, as before this start existed),
 //!   has no fold, and its orbits lie on p(ρ) within 1e-3 relative.
@@ -46,6 +48,7 @@ use faer::Mat;
 use shellflutter::nonlinear::continuation::{
     self, ContinuationOptions, HopfType, PeriodicOrbit, PeriodicSystem,
 };
+use shellflutter::study::record::{ContinuedBranch, OrbitPoint};
 use std::f64::consts::PI;
 
 #[derive(Debug, Clone, Copy)]
@@ -192,6 +195,28 @@ fn subcritical_case(s: Bautin, check_all: bool) -> (f64, f64) {
     let f = folds(&branch);
     assert_eq!(f.len(), 1, "one fold: {f:?}");
     let k = f[0];
+    // The study's record of this branch says the same.
+    let orbits: Vec<OrbitPoint> = branch
+        .iter()
+        .map(|o| OrbitPoint {
+            p_inf: o.p_inf,
+            amplitude: o.amplitude,
+            q_max: o.q_max,
+            q_min: o.q_min,
+            lco_freq_hz: o.freq_hz(),
+            floquet_max: o.floquet_max,
+            stable: o.stable,
+        })
+        .collect();
+    let record = ContinuedBranch {
+        hopf_p_inf: pc,
+        hopf_freq_hz: w / (2.0 * PI),
+        basis_size: 2,
+        folds: ContinuedBranch::find_folds(&orbits),
+        orbits,
+    };
+    assert_eq!(record.folds, f);
+    assert_eq!(record.hopf_type(), "subcritical");
     let fold = continuation::fold_point(&s, &branch, k, pc, w, &opts(30)).unwrap();
     let (rho_f, p_f) = ((s.a / s.b).sqrt(), 1.0 - s.a * s.a / (8.0 * s.b));
     println!(
@@ -203,8 +228,8 @@ fn subcritical_case(s: Bautin, check_all: bool) -> (f64, f64) {
         fold.floquet_max
     );
     if check_all {
-        assert!(((1.0 - fold.p_inf) / (1.0 - p_f) - 1.0).abs() < 2e-3);
-        assert!((fold.amplitude / rho_f - 1.0).abs() < 2e-3);
+        assert!(((1.0 - fold.p_inf) / (1.0 - p_f) - 1.0).abs() < 3e-3);
+        assert!((fold.amplitude / rho_f - 1.0).abs() < 3e-3);
         // The stability changes at the fold: unstable before, stable after.
         assert!(branch[..k].iter().all(|o| !o.stable));
         assert!(branch[k + 1..].iter().all(|o| o.stable));
