@@ -11,7 +11,8 @@
 //! ```
 //!
 //! Closed form (first-order averaging, q₁ = r cos φ, Nayfeh & Mook,
-//! *Nonlinear Oscillations*, §4.2; Kuznetsov §8.3 for the Bautin normal form):
+//! *Nonlinear Oscillations*, ch. 4; Kuznetsov, *Elements of Applied
+//! Bifurcation Theory*, §8.3 for the Bautin normal form):
 //!
 //! ```text
 //! ṙ = ε ω₁ r [ (p − 1)/2 + a ρ²/8 − b ρ⁴/16 ]

@@ -244,7 +244,7 @@ fn thicker_shells_in_donnells_range_within_one_percent() {
 /// K3 = D [e1e1ᵀ + e2e2ᵀ + ν(e1e2ᵀ + e2e1ᵀ) + (1−ν)/2 e3e3ᵀ] + K [κ terms alike]
 /// ```
 ///
-/// (Donnell 1933; Leissa, *Vibration of Shells*, NASA SP-288, §2.3).
+/// (Donnell 1933; Leissa, *Vibration of Shells*, NASA SP-288, ch. 2).
 fn donnell_3x3(s: &RefShell, n: u32) -> [[f64; 3]; 3] {
     let (r, nu, nf) = (s.radius, s.nu, n as f64);
     let k = std::f64::consts::PI / s.length;

@@ -13,8 +13,8 @@
 //! amplitude:    the same system with τ = e_{q lead}, X_k = 0, Δs = a: q_lead(0)/h = a, p free
 //! ```
 //!
-//! Start (Seydel §7.6; Kuznetsov, *Elements of Applied Bifurcation Theory*,
-//! §3.5): the first orbit has its amplitude prescribed (q_lead(0)/h =
+//! Start (Seydel ch. 7; Kuznetsov, *Elements of Applied Bifurcation Theory*,
+//! ch. 3 and 10): the first orbit has its amplitude prescribed (q_lead(0)/h =
 //! `first_amplitude`, from the Hopf eigenvector) and p free, which is regular
 //! on both sides of the Hopf point. Its side tells the Hopf point's type: p > p_c
 //! supercritical, p < p_c subcritical (the small orbits exist before the onset
@@ -85,7 +85,7 @@ impl PeriodicSystem for NonlinearModalSystem {
 }
 
 /// Which side of the Hopf point the small orbits lie on (normal form,
-/// Kuznetsov §3.5: the sign of the first Lyapunov coefficient).
+/// Kuznetsov ch. 3: the sign of the first Lyapunov coefficient).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HopfType {
     /// Small orbits for p > p_c, stable: the amplitude grows like √(p − p_c).
