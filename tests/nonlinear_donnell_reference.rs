@@ -75,6 +75,7 @@ fn fe_model(
             axisymmetric: axi > 0,
             double: false,
             axisymmetric_modes: Some(axi.max(1)),
+            double_modes: None,
             axisymmetric_ritz: true,
         },
         structure: StructureOptions::donnell(),

@@ -56,6 +56,7 @@ fn basis(axi: usize, companion: bool, double: bool) -> BasisSpec {
         axisymmetric: axi > 0,
         double,
         axisymmetric_modes: Some(axi.max(1)),
+        double_modes: None,
         axisymmetric_ritz: true,
     }
 }

@@ -41,6 +41,14 @@ pub struct BasisSpec {
     /// the ring frequency and the quadratic strains of n feed its odd axial
     /// orders, so it often wants more terms than the others.
     pub axisymmetric_modes: Option<usize>,
+    /// Radial modes of the `cos 2nθ` family when it differs from
+    /// `axial_modes` (`None`: the same number). The linear flutter onset of n
+    /// needs many axial modes of n (the seed shell: 12 for 1e-3), while the
+    /// quadratic terms reach cos 2nθ through its low axial orders; its own
+    /// higher modes, membrane-stiff and coupled by piston theory, flutter by
+    /// themselves (n = 26, pm = 0.5, 6–10 of them: 1.05–1.17 psi, below the
+    /// onset of n) and cost O(N⁴) in the cubic tensors.
+    pub double_modes: Option<usize>,
     /// Take the axisymmetric modes from a smooth Ritz space (Legendre u₀, w₀,
     /// in-plane inertia neglected: [`super::structure::ritz_axisymmetric_modes`])
     /// instead of the hybrid FE system. The FE breathing modes of n = 0 crowd
@@ -62,6 +70,7 @@ impl Default for BasisSpec {
             axisymmetric: true,
             double: true,
             axisymmetric_modes: None,
+            double_modes: None,
             axisymmetric_ritz: false,
         }
     }
@@ -76,6 +85,7 @@ impl BasisSpec {
             axisymmetric: false,
             double: false,
             axisymmetric_modes: None,
+            double_modes: None,
             axisymmetric_ritz: false,
         }
     }
@@ -255,7 +265,7 @@ pub fn coupled_basis(
         }));
     }
     let k0 = spec.axisymmetric_modes.unwrap_or(k);
-    for (wanted, wave, count) in [(spec.axisymmetric, 0, k0), (spec.double, 2 * n, k)] {
+    for (wanted, wave, count) in [(spec.axisymmetric, 0, k0), (spec.double, 2 * n, spec.double_modes.unwrap_or(k))] {
         if wanted && count > 0 {
             let other = StructuralSystem::new(&sys.shell, sys.ends, &sys.mesh, wave)?;
             if wave == 0 && spec.axisymmetric_ritz {

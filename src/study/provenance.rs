@@ -156,6 +156,7 @@ pub fn canonical_study(study: &Study) -> Value {
             steps_per_period,
             structure,
             axisymmetric_modes,
+            double_modes,
             start,
             continuation,
         } = *nonlinear;
@@ -169,6 +170,10 @@ pub fn canonical_study(study: &Study) -> Value {
             },
         });
         // Only when set: the plan hashes of other studies stay.
+        // Only when given: the provenance of existing studies stays.
+        if let Some(d) = double_modes {
+            doc["nonlinear"]["double_modes"] = json!(d);
+        }
         if let Some(c) = continuation {
             doc["nonlinear"]["lco"] = json!("continuation");
             doc["nonlinear"]["continuation_orbits"] = json!(c.orbits);

@@ -737,6 +737,7 @@ fn kernel_nonlinear_options(study: &Study) -> crate::nonlinear::NonlinearOptions
     let basis = crate::nonlinear::BasisSpec {
         axial_modes: nl.axial_modes,
         axisymmetric_modes: nl.axisymmetric_modes,
+        double_modes: nl.double_modes,
         // A continued branch is the standing-wave orbit of cos nθ: with the
         // companion sin nθ the rotations of an orbit (the shell's O(2)
         // symmetry) are orbits too, a second unit multiplier that makes the
@@ -966,8 +967,9 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                 // the variational equations: about cubic in the basis size).
                 Some(c) => {
                     let nl = &study.nonlinear;
-                    let modes =
-                        2 * nl.axial_modes + nl.axisymmetric_modes.unwrap_or(nl.axial_modes);
+                    let modes = nl.axial_modes
+                        + nl.double_modes.unwrap_or(nl.axial_modes)
+                        + nl.axisymmetric_modes.unwrap_or(nl.axial_modes);
                     3.0 * solve + c.orbits as f64 * 0.17 * (modes as f64 / 7.0).powi(3)
                 }
                 None => 3.0 * solve + 5e-2,

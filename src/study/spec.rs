@@ -125,6 +125,7 @@ struct NonlinearSection {
     steps_per_period: Option<i64>,
     structure: Option<String>,
     axisymmetric_modes: Option<i64>,
+    double_modes: Option<i64>,
     start: Option<String>,
 }
 
@@ -406,6 +407,8 @@ pub struct NonlinearOptions {
     pub structure: crate::nonlinear::StructureModel,
     /// Axisymmetric modes of the coupled basis when not `axial_modes`.
     pub axisymmetric_modes: Option<usize>,
+    /// Modes of the cos 2nθ family of the coupled basis when not `axial_modes`.
+    pub double_modes: Option<usize>,
     /// Start of the frequency runs: lead only (default) or quasi-static.
     pub start: crate::nonlinear::Start,
     /// `lco = "continuation"`: one continued branch of periodic orbits per
@@ -442,6 +445,7 @@ impl Default for NonlinearOptions {
             steps_per_period: k.steps_per_period,
             structure: crate::nonlinear::StructureModel::Linear,
             axisymmetric_modes: None,
+            double_modes: None,
             start: crate::nonlinear::Start::LeadOnly,
             continuation: None,
         }
@@ -618,6 +622,9 @@ impl Study {
             }
             if let Some(a) = nl.axisymmetric_modes {
                 k.push_str(&format!(";axisymmetric_modes={a}"));
+            }
+            if let Some(a) = nl.double_modes {
+                k.push_str(&format!(";double_modes={a}"));
             }
             if nl.start == crate::nonlinear::Start::QuasiStatic {
                 k.push_str(";start=quasi-static");
@@ -1059,6 +1066,13 @@ impl Validator<'_> {
                 return Err(self.invalid("nonlinear.axisymmetric_modes", a, "must lie in 1..=50"));
             }
         };
+        let double_modes = match n.double_modes {
+            None => None,
+            Some(a) if (1..=50).contains(&a) => Some(a as usize),
+            Some(a) => {
+                return Err(self.invalid("nonlinear.double_modes", a, "must lie in 1..=50"));
+            }
+        };
         let start = match n.start.as_deref() {
             None | Some("lead-only") => crate::nonlinear::Start::LeadOnly,
             Some("quasi-static") => crate::nonlinear::Start::QuasiStatic,
@@ -1077,6 +1091,7 @@ impl Validator<'_> {
             steps_per_period: steps as usize,
             structure,
             axisymmetric_modes,
+            double_modes,
             start,
             continuation,
         })
