@@ -1,4 +1,4 @@
-//! `[nonlinear] structure`, `axisymmetric_modes`, `start` through the study
+//! `[nonlinear] structure`, `axisymmetric_modes`, `double_modes`, `start` through the study
 //! engine (issue 9): bad values exit 2 naming the key and the value before any
 //! work; a backbone study at p∞ = 0 writes `structure` in its records and its
 //! omega_ratio equals the kernel's (same model: to the ulp of the JSON parse).
@@ -41,6 +41,10 @@ fn bad_structure_options_exit_2_with_key_and_value() {
         (
             "axisymmetric_modes = 0\n",
             &["nonlinear.axisymmetric_modes", "0"][..],
+        ),
+        (
+            "double_modes = 51\n",
+            &["nonlinear.double_modes", "51"][..],
         ),
         ("start = \"warm\"\n", &["nonlinear.start", "warm"][..]),
     ] {
