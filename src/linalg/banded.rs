@@ -264,7 +264,7 @@ pub fn negative_eigenvalues(a: &Banded) -> Option<usize> {
             // Σ_{k ∈ [lo, j)} l_ik l_jk d_k: two contiguous row pieces.
             let li = &l[i * w + (lo + b - i)..i * w + (j + b - i)];
             let ldj = &ld[j * w + (lo + b - j)..j * w + b];
-            let s = a.lower(i, j) - tree_dot(li, ldj);
+            let s = a.lower(i, j) - dot(li, ldj);
             if i == j {
                 if !(s.is_finite() && s.abs() > 1e-14 * scale) {
                     return None;
@@ -310,7 +310,7 @@ impl BandCholesky {
                 // contiguous row pieces (j − b ≤ lo, as j ≤ i).
                 let li = &l[i * w + (lo + b - i)..i * w + (j + b - i)];
                 let lj = &l[j * w + (lo + b - j)..j * w + b];
-                let s = a.lower(i, j) - tree_dot(li, lj);
+                let s = a.lower(i, j) - dot(li, lj);
                 if i == j {
                     if !(s > 0.0 && s.is_finite()) {
                         return Err(i);
@@ -355,7 +355,7 @@ impl BandCholesky {
             let mut s = x[i];
             if i > 0 {
                 let lo = i.saturating_sub(b);
-                s -= tree_dot(&row[lo + b - i..b - 1], &x[lo..i - 1]);
+                s -= dot(&row[lo + b - i..b - 1], &x[lo..i - 1]);
                 s -= row[b - 1] * x[i - 1];
             }
             x[i] = s * self.inv_diag[i];
@@ -364,7 +364,7 @@ impl BandCholesky {
             let hi = (i + b).min(n - 1);
             let mut s = x[i];
             if hi > i {
-                s -= tree_dot(&row[2..=hi - i], &x[i + 2..=hi]);
+                s -= dot(&row[2..=hi - i], &x[i + 2..=hi]);
                 s -= row[1] * x[i + 1];
             }
             x[i] = s * self.inv_diag[i];
@@ -373,9 +373,10 @@ impl BandCholesky {
 }
 
 /// `aᵀ b` in four interleaved partial sums (a short latency chain for the
-/// band's seven terms; the order is fixed, so results are reproducible).
+/// band's seven terms, and it vectorises for long vectors; the order is
+/// fixed, so results are reproducible).
 #[inline]
-fn tree_dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());

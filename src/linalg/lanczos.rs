@@ -18,7 +18,7 @@
 //! shell at n = 0 or 1). Cost per column: one banded solve (`4Nb`) and the
 //! reorthogonalisation (`4NJ`); a dense solve would be `N³`.
 
-use super::banded::{BandCholesky, Banded, negative_eigenvalues};
+use super::banded::{BandCholesky, Banded, dot, negative_eigenvalues};
 use super::dense::{SymmetricEigen, lowest_eigenvalue, symmetric_generalized_eigen};
 use crate::error::{Error, Result};
 use faer::{ColMut, ColRef, Mat, Side};
@@ -197,21 +197,6 @@ fn shift_invert(
         .copied()
         .collect();
     Ok((values, &vectors * evd.U().subcols(0, count_out)))
-}
-
-/// `aᵀ b` with four partial sums (vectorises; the order is fixed, so
-/// results are reproducible).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// The M-orthonormal Krylov basis and the columns of H computed so far.
