@@ -197,18 +197,7 @@ fn subcritical_case(s: Bautin, check_all: bool) -> (f64, f64) {
     assert_eq!(f.len(), 1, "one fold: {f:?}");
     let k = f[0];
     // The study's record of this branch says the same.
-    let orbits: Vec<OrbitPoint> = branch
-        .iter()
-        .map(|o| OrbitPoint {
-            p_inf: o.p_inf,
-            amplitude: o.amplitude,
-            q_max: o.q_max,
-            q_min: o.q_min,
-            lco_freq_hz: o.freq_hz(),
-            floquet_max: o.floquet_max,
-            stable: o.stable,
-        })
-        .collect();
+    let orbits: Vec<OrbitPoint> = branch.iter().map(OrbitPoint::from).collect();
     let record = ContinuedBranch {
         hopf_p_inf: pc,
         hopf_freq_hz: w / (2.0 * PI),

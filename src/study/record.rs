@@ -78,6 +78,20 @@ pub struct OrbitPoint {
     pub stable: bool,
 }
 
+impl From<&crate::nonlinear::continuation::PeriodicOrbit> for OrbitPoint {
+    fn from(o: &crate::nonlinear::continuation::PeriodicOrbit) -> Self {
+        Self {
+            p_inf: o.p_inf,
+            amplitude: o.amplitude,
+            q_max: o.q_max,
+            q_min: o.q_min,
+            lco_freq_hz: o.freq_hz(),
+            floquet_max: o.floquet_max,
+            stable: o.stable,
+        }
+    }
+}
+
 impl ContinuedBranch {
     /// Where dp∞/ds changes sign between consecutive orbits (the kernel's fold).
     pub fn find_folds(orbits: &[OrbitPoint]) -> Vec<usize> {

@@ -907,18 +907,7 @@ fn evaluate_branch(
     let branch = system
         .continue_branch(p_c, omega, &opts)
         .map_err(|e| format!("continuation from the Hopf point p_inf = {p_c}: {e}"))?;
-    let orbits: Vec<crate::study::record::OrbitPoint> = branch
-        .iter()
-        .map(|o| crate::study::record::OrbitPoint {
-            p_inf: o.p_inf,
-            amplitude: o.amplitude,
-            q_max: o.q_max,
-            q_min: o.q_min,
-            lco_freq_hz: o.freq_hz(),
-            floquet_max: o.floquet_max,
-            stable: o.stable,
-        })
-        .collect();
+    let orbits: Vec<crate::study::record::OrbitPoint> = branch.iter().map(Into::into).collect();
     Ok(Outcome::Branch(crate::study::record::ContinuedBranch {
         hopf_p_inf: p_c,
         hopf_freq_hz: omega / (2.0 * std::f64::consts::PI),
