@@ -247,3 +247,34 @@ fn buckled_shells_give_the_same_error() {
         }
     }
 }
+
+/// The lowest modes of low wave numbers crowd below the ring frequency (the
+/// seed shell at n = 1: the 3rd to 10th within 11 %): Lanczos then locks
+/// what has converged and restarts inside the spectrum (an indefinite
+/// `K − σM = L D Lᵀ`), several times up the cluster. The same checks as the
+/// random shells, on 160 elements.
+#[test]
+fn crowded_low_wave_numbers_restart_inside_the_spectrum() {
+    let shell = shellflutter::samples::seed_shell();
+    let mesh = Mesh::uniform(shell.length, 160).unwrap();
+    let ill = std::cell::Cell::new(0);
+    let mut worst = 0.0f64;
+    for (ends, n, count) in [
+        (Ends::both(EndCondition::SimplySupported), 1, 10),
+        (Ends::both(EndCondition::SimplySupported), 2, 20),
+        (Ends::both(EndCondition::SimplySupported), 5, 10),
+        (Ends::new(EndCondition::Clamped, EndCondition::Free), 1, 10),
+        (Ends::both(EndCondition::Clamped), 3, 20),
+    ] {
+        let sys = StructuralSystem::new(&shell, ends, &mesh, n).unwrap();
+        let p = Prestress::new(0.5, 0.0);
+        let what = format!("seed shell {ends:?} n={n} count={count}");
+        worst = worst.max(compare(&sys, p, count, &what, &ill));
+    }
+    assert_eq!(
+        ill.get(),
+        0,
+        "ill-conditioned eigenvalues on the seed shell"
+    );
+    eprintln!("crowded spectra: worst relative eigenvalue difference {worst:.1e}");
+}

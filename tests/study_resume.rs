@@ -178,7 +178,11 @@ fn a_flutter_run_killed_at_20_random_points_resumes_to_the_uninterrupted_result(
         let jitter = Duration::from_micros(next() % 8000);
         let t0 = Instant::now();
         let mut child = child;
-        while line_count(&out) < lines && child.try_wait().unwrap().is_none() {
+        // After a torn round, also until the run has cut the torn line (with
+        // fast jobs the file can already hold `lines` lines when it starts).
+        let torn_tail =
+            |out: &Path| std::fs::read(out).is_ok_and(|t| !t.is_empty() && !t.ends_with(b"\n"));
+        while (line_count(&out) < lines || torn_tail(&out)) && child.try_wait().unwrap().is_none() {
             assert!(
                 t0.elapsed() < Duration::from_secs(30),
                 "round {round}: no progress"

@@ -251,35 +251,98 @@ impl std::ops::Index<(usize, usize)> for Banded {
 /// d_j = a_jj − Σ_k l_jk² d_k,   l_ij = (a_ij − Σ_k l_ik l_jk d_k) / d_j,   k ∈ [max(i,j) − b, j)
 /// ```
 pub fn negative_eigenvalues(a: &Banded) -> Option<usize> {
-    let (n, b) = (a.n, a.b);
-    let w = b + 1;
-    // Row i of L, and of L D (`l_ik d_k`), at `[i w + (k + b − i)]`.
-    let mut l = vec![0.0; n * w];
-    let mut ld = vec![0.0; n * w];
-    let mut negative = 0;
-    let scale = (0..n).map(|i| a.lower(i, i).abs()).fold(0.0, f64::max);
-    for i in 0..n {
-        let lo = i.saturating_sub(b);
-        for j in lo..=i {
-            // Σ_{k ∈ [lo, j)} l_ik l_jk d_k: two contiguous row pieces.
-            let li = &l[i * w + (lo + b - i)..i * w + (j + b - i)];
-            let ldj = &ld[j * w + (lo + b - j)..j * w + b];
-            let s = a.lower(i, j) - dot(li, ldj);
-            if i == j {
-                if !(s.is_finite() && s.abs() > 1e-14 * scale) {
-                    return None;
+    BandLdlt::factor(a).map(|f| f.negative)
+}
+
+/// `A = L D Lᵀ` of a symmetric banded matrix without pivoting (L unit lower
+/// triangular, same band): the factor of an indefinite shifted pencil
+/// `K − σM` for shift-and-invert inside the spectrum, and its inertia.
+#[derive(Debug, Clone)]
+pub struct BandLdlt {
+    n: usize,
+    b: usize,
+    /// `l_ij`, `i − b ≤ j < i`, at `l[i (b+1) + (j + b − i)]` (unit diagonal stored).
+    l: Vec<f64>,
+    /// `l_ij` for `j ≤ i ≤ j + b` at `lt[j (b+1) + (i − j)]` (Lᵀ by rows).
+    lt: Vec<f64>,
+    /// `1 / d_j`.
+    inv_d: Vec<f64>,
+    /// Number of negative pivots: the eigenvalues of A below zero.
+    pub negative: usize,
+}
+
+impl BandLdlt {
+    /// Factors A; `None` if a pivot is below `1e-14 max |a_jj|` (A singular
+    /// to round-off, or the shift too close to an eigenvalue of a leading
+    /// block: shift it a little and factor again).
+    pub fn factor(a: &Banded) -> Option<Self> {
+        let (n, b) = (a.n, a.b);
+        let w = b + 1;
+        // Row i of L, and of L D (`l_ik d_k`), at `[i w + (k + b − i)]`.
+        let mut l = vec![0.0; n * w];
+        let mut ld = vec![0.0; n * w];
+        let mut negative = 0;
+        let scale = (0..n).map(|i| a.lower(i, i).abs()).fold(0.0, f64::max);
+        for i in 0..n {
+            let lo = i.saturating_sub(b);
+            for j in lo..=i {
+                // Σ_{k ∈ [lo, j)} l_ik l_jk d_k: two contiguous row pieces.
+                let li = &l[i * w + (lo + b - i)..i * w + (j + b - i)];
+                let ldj = &ld[j * w + (lo + b - j)..j * w + b];
+                let s = a.lower(i, j) - dot(li, ldj);
+                if i == j {
+                    if !(s.is_finite() && s.abs() > 1e-14 * scale) {
+                        return None;
+                    }
+                    negative += usize::from(s < 0.0);
+                    l[i * w + b] = 1.0;
+                    ld[i * w + b] = s;
+                } else {
+                    l[i * w + (j + b - i)] = s / ld[j * w + b];
+                    ld[i * w + (j + b - i)] = s;
                 }
-                negative += usize::from(s < 0.0);
-                l[i * w + b] = 1.0;
-                ld[i * w + b] = s;
-            } else {
-                let dj = ld[j * w + b];
-                l[i * w + (j + b - i)] = s / dj;
-                ld[i * w + (j + b - i)] = s;
+            }
+        }
+        let inv_d = (0..n).map(|i| 1.0 / ld[i * w + b]).collect();
+        let mut lt = vec![0.0; n * w];
+        for i in 0..n {
+            for j in i.saturating_sub(b)..=i {
+                lt[j * w + (i - j)] = l[i * w + (j + b - i)];
+            }
+        }
+        Some(Self {
+            n,
+            b,
+            l,
+            lt,
+            inv_d,
+            negative,
+        })
+    }
+
+    /// `x ← A⁻¹ x`: `L y = x`, `z = D⁻¹ y`, `Lᵀ x = z` (the row order of
+    /// [`BandCholesky::solve_in_place`]).
+    pub fn solve_in_place(&self, x: &mut [f64]) {
+        let (n, b, w) = (self.n, self.b, self.b + 1);
+        assert_eq!(x.len(), n);
+        for (i, row) in self.l.chunks_exact(w).enumerate() {
+            if i > 0 {
+                let lo = i.saturating_sub(b);
+                let s = x[i] - dot(&row[lo + b - i..b - 1], &x[lo..i - 1]);
+                x[i] = s - row[b - 1] * x[i - 1];
+            }
+        }
+        for (xi, d) in x.iter_mut().zip(&self.inv_d) {
+            *xi *= d;
+        }
+        for (i, row) in self.lt.chunks_exact(w).enumerate().rev() {
+            let hi = (i + b).min(n - 1);
+            if hi > i {
+                let s = x[i] - dot(&row[2..=hi - i], &x[i + 2..=hi]);
+                x[i] = s - row[1] * x[i + 1];
             }
         }
     }
-    Some(negative)
 }
 
 /// Cholesky factor `A = L Lᵀ` of a symmetric positive definite banded matrix
@@ -467,6 +530,36 @@ mod tests {
             let below = ev.iter().filter(|v| **v < mu).count();
             assert_eq!(negative_eigenvalues(&shifted), Some(below), "μ = {mu}");
         }
+    }
+
+    #[test]
+    fn ldlt_solves_an_indefinite_band_to_round_off() {
+        // A − μI with μ inside the spectrum: ‖A x − f‖ / ‖f‖ below 1e-12, and
+        // the pivots' signs give the eigenvalues below μ (Sylvester).
+        let a = random_spd(60, 7, 21);
+        let ev = a
+            .to_dense()
+            .self_adjoint_eigenvalues(faer::Side::Lower)
+            .unwrap();
+        let mu = 0.5 * (ev[17] + ev[18]);
+        let mut shifted = a.clone();
+        for i in 0..60 {
+            shifted.add(i, i, -mu);
+        }
+        let f = BandLdlt::factor(&shifted).unwrap();
+        assert_eq!(f.negative, 18);
+        let rhs: Vec<f64> = (0..60).map(|i| (0.3 * i as f64).cos()).collect();
+        let mut x = rhs.clone();
+        f.solve_in_place(&mut x);
+        let r = shifted.times(&x);
+        let err: f64 = r
+            .iter()
+            .zip(&rhs)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let norm: f64 = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(err < 1e-12 * norm, "residual {err:e}");
     }
 
     #[test]

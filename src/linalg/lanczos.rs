@@ -18,7 +18,7 @@
 //! shell at n = 0 or 1). Cost per column: one banded solve (`4Nb`) and the
 //! reorthogonalisation (`4NJ`); a dense solve would be `N³`.
 
-use super::banded::{BandCholesky, Banded, dot, negative_eigenvalues};
+use super::banded::{BandCholesky, BandLdlt, Banded, dot, negative_eigenvalues};
 use super::dense::{SymmetricEigen, lowest_eigenvalue, symmetric_generalized_eigen};
 use crate::error::{Error, Result};
 use faer::{ColMut, ColRef, Mat, Side};
@@ -59,7 +59,7 @@ pub fn lowest_eigenpairs(k: &Banded, m: &Banded, count: usize) -> Result<Symmetr
             lowest: lowest_eigenvalue(&ks.to_dense(), &ms.to_dense())?,
         });
     };
-    let (mut values, mut vectors) = shift_invert(&ks, &ms, &chol, shift, shift, count)?;
+    let (mut values, mut vectors) = lowest_by_slices(&ks, &ms, &chol, shift, count)?;
     // Rigid-body modes (λ ≈ 0, θ = 1/σ) beside elastic ones (λ ≫ σ) leave the
     // elastic θ resolved to only ε λ/σ of θ_max and their vectors contaminated
     // at that level. Then solve again about half the lowest elastic λ: K + σM
@@ -77,7 +77,7 @@ pub fn lowest_eigenpairs(k: &Banded, m: &Banded, count: usize) -> Result<Symmetr
                 "K + σM lost definiteness at pivot {pivot} for σ = {better:e}"
             ))
         })?;
-        (values, vectors) = shift_invert(&ks, &ms, &chol, better, shift, count)?;
+        (values, vectors) = lowest_by_slices(&ks, &ms, &chol, better, count)?;
     }
     for c in 0..vectors.ncols() {
         for (i, sc) in scale.iter().enumerate() {
@@ -91,34 +91,122 @@ pub fn lowest_eigenpairs(k: &Banded, m: &Banded, count: usize) -> Result<Symmetr
     })
 }
 
-/// The `count` lowest pairs of the scaled pencil, `chol` the factor of
-/// `K + σM`: block Lanczos on `T = (K + σM)⁻¹ M` until the wanted Ritz pairs
-/// converge, then a Rayleigh–Ritz of (K, M) on their span.
-fn shift_invert(
+/// The `count` lowest pairs of the scaled pencil from the factor `chol` of
+/// `K + σM`, σ = `shift` (≥ −λ₁), with a restart inside the spectrum when the
+/// wanted eigenvalues crowd.
+///
+/// Low wave numbers' lowest modes crowd below the ring frequency (n = 1 of
+/// the seed shell: the 3rd to 10th within 11 %, the 10th and 11th within
+/// 0.1 %), and about σ ≈ 0 the Krylov space resolves such a cluster only
+/// after ~10 columns a pair. So a run stops at `3 r + 10` columns (r pairs
+/// still wanted); its converged lowest pairs are then locked (kept, and every
+/// new direction made M-orthogonal to them) and the next run shifts to σ₁
+/// between the last locked λ_k and the estimate of λ_{k+1} (an upper bound:
+/// Ritz values interlace), where the rest are the largest θ = 1/(λ − σ₁)
+/// of the locked space's complement, spread apart:
+///
+/// ```text
+/// K − σ₁M = L D Lᵀ  (banded, indefinite: exactly k negative pivots, checked),   θ = 1/(λ − σ₁)
+/// ```
+///
+/// and so on up the cluster. If no σ₁ gives k negative pivots, or the
+/// pivots are too small, a run about the first shift goes on without a cap.
+fn lowest_by_slices(
     ks: &Banded,
     ms: &Banded,
     chol: &BandCholesky,
     shift: f64,
-    floor: f64,
     count: usize,
 ) -> Result<(Vec<f64>, Mat<f64>)> {
+    let solve = |x: &mut [f64]| chol.solve_in_place(x);
+    let cap = |remaining: usize| 3 * remaining + 10;
+    let mut run = shift_invert(ks, ms, &solve, shift, shift, count, None, cap(count))?;
+    'restart: loop {
+        let (values, vectors, next) = match run {
+            Run::Done(values, vectors) => return Ok((values, vectors)),
+            Run::Stalled {
+                locked: (values, vectors),
+                next,
+            } => (values, vectors, next),
+        };
+        let k = values.len();
+        let last = values[k - 1];
+        let mut sigma = last + 0.9 * (next - last);
+        for _ in 0..6 {
+            let a = Banded::combination(&[(1.0, ks), (-sigma, ms)]);
+            match BandLdlt::factor(&a) {
+                Some(f) if f.negative == k => {
+                    if std::env::var_os("LANCZOS_DEBUG").is_some() {
+                        eprintln!("lanczos: restart with {k} locked at σ₁ = {sigma:e}");
+                    }
+                    let solve = |x: &mut [f64]| f.solve_in_place(x);
+                    let locked = Some(vectors.as_ref());
+                    run =
+                        shift_invert(ks, ms, &solve, -sigma, shift, count, locked, cap(count - k))?;
+                    continue 'restart;
+                }
+                // σ₁ passed λ_{k+1} (or sits on a leading block's eigenvalue):
+                // closer to λ_k.
+                _ => sigma = last + 0.5 * (sigma - last),
+            }
+        }
+        break;
+    }
+    match shift_invert(ks, ms, &solve, shift, shift, count, None, usize::MAX)? {
+        Run::Done(values, vectors) => Ok((values, vectors)),
+        Run::Stalled { .. } => unreachable!("no cap"),
+    }
+}
+
+/// A Lanczos run: the `count` pairs, or (capped) the converged lowest ones,
+/// their vectors, and the estimate of the next λ.
+enum Run {
+    Done(Vec<f64>, Mat<f64>),
+    Stalled {
+        locked: (Vec<f64>, Mat<f64>),
+        next: f64,
+    },
+}
+
+/// Lanczos on `T = (K + σM)⁻¹ M` (`solve` applies `(K + σM)⁻¹`) in the
+/// M-complement of `locked` (M-orthonormal eigenvectors of the lowest
+/// eigenvalues, below −σ; none in a first run) until the wanted Ritz pairs
+/// converge, then a Rayleigh–Ritz of (K, M) on their span and the locked
+/// vectors. With more than `cap` columns unconverged, it returns the
+/// converged lowest pairs instead (if any).
+#[allow(clippy::too_many_arguments)]
+fn shift_invert(
+    ks: &Banded,
+    ms: &Banded,
+    solve: &dyn Fn(&mut [f64]),
+    shift: f64,
+    floor: f64,
+    count: usize,
+    locked: Option<faer::MatRef<'_, f64>>,
+    cap: usize,
+) -> Result<Run> {
     let n = ks.dim();
+    let fixed = locked.map_or(0, |x| x.ncols());
     // Room for the 2–3 columns per pair that convergence takes (it grows if not).
-    let mut krylov = Krylov::new(ms, n, 3 * count + 8);
+    let mut krylov = Krylov::new(ms, n, fixed + 3 * count + 8);
+    if let Some(x) = locked {
+        krylov.lock(x);
+    }
     let mut seed = 0x9e37_79b9_7f4a_7c15u64 ^ n as u64;
     for _ in 0..BLOCK {
         krylov.push_random(&mut seed);
     }
-    let mut processed = 0;
-    // Pairs sought: `count`, or more when the Sturm check finds eigenvalues
-    // below the last one that the Krylov space has not reached yet.
-    let mut wanted = count;
+    let mut processed = fixed;
+    // Pairs sought beside the locked ones: `count − fixed`, or more when the
+    // Sturm check finds eigenvalues below the last one that the Krylov space
+    // has not reached yet.
+    let mut wanted = count - fixed;
     // Convergence takes 2–3 columns per wanted pair: the first check at two.
-    let mut next_check = 2 * count + BLOCK;
+    let mut next_check = fixed + 2 * wanted + BLOCK;
     loop {
         // T q_j, orthogonalised against the basis: column j of H, and the next q.
         let mut w = krylov.m_column(processed);
-        chol.solve_in_place(&mut w);
+        solve(&mut w);
         let Orthogonalised {
             mut coeffs,
             mw,
@@ -141,10 +229,26 @@ fn shift_invert(
         let complete = processed == krylov.len;
         // Ritz checks (a dense eigen of H each) every few columns, not every one.
         if complete || (processed >= next_check && processed % BLOCK == 0) {
-            next_check = processed + (processed / 8).max(2);
+            next_check = processed + ((processed - fixed) / 8).max(2);
             let estimate = krylov.ritz_estimate(processed, wanted)?;
             if complete {
                 break;
+            }
+            if !estimate.converged && processed - fixed >= cap && estimate.prefix > 0 {
+                // Capped: hand the converged lowest pairs on, with the
+                // estimate of the next eigenvalue.
+                let k = estimate.prefix;
+                let (values, vectors) = rayleigh_ritz(ks, &krylov, processed, k, locked)?;
+                let next = 1.0 / estimate.theta[k] - shift;
+                if std::env::var_os("LANCZOS_DEBUG").is_some() {
+                    eprintln!(
+                        "lanczos: n={n} count={count} capped at {processed} with {k} converged"
+                    );
+                }
+                return Ok(Run::Stalled {
+                    locked: (values, vectors),
+                    next,
+                });
             }
             if estimate.converged {
                 // Sturm check: as many eigenvalues below (just above) the
@@ -162,41 +266,59 @@ fn shift_invert(
                 };
                 if std::env::var_os("LANCZOS_DEBUG").is_some() {
                     eprintln!(
-                        "lanczos: n={n} count={count} columns={processed} wanted={wanted} below={below}"
+                        "lanczos: n={n} count={count} columns={processed} locked={fixed} wanted={wanted} below={below}"
                     );
                 }
-                if below <= wanted {
+                if below <= wanted + fixed {
                     break;
                 }
-                wanted = below.min(n);
-                next_check = next_check.max(2 * wanted + BLOCK);
+                wanted = (below - fixed).min(n - fixed);
+                next_check = next_check.max(fixed + 2 * wanted + BLOCK);
                 if krylov.len < n {
                     krylov.push_random(&mut seed);
                 }
             }
         }
     }
+    let (values, vectors) = rayleigh_ritz(ks, &krylov, processed, wanted, locked)?;
+    Ok(Run::Done(
+        values.into_iter().take(count).collect(),
+        vectors.subcols(0, count).to_owned(),
+    ))
+}
+
+/// Rayleigh–Ritz of the pencil itself on the Ritz vectors of the `wanted`
+/// largest θ of the Krylov block (and the locked vectors, all M-orthonormal):
+/// the eigenvalues ascending, to the square of the vectors' error, not the θ's.
+fn rayleigh_ritz(
+    ks: &Banded,
+    krylov: &Krylov<'_>,
+    processed: usize,
+    wanted: usize,
+    locked: Option<faer::MatRef<'_, f64>>,
+) -> Result<(Vec<f64>, Mat<f64>)> {
+    let fixed = krylov.first;
     let ritz = krylov.ritz(processed, wanted)?;
-    let j = ritz.vectors.first().map_or(0, Vec::len);
+    let j = processed - fixed;
     let coords = Mat::from_fn(j, ritz.vectors.len(), |r, c| ritz.vectors[c][r]);
-    let vectors = krylov.q.subcols(0, j) * &coords;
-    // Rayleigh–Ritz of the pencil itself on the Ritz vectors (M-orthonormal):
-    // the eigenvalues to the square of the vectors' error, not the θ's.
+    let block = krylov.q.subcols(fixed, j) * &coords;
+    let vectors = match locked {
+        Some(x) => {
+            let mut all = Mat::<f64>::zeros(x.nrows(), fixed + block.ncols());
+            all.subcols_mut(0, fixed).copy_from(x);
+            all.subcols_mut(fixed, block.ncols()).copy_from(&block);
+            all
+        }
+        None => block,
+    };
     let kr = ks.project(vectors.as_ref());
-    let count_out = count;
-    let count = vectors.ncols();
-    let kr = Mat::from_fn(count, count, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
+    let size = vectors.ncols();
+    let kr = Mat::from_fn(size, size, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
     let evd = kr
         .self_adjoint_eigen(Side::Lower)
         .map_err(|e| Error::Eigen(format!("Rayleigh–Ritz of the Lanczos vectors: {e:?}")))?;
-    let values: Vec<f64> = evd
-        .S()
-        .column_vector()
-        .iter()
-        .take(count_out)
-        .copied()
-        .collect();
-    Ok((values, &vectors * evd.U().subcols(0, count_out)))
+    let values: Vec<f64> = evd.S().column_vector().iter().copied().collect();
+    Ok((values, &vectors * evd.U()))
 }
 
 /// The M-orthonormal Krylov basis and the columns of H computed so far.
@@ -210,7 +332,10 @@ struct Krylov<'a> {
     /// one product with M per column (that of the new q) instead of one per pass.
     mq: Mat<f64>,
     len: usize,
-    /// `h[j][i] = q_iᵀ M T q_j` for every q_i that existed when column j was made.
+    /// Leading columns that are locked eigenvectors, not Krylov vectors.
+    first: usize,
+    /// `h[j − first][i] = q_iᵀ M T q_j` for every q_i that existed when column
+    /// j was made.
     h: Vec<Vec<f64>>,
 }
 
@@ -221,8 +346,12 @@ struct Ritz {
 
 /// The largest Ritz values and whether they have converged (no vectors).
 struct RitzEstimate {
+    /// The `count + 1` largest θ (fewer if the space is smaller), descending.
     theta: Vec<f64>,
     converged: bool,
+    /// How many of the largest θ have converged to 1e-12 θ, in order (the
+    /// pairs a capped run locks).
+    prefix: usize,
 }
 
 /// Eigenvalues of the symmetric tridiagonal matrix with diagonal `d` and
@@ -307,8 +436,23 @@ impl<'a> Krylov<'a> {
             q: Mat::zeros(n, columns.min(n)),
             mq: Mat::zeros(n, columns.min(n)),
             len: 0,
+            first: 0,
             h: Vec::new(),
         }
+    }
+
+    /// Puts the locked vectors (M-orthonormal) in front of the basis.
+    fn lock(&mut self, x: faer::MatRef<'_, f64>) {
+        assert_eq!(self.len, 0, "lock before the first Krylov vector");
+        let mut w = vec![0.0; self.n];
+        for c in 0..x.ncols() {
+            for (wi, v) in w.iter_mut().zip(x.col(c).iter()) {
+                *wi = *v;
+            }
+            let mw = self.m.times(&w);
+            self.push_normalised(&w, &mw, 1.0);
+        }
+        self.first = x.ncols();
     }
 
     /// `M q_j`.
@@ -405,9 +549,11 @@ impl<'a> Krylov<'a> {
     /// (implicit QL tracking only that row: O(j²), not a dense eigen of H),
     /// converged when each residual is ≤ 1e-10 θ.
     fn ritz_estimate(&self, j: usize, count: usize) -> Result<RitzEstimate> {
-        let at = |c: usize, r: usize| self.h[c].get(r).copied().unwrap_or(0.0);
-        let mut d: Vec<f64> = (0..j).map(|c| at(c, c)).collect();
-        let mut e: Vec<f64> = (0..j)
+        let f = self.first;
+        let at = |c: usize, r: usize| self.h[c - f].get(r).copied().unwrap_or(0.0);
+        let size = j - f;
+        let mut d: Vec<f64> = (f..j).map(|c| at(c, c)).collect();
+        let mut e: Vec<f64> = (f..j)
             .map(|c| {
                 if c + 1 < j {
                     0.5 * (at(c, c + 1) + at(c + 1, c))
@@ -416,19 +562,30 @@ impl<'a> Krylov<'a> {
                 }
             })
             .collect();
-        let mut last = vec![0.0; j];
-        last[j - 1] = 1.0;
+        let mut last = vec![0.0; size];
+        last[size - 1] = 1.0;
         tridiagonal_ql(&mut d, &mut e, &mut last)
             .map_err(|_| Error::Eigen("Lanczos Ritz values: QL did not converge".into()))?;
         let beta = at(j - 1, j);
-        let mut order: Vec<usize> = (0..j).collect();
+        let mut order: Vec<usize> = (0..size).collect();
         order.sort_by(|&a, &b| d[b].total_cmp(&d[a]));
-        let theta: Vec<f64> = order.iter().take(count).map(|&i| d[i]).collect();
-        let converged = order
+        let ok = |i: usize| (beta * last[i]).abs() <= 1e-10 * d[i].abs();
+        let theta: Vec<f64> = order.iter().take(count + 1).map(|&i| d[i]).collect();
+        let converged = theta.len() >= count && order.iter().take(count).all(|&i| ok(i));
+        // Locked vectors are not improved later: they must be better than the
+        // convergence test, 1e-12 θ (the vectors of a cluster are good to
+        // their residual over the gap).
+        let lockable = |i: usize| (beta * last[i]).abs() <= 1e-12 * d[i].abs();
+        let prefix = order
             .iter()
-            .take(count)
-            .all(|&i| (beta * last[i]).abs() <= 1e-10 * d[i].abs());
-        Ok(RitzEstimate { theta, converged })
+            .take(count.min(size.saturating_sub(1)))
+            .take_while(|&&i| lockable(i))
+            .count();
+        Ok(RitzEstimate {
+            theta,
+            converged,
+            prefix,
+        })
     }
 
     /// Rayleigh–Ritz on the first `j` basis vectors (the whole H, with its
@@ -436,8 +593,10 @@ impl<'a> Krylov<'a> {
     fn ritz(&self, j: usize, count: usize) -> Result<Ritz> {
         // Column c has entries for the q that existed when it was made; the
         // later ones are zero (T q_c lies in that span).
-        let at = |c: usize, r: usize| self.h[c].get(r).copied().unwrap_or(0.0);
-        let h = Mat::from_fn(j, j, |r, c| 0.5 * (at(c, r) + at(r, c)));
+        let f = self.first;
+        let at = |c: usize, r: usize| self.h[c - f].get(r).copied().unwrap_or(0.0);
+        let j = j - f;
+        let h = Mat::from_fn(j, j, |r, c| 0.5 * (at(c + f, r + f) + at(r + f, c + f)));
         let evd = h
             .self_adjoint_eigen(Side::Lower)
             .map_err(|e| Error::Eigen(format!("Lanczos Ritz values: {e:?}")))?;

@@ -9,6 +9,6 @@ pub mod dense;
 pub mod lanczos;
 pub mod small_eigen;
 
-pub use banded::{BandCholesky, Banded};
+pub use banded::{BandCholesky, BandLdlt, Banded};
 pub use dense::{SymmetricEigen, symmetric_generalized_eigen};
 pub use lanczos::lowest_eigenpairs;
