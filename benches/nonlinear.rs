@@ -3,9 +3,14 @@
 //! Targets (issue 4): one uncoupled amplitude point < 1 ms, one 12-mode coupled
 //! point < 50 ms (median). Issue 9: one backbone point (p∞ = 0, Donnell
 //! structure, 16 modes: 3 axial of cos nθ, sin nθ, cos 2nθ and 7 axisymmetric)
-//! ≤ 100 ms; the structural tensors' build is timed beside it; one continued
+//! ≤ 100 ms at the default step of a nonlinear structure (700 RK4 steps per
+//! shortest period: energy to 1e-8 over 100 periods) and, beside it, at the
+//! old 100; the structural tensors' build is timed beside it; one continued
 //! branch of 40 periodic orbits with 12 modes (4 axial of cos nθ and cos 2nθ,
-//! 4 axisymmetric; pm = 0.5) ≤ 120 s.
+//! 4 axisymmetric; pm = 0.5) ≤ 120 s, at 100 steps per shortest period (the
+//! shipped continuation study's step); the cost per continued orbit with 12
+//! and 24 modes (10 axial of cos nθ and cos 2nθ, 4 axisymmetric), a handful of
+//! orbits after the Hopf point (system and Hopf point built outside the timing).
 //! `cargo bench --bench nonlinear`.
 
 use shellflutter::aero::Flow;
@@ -66,8 +71,9 @@ fn coupled_point_12_modes(bencher: divan::Bencher) {
     });
 }
 
-fn backbone_16() -> NonlinearModalSystem {
+fn backbone_16(steps_per_period: Option<usize>) -> NonlinearModalSystem {
     let opts = NonlinearOptions {
+        steps_per_period,
         basis: BasisSpec {
             axial_modes: 3,
             axisymmetric_modes: Some(7),
@@ -89,15 +95,27 @@ fn backbone_16() -> NonlinearModalSystem {
 /// Modes, piston and structural tensors (in-plane relaxation) of 16 modes.
 #[divan::bench(sample_count = 10)]
 fn donnell_build_16_modes() -> usize {
-    backbone_16()
+    backbone_16(None)
         .structure
         .map_or(0, |s| s.quartic_potential.len())
 }
 
-/// One backbone point, A/h = 1, p∞ = 0 (issue 9 target ≤ 100 ms).
+/// One backbone point, A/h = 1, p∞ = 0 (issue 9 target ≤ 100 ms), at the
+/// default step.
 #[divan::bench(sample_count = 20)]
 fn donnell_backbone_point_16_modes(bencher: divan::Bencher) {
-    let m = backbone_16();
+    backbone_point(bencher, None);
+}
+
+/// The same at 100 steps per shortest period (the default before the energy
+/// rule: 1e-5 energy drift over 100 periods from the lead-only start).
+#[divan::bench(sample_count = 20)]
+fn donnell_backbone_point_16_modes_100_steps(bencher: divan::Bencher) {
+    backbone_point(bencher, Some(100));
+}
+
+fn backbone_point(bencher: divan::Bencher, steps: Option<usize>) {
+    let m = backbone_16(steps);
     assert_eq!(m.basis_size(), 16);
     let s = m.lead_structure.as_ref().unwrap();
     eprintln!(
@@ -124,6 +142,7 @@ fn continuation_branch_40_orbits_12_modes() -> f64 {
             ..Default::default()
         },
         structure: StructureOptions::donnell(),
+        steps_per_period: Some(100),
         ..Default::default()
     };
     let m = NonlinearModalSystem::new(
@@ -141,4 +160,71 @@ fn continuation_branch_40_orbits_12_modes() -> f64 {
     };
     let branch = m.continue_branch(pc, w, &opts).unwrap();
     branch.last().unwrap().amplitude
+}
+
+/// A continuation basis: `axial` modes of cos nθ and cos 2nθ, `axi`
+/// axisymmetric, no companion; its Hopf point.
+fn continuation_system(
+    axial: usize,
+    axi: usize,
+    steps_per_period: Option<usize>,
+) -> (NonlinearModalSystem, f64, f64) {
+    let opts = NonlinearOptions {
+        basis: BasisSpec {
+            axial_modes: axial,
+            companion: false,
+            axisymmetric_modes: Some(axi),
+            ..Default::default()
+        },
+        structure: StructureOptions::donnell(),
+        steps_per_period,
+        ..Default::default()
+    };
+    let m = NonlinearModalSystem::new(
+        &system(),
+        Prestress::new(0.5, 0.0),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
+    let (pc, w) = m.hopf_point(4.0, 1e-10).unwrap();
+    (m, pc, w)
+}
+
+/// Orbits per sample of the per-orbit benches (divide the time by this).
+const ORBITS: usize = 4;
+
+fn orbits(bencher: divan::Bencher, axial: usize, axi: usize, steps: Option<usize>) {
+    let (m, pc, w) = continuation_system(axial, axi, steps);
+    eprintln!(
+        "{} modes, Hopf {pc:.6} psi at {:.2} Hz, dt = {:.3e} s",
+        m.basis_size(),
+        w / (2.0 * std::f64::consts::PI),
+        m.dt
+    );
+    let opts = shellflutter::nonlinear::continuation::ContinuationOptions {
+        orbits: ORBITS,
+        ..Default::default()
+    };
+    bencher.bench(|| m.continue_branch(pc, w, &opts).unwrap().len());
+}
+
+/// 4 continued orbits, 12 modes (4 + 4 + 4), 100 steps per shortest period:
+/// time / 4 = cost per orbit.
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn continuation_4_orbits_12_modes(bencher: divan::Bencher) {
+    orbits(bencher, 4, 4, Some(100));
+}
+
+/// The same at the default step of a nonlinear structure (700).
+#[divan::bench(sample_count = 1, sample_size = 1)]
+fn continuation_4_orbits_12_modes_default_step(bencher: divan::Bencher) {
+    orbits(bencher, 4, 4, None);
+}
+
+/// 4 continued orbits, 24 modes (10 + 10 + 4), 100 steps per shortest period.
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn continuation_4_orbits_24_modes(bencher: divan::Bencher) {
+    orbits(bencher, 10, 4, Some(100));
 }

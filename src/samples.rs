@@ -113,7 +113,9 @@ impl Rng {
 /// shell, simply supported, 40 elements, n = 23, Mach 3, internal pressure
 /// `pm`, the Donnell structure on 2 axial modes of cos nθ and cos 2nθ and 3
 /// axisymmetric modes; with the linear flutter onset of the basis' 2-mode
-/// cos nθ family (its Hopf point).
+/// cos nθ family (its Hopf point). RK4 at 100 steps per shortest period (the
+/// step of the shipped continuation study; the default of a nonlinear
+/// structure, 700, is set by the energy of long free runs and costs 7×).
 pub fn seed_donnell_lco(pm: f64) -> crate::Result<(crate::nonlinear::NonlinearModalSystem, f64)> {
     use crate::nonlinear::{
         BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
@@ -132,6 +134,7 @@ pub fn seed_donnell_lco(pm: f64) -> crate::Result<(crate::nonlinear::NonlinearMo
             ..Default::default()
         },
         structure: StructureOptions::donnell(),
+        steps_per_period: Some(100),
         ..Default::default()
     };
     let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts)?;

@@ -89,7 +89,7 @@ fn omega_ratio_converges_in_step_and_basis() {
     let mut by_step = Vec::new();
     for spp in [100usize, 200, 400] {
         let opts = NonlinearOptions {
-            steps_per_period: spp,
+            steps_per_period: Some(spp),
             ..Default::default()
         };
         for model in [NonlinearModel::Uncoupled, NonlinearModel::Coupled] {

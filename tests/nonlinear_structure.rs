@@ -11,12 +11,12 @@
 //!   force Jacobian is symmetric (1e-12 relative: derivatives of one potential).
 //! - Energy: flow off, no damping, kinetic + quadratic + cubic + quartic energy
 //!   constant to 1e-8 relative over 100 lead periods at the default step
-//!   (issue 9), from the quasi-static start at A/h = 0.5 (at A/h = 1: 1.9e-8,
-//!   bounded by 1e-7: NOT the issue's 1e-8). RK4's energy error is O(dt⁵) and
-//!   set by the fastest (n = 0, ring-frequency) modes: from the lead-only
-//!   start they carry up to twice the total energy in free oscillation and the
-//!   drift is 5.6e-5 at 100 steps per fastest period, 1.8e-6 at 200, 5.5e-8 at
-//!   400 (A/h = 1; the ratio 32 per halving is RK4's dt⁵): printed, not bounded.
+//!   (issue 9), from the quasi-static start at A/h = 0.5 and 1. RK4's energy
+//!   error is O(dt⁵) and set by the fastest (n = 0, ring-frequency) modes; the
+//!   default step of a nonlinear structure (700 steps per fastest period,
+//!   `nonlinear::default_steps_per_period`) is chosen from the measured drift,
+//!   and both starts at A/h = 0.5, 1, 2 are checked in
+//!   `tests/nonlinear_energy_step.rs` (which prints the drift against the step).
 //! - In-plane relaxation (issue 9 item 2): the locked single mode hardens like
 //!   Duffing with the cubic of ½ D ∫∫ ε_N,θ² (checked against the hand formula
 //!   `C̃ = D (n/R)⁴ · (3/8)(3/8)·… ` by its ratio to the relaxed one: with v, u
@@ -270,7 +270,7 @@ fn energy_is_conserved_over_100_periods() {
         m.dt
     );
     assert!(d05 < 1e-8, "energy drift {d05}");
-    assert!(d1 < 1e-7, "energy drift {d1}");
+    assert!(d1 < 1e-8, "energy drift {d1}");
 }
 
 #[test]

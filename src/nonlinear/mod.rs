@@ -89,8 +89,9 @@ pub struct NonlinearOptions {
     /// Axial index of the lead mode among the radial modes of cos nθ (0 = lowest):
     /// the uncoupled model's mode, the coupled model's excited and measured one.
     pub lead_mode: usize,
-    /// RK4 steps per period of the highest in-vacuo frequency of the basis (≥ 100).
-    pub steps_per_period: usize,
+    /// RK4 steps per period of the highest in-vacuo frequency of the basis
+    /// (≥ 100; `None`: [`default_steps_per_period`] of the structure).
+    pub steps_per_period: Option<usize>,
     /// Periods of the lead coordinate over which ω is measured (2·periods + 1 crossings).
     pub periods: usize,
     /// Gauss–Legendre points per element for the axial integrals.
@@ -107,6 +108,42 @@ pub struct NonlinearOptions {
     /// piston theory (issue 9 item 2).
     pub damping_ratio: f64,
 }
+
+/// Default RK4 steps N per shortest in-vacuo period of the basis, the step
+/// being `dt = 2π / (N ω_max)` with ω_max the basis' highest frequency.
+///
+/// ```text
+/// RK4 on q̈ = −ω² q:  |R(iωdt)|² = 1 − (ωdt)⁶/72 + O((ωdt)⁸)
+///   energy error per period of ω:  ΔE/E ≈ (2π)⁶ / (72 N⁵)   (O(dt⁵) per unit time;
+///   the phase error is O(dt⁴))
+/// ```
+///
+/// - `linear`: 100 (the seed's step; every result of the linear structure
+///   stays bit for bit).
+/// - `donnell`, `sanders-koiter`: [`STRUCTURE_STEPS_PER_PERIOD`] = 700. With
+///   the geometric nonlinearity the fastest modes are the membrane-stiff
+///   axisymmetric (ring-frequency) modes, 12× the lead's frequency (2757 Hz
+///   against 226.5 Hz), and from
+///   the lead-only start they oscillate freely with a large share of the
+///   energy, so RK4's drift on them sets the step. Measured (issue 9 energy
+///   target: flow off, no damping, 1e-8 relative over 100 lead periods; seed
+///   shell (1, 23) + companion + 3 axisymmetric modes,
+///   `tests/nonlinear_energy_step.rs`): the drift is `c (100/N)⁵` (order 5.00
+///   measured) with c = 2.1e-5, 5.4e-5, 9.5e-5 at A/h = 0.5, 1, 2 from the
+///   lead-only start and 4.9e-9, 1.9e-8, 4.8e-8 from the quasi-static one, so
+///   1e-8 at A/h ≤ 2 needs N ≥ 625; N = 700 gives 1.2e-9, 3.2e-9, 5.7e-9
+///   (lead-only) and ≤ 2.8e-12 (quasi-static). The cost of a run is linear in N: 7×
+///   the steps of the old default of 100.
+pub fn default_steps_per_period(structure: StructureModel) -> usize {
+    match structure {
+        StructureModel::Linear => 100,
+        _ => STRUCTURE_STEPS_PER_PERIOD,
+    }
+}
+
+/// Default steps per shortest period with a nonlinear structure (see
+/// [`default_steps_per_period`]).
+pub const STRUCTURE_STEPS_PER_PERIOD: usize = 700;
 
 /// Initial state of a frequency run: `q_lead = A`, all velocities 0, and
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -125,7 +162,7 @@ impl Default for NonlinearOptions {
         Self {
             basis: BasisSpec::default(),
             lead_mode: 0,
-            steps_per_period: 100,
+            steps_per_period: None,
             periods: 3,
             gauss_points: 16,
             flutter: FlutterOptions::default(),
@@ -137,11 +174,18 @@ impl Default for NonlinearOptions {
 }
 
 impl NonlinearOptions {
+    /// RK4 steps per shortest period of the basis: the one given, else
+    /// [`default_steps_per_period`] of the structure.
+    pub fn steps(&self) -> usize {
+        self.steps_per_period
+            .unwrap_or_else(|| default_steps_per_period(self.structure.model))
+    }
+
     pub fn validate(&self) -> Result<()> {
-        if self.steps_per_period < 100 {
+        if self.steps() < 100 {
             return Err(invalid(
                 "nonlinear.steps_per_period",
-                self.steps_per_period,
+                self.steps(),
                 "need at least 100",
             ));
         }
@@ -360,7 +404,7 @@ impl NonlinearModalSystem {
             .iter()
             .map(|m| m.omega2.max(0.0).sqrt())
             .fold(0.0, f64::max);
-        let dt = 2.0 * PI / (omega_max * opts.steps_per_period as f64);
+        let dt = 2.0 * PI / (omega_max * opts.steps() as f64);
         Self {
             model,
             omega2: basis.iter().map(|m| m.omega2).collect(),

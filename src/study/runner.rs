@@ -752,7 +752,7 @@ fn kernel_nonlinear_options(study: &Study) -> crate::nonlinear::NonlinearOptions
     };
     crate::nonlinear::NonlinearOptions {
         basis,
-        steps_per_period: nl.steps_per_period,
+        steps_per_period: Some(nl.steps_per_period),
         structure: crate::nonlinear::StructureOptions {
             model: nl.structure,
             ..Default::default()

@@ -439,7 +439,7 @@ impl Default for NonlinearOptions {
             model: NonlinearModel::Uncoupled,
             lco: false,
             axial_modes: k.basis.axial_modes,
-            steps_per_period: k.steps_per_period,
+            steps_per_period: k.steps(),
             structure: crate::nonlinear::StructureModel::Linear,
             axisymmetric_modes: None,
             start: crate::nonlinear::Start::LeadOnly,
@@ -963,14 +963,6 @@ impl Validator<'_> {
         if !(1..=50).contains(&axial_modes) {
             return Err(self.invalid("nonlinear.axial_modes", axial_modes, "must lie in 1..=50"));
         }
-        let steps = n.steps_per_period.unwrap_or(d.steps_per_period as i64);
-        if !(100..=100_000).contains(&steps) {
-            return Err(self.invalid(
-                "nonlinear.steps_per_period",
-                steps,
-                "must lie in 100..=100000 (RK4 needs at least 100 steps per shortest period)",
-            ));
-        }
         let model = n.model.unwrap_or(d.model);
         let (lco, continued) = match &n.lco {
             None | Some(toml::Value::Boolean(false)) => (false, false),
@@ -1034,7 +1026,10 @@ impl Validator<'_> {
             }
             None
         };
+        // Limit cycles are bounded by the structure's geometric nonlinearity
+        // (issue 9): Donnell unless said otherwise; linear for everything else.
         let structure = match &n.structure {
+            None if lco || continued => crate::nonlinear::StructureModel::Donnell,
             None => crate::nonlinear::StructureModel::Linear,
             Some(v) => v.parse().map_err(|_| {
                 self.invalid(
@@ -1050,6 +1045,16 @@ impl Validator<'_> {
                 "nonlinear.structure",
                 format!("{:?}", structure.as_str()),
                 "a nonlinear structure uses the coupled model: set model = \"coupled\"",
+            ));
+        }
+        let steps = n
+            .steps_per_period
+            .unwrap_or(crate::nonlinear::default_steps_per_period(structure) as i64);
+        if !(100..=100_000).contains(&steps) {
+            return Err(self.invalid(
+                "nonlinear.steps_per_period",
+                steps,
+                "must lie in 100..=100000 (RK4 needs at least 100 steps per shortest period)",
             ));
         }
         let axisymmetric_modes = match n.axisymmetric_modes {
