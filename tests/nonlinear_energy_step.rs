@@ -152,3 +152,63 @@ fn energy_drift_table() {
     println!("measured order of the drift (A/h = 1, lead-only, 100 -> 200): {order:.2}");
     assert!((order - 5.0).abs() < 0.7, "drift order {order}");
 }
+
+/// Why the shipped continuation study keeps 100 steps per shortest period:
+/// the orbits of a short branch (seed n = 23, pm = 0.5, 40 elements, 2 axial
+/// modes of cos nθ and cos 2nθ, 3 axisymmetric: `samples::seed_donnell_lco`)
+/// at 100 and at the default 700 steps, 8 orbits from the Hopf point (p/p_c
+/// up to 1.12). Bound 1e-5 relative in p∞, amplitude and frequency (measured:
+/// 4.0e-7 in amplitude at the first, smallest orbit, 2e-10 in frequency; RK4's
+/// phase error is (2π)⁵/(120 N⁴) per period of the fastest mode, 8e-7 at 100).
+/// `cargo test --release --test nonlinear_energy_step -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn continued_orbits_at_100_and_700_steps() {
+    use shellflutter::nonlinear::continuation::ContinuationOptions;
+    let (m100, _) = shellflutter::samples::seed_donnell_lco(0.5).unwrap();
+    let shell = seed_shell();
+    let mesh = Mesh::uniform(shell.length, 40).unwrap();
+    let sys =
+        StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let opts = NonlinearOptions {
+        basis: BasisSpec {
+            axial_modes: 2,
+            companion: false,
+            axisymmetric_modes: Some(3),
+            ..Default::default()
+        },
+        structure: StructureOptions::donnell(),
+        ..Default::default()
+    };
+    let m700 = NonlinearModalSystem::new(
+        &sys,
+        Prestress::new(0.5, 0.0),
+        &shellflutter::samples::seed_flow(),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
+    assert!((m100.dt / m700.dt - 7.0).abs() < 1e-12);
+    let copts = ContinuationOptions {
+        orbits: 8,
+        ..Default::default()
+    };
+    let branch = |m: &NonlinearModalSystem| {
+        let (pc, w) = m.hopf_point(4.0, 1e-10).unwrap();
+        m.continue_branch(pc, w, &copts).unwrap()
+    };
+    let (a, b) = (branch(&m100), branch(&m700));
+    let mut worst = 0.0f64;
+    for (x, y) in a.iter().zip(&b) {
+        let da = (x.amplitude / y.amplitude - 1.0).abs();
+        let df = (x.freq_hz() / y.freq_hz() - 1.0).abs();
+        let dp = (x.p_inf / y.p_inf - 1.0).abs();
+        println!(
+            "p = {:.6} / {:.6} psi: A/h {:.8} / {:.8} ({da:.1e}), {:.6} / {:.6} Hz ({df:.1e})",
+            x.p_inf, y.p_inf, x.amplitude, y.amplitude, x.freq_hz(), y.freq_hz()
+        );
+        worst = worst.max(da).max(df).max(dp);
+    }
+    println!("largest relative difference, 100 against 700 steps: {worst:.2e}");
+    assert!(worst < 1e-5, "{worst}");
+}

@@ -98,7 +98,8 @@ pub struct NonlinearOptions {
     pub gauss_points: usize,
     /// Linear onset search, used when a job has no p∞ of its own.
     pub flutter: FlutterOptions,
-    /// Geometric nonlinearity of the shell (coupled model only; default linear).
+    /// Geometric nonlinearity of the shell (coupled model only; the kernel's
+    /// default is linear; a study with limit cycles defaults to donnell).
     pub structure: StructureOptions,
     /// Initial state of the non-lead coordinates of a frequency run.
     pub start: Start,

@@ -402,7 +402,8 @@ pub struct NonlinearOptions {
     pub axial_modes: usize,
     /// RK4 steps per shortest period of the basis (≥ 100).
     pub steps_per_period: usize,
-    /// The shell's geometric nonlinearity (issue 9; default linear).
+    /// The shell's geometric nonlinearity (issue 9; default donnell for limit
+    /// cycles, linear otherwise).
     pub structure: crate::nonlinear::StructureModel,
     /// Axisymmetric modes of the coupled basis when not `axial_modes`.
     pub axisymmetric_modes: Option<usize>,
