@@ -7,8 +7,11 @@
 //! nonlinear structure, 100 with the linear one).
 //!
 //! Sources: README "Geometric nonlinearity of the structure" and the shipped
-//! reference outputs. Tolerance: exact (enum values, step counts, plan hashes,
-//! records equal as parsed JSON: the same code path gives the same bits).
+//! reference outputs. Tolerance: exact for enum values, step counts, plan
+//! hashes, ids, strings and flags; numbers of the records within 1e-9
+//! relative of `results/reference/` (the same code path, but kernel speed work
+//! on the eigen path moves the basis at round-off, ~1e-12, between
+//! regenerations of the reference files).
 
 mod study_support;
 
@@ -87,9 +90,47 @@ fn explicit_linear_structure_with_lco_still_works() {
     let reference = root.join("results/reference/olson-fung-nonlinear-lco.jsonl");
     let (got, want) = (records(&[&out]), records(&[&reference]));
     assert_eq!(got.len(), 6);
-    assert_eq!(got, want);
+    assert_eq!(
+        got.keys().collect::<Vec<_>>(),
+        want.keys().collect::<Vec<_>>()
+    );
+    for (id, r) in &got {
+        same_record(r, &want[id], id);
+    }
     assert!(
         got.values().all(|r| r["lco_status"] == "diverged"),
         "linear structure: every run diverges"
     );
+}
+
+/// JSON records equal: the same keys, strings and flags, numbers within 1e-9
+/// relative (see the header).
+fn same_record(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-9 * x.abs().max(y.abs()),
+                "{at}: {x} against {y}"
+            );
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .for_each(|(i, (x, y))| same_record(x, y, &format!("{at}[{i}]")));
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            assert_eq!(
+                x.keys().collect::<Vec<_>>(),
+                y.keys().collect::<Vec<_>>(),
+                "{at}"
+            );
+            x.iter()
+                .for_each(|(k, v)| same_record(v, &y[k], &format!("{at}.{k}")));
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
 }
