@@ -124,17 +124,20 @@ pub struct NonlinearOptions {
 /// - `donnell`, `sanders-koiter`: [`STRUCTURE_STEPS_PER_PERIOD`] = 700. With
 ///   the geometric nonlinearity the fastest modes are the membrane-stiff
 ///   axisymmetric (ring-frequency) modes, 12× the lead's frequency (2757 Hz
-///   against 226.5 Hz), and from
-///   the lead-only start they oscillate freely with a large share of the
-///   energy, so RK4's drift on them sets the step. Measured (issue 9 energy
+///   against 226.5 Hz), and from the lead-only start they oscillate freely
+///   with a large share of the energy, so RK4's drift on them sets the step.
+///   Measured (issue 9 energy
 ///   target: flow off, no damping, 1e-8 relative over 100 lead periods; seed
 ///   shell (1, 23) + companion + 3 axisymmetric modes,
 ///   `tests/nonlinear_energy_step.rs`): the drift is `c (100/N)⁵` (order 5.00
 ///   measured) with c = 2.1e-5, 5.4e-5, 9.5e-5 at A/h = 0.5, 1, 2 from the
 ///   lead-only start and 4.9e-9, 1.9e-8, 4.8e-8 from the quasi-static one, so
 ///   1e-8 at A/h ≤ 2 needs N ≥ 625; N = 700 gives 1.2e-9, 3.2e-9, 5.7e-9
-///   (lead-only) and ≤ 2.8e-12 (quasi-static). The cost of a run is linear in N: 7×
-///   the steps of the old default of 100.
+///   (lead-only) and ≤ 2.8e-12 (quasi-static). The cost of a run is linear
+///   in N: 7× the steps of the old default of 100 (a 16-mode backbone point
+///   0.42 s instead of 45 ms, above the issue's 100 ms). Shooting
+///   ([`continuation`]) closes each period, so its drift does not accumulate:
+///   orbits at 100 and 700 steps agree to 4e-7; pass 100 there for speed.
 pub fn default_steps_per_period(structure: StructureModel) -> usize {
     match structure {
         StructureModel::Linear => 100,

@@ -400,7 +400,8 @@ pub struct NonlinearOptions {
     pub lco: bool,
     /// Axial modes per family of the coupled basis (cos nθ, sin nθ, n = 0, 2n).
     pub axial_modes: usize,
-    /// RK4 steps per shortest period of the basis (≥ 100).
+    /// RK4 steps per shortest period of the basis (≥ 100; default
+    /// `nonlinear::default_steps_per_period` of the structure).
     pub steps_per_period: usize,
     /// The shell's geometric nonlinearity (issue 9; default donnell for limit
     /// cycles, linear otherwise).
