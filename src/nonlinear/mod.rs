@@ -136,7 +136,7 @@ pub struct NonlinearOptions {
 ///   1e-8 at A/h ≤ 2 needs N ≥ 625; N = 700 gives 1.2e-9, 3.2e-9, 5.7e-9
 ///   (lead-only) and ≤ 2.8e-12 (quasi-static). The cost of a run is linear
 ///   in N: 7× the steps of the old default of 100 (a 16-mode backbone point
-///   0.42 s instead of 45 ms, above the 100 ms). Shooting
+///   0.45 s instead of 64 ms, median, above the 100 ms). Shooting
 ///   ([`continuation`]) closes each period, so its drift does not accumulate:
 ///   orbits at 100 and 700 steps agree to 4e-7; pass 100 there for speed.
 pub fn default_steps_per_period(structure: StructureModel) -> usize {
