@@ -48,6 +48,7 @@ fn modal(sys: &StructuralSystem, steps: Option<usize>) -> NonlinearModalSystem {
             axisymmetric: true,
             double: false,
             axisymmetric_modes: Some(3),
+            double_modes: None,
             axisymmetric_ritz: true,
         },
         structure: StructureOptions::donnell(),
