@@ -323,25 +323,12 @@ impl BandLdlt {
     /// `x ← A⁻¹ x`: `L y = x`, `z = D⁻¹ y`, `Lᵀ x = z` (the row order of
     /// [`BandCholesky::solve_in_place`]).
     pub fn solve_in_place(&self, x: &mut [f64]) {
-        let (n, b, w) = (self.n, self.b, self.b + 1);
-        assert_eq!(x.len(), n);
-        for (i, row) in self.l.chunks_exact(w).enumerate() {
-            if i > 0 {
-                let lo = i.saturating_sub(b);
-                let s = x[i] - dot(&row[lo + b - i..b - 1], &x[lo..i - 1]);
-                x[i] = s - row[b - 1] * x[i - 1];
-            }
-        }
+        assert_eq!(x.len(), self.n);
+        forward_sweep(&self.l, self.b, x, None);
         for (xi, d) in x.iter_mut().zip(&self.inv_d) {
             *xi *= d;
         }
-        for (i, row) in self.lt.chunks_exact(w).enumerate().rev() {
-            let hi = (i + b).min(n - 1);
-            if hi > i {
-                let s = x[i] - dot(&row[2..=hi - i], &x[i + 2..=hi]);
-                x[i] = s - row[1] * x[i + 1];
-            }
-        }
+        back_sweep(&self.lt, self.b, x, None);
     }
 }
 
@@ -412,26 +399,40 @@ impl BandCholesky {
     /// multiply, one subtraction and one multiply a row. The back sweep reads
     /// Lᵀ by rows (a copy), so that it, too, is dot products and not updates.
     pub fn solve_in_place(&self, x: &mut [f64]) {
-        let (n, b, w) = (self.n, self.b, self.b + 1);
-        assert_eq!(x.len(), n);
-        for (i, row) in self.l.chunks_exact(w).enumerate() {
-            let mut s = x[i];
-            if i > 0 {
-                let lo = i.saturating_sub(b);
-                s -= dot(&row[lo + b - i..b - 1], &x[lo..i - 1]);
-                s -= row[b - 1] * x[i - 1];
-            }
-            x[i] = s * self.inv_diag[i];
+        assert_eq!(x.len(), self.n);
+        forward_sweep(&self.l, self.b, x, Some(&self.inv_diag));
+        back_sweep(&self.lt, self.b, x, Some(&self.inv_diag));
+    }
+}
+
+/// `x ← L⁻¹ x` for the band rows `l` (`l_ij` at `[i (b+1) + (j + b − i)]`),
+/// times `scale_i` per row if given (`1/l_ii`; a unit diagonal if not): the
+/// newest unknown's term last, so that the chain from row to row is one
+/// multiply and one subtraction (and the scale).
+fn forward_sweep(l: &[f64], b: usize, x: &mut [f64], scale: Option<&[f64]>) {
+    for (i, row) in l.chunks_exact(b + 1).enumerate() {
+        let mut s = x[i];
+        if i > 0 {
+            let lo = i.saturating_sub(b);
+            s -= dot(&row[lo + b - i..b - 1], &x[lo..i - 1]);
+            s -= row[b - 1] * x[i - 1];
         }
-        for (i, row) in self.lt.chunks_exact(w).enumerate().rev() {
-            let hi = (i + b).min(n - 1);
-            let mut s = x[i];
-            if hi > i {
-                s -= dot(&row[2..=hi - i], &x[i + 2..=hi]);
-                s -= row[1] * x[i + 1];
-            }
-            x[i] = s * self.inv_diag[i];
+        x[i] = scale.map_or(s, |d| s * d[i]);
+    }
+}
+
+/// `x ← L⁻ᵀ x` from the rows of Lᵀ `lt` (`l_ij` at `[j (b+1) + (i − j)]`),
+/// as [`forward_sweep`] from the last row up.
+fn back_sweep(lt: &[f64], b: usize, x: &mut [f64], scale: Option<&[f64]>) {
+    let n = x.len();
+    for (i, row) in lt.chunks_exact(b + 1).enumerate().rev() {
+        let hi = (i + b).min(n - 1);
+        let mut s = x[i];
+        if hi > i {
+            s -= dot(&row[2..=hi - i], &x[i + 2..=hi]);
+            s -= row[1] * x[i + 1];
         }
+        x[i] = scale.map_or(s, |d| s * d[i]);
     }
 }
 
