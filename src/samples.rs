@@ -117,6 +117,14 @@ impl Rng {
 /// step of the shipped continuation study; the default of a nonlinear
 /// structure, 700, is set by the energy of long free runs and costs 7×).
 pub fn seed_donnell_lco(pm: f64) -> crate::Result<(crate::nonlinear::NonlinearModalSystem, f64)> {
+    seed_donnell_lco_with_step(pm, Some(100))
+}
+
+/// [`seed_donnell_lco`] with another RK4 step (`None`: the structure's default).
+pub fn seed_donnell_lco_with_step(
+    pm: f64,
+    steps_per_period: Option<usize>,
+) -> crate::Result<(crate::nonlinear::NonlinearModalSystem, f64)> {
     use crate::nonlinear::{
         BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
     };
@@ -134,7 +142,7 @@ pub fn seed_donnell_lco(pm: f64) -> crate::Result<(crate::nonlinear::NonlinearMo
             ..Default::default()
         },
         structure: StructureOptions::donnell(),
-        steps_per_period: Some(100),
+        steps_per_period,
         ..Default::default()
     };
     let m = NonlinearModalSystem::new(&sys, p, &flow, NonlinearModel::Coupled, &opts)?;

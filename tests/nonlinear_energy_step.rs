@@ -112,7 +112,9 @@ fn energy_is_conserved_to_1e8_over_100_periods_at_the_default_step() {
     for start in [Start::LeadOnly, Start::QuasiStatic] {
         for a in [0.5, 1.0, 2.0] {
             let d = drift(&m, start, a);
-            println!("{start:?}, A/h = {a}: largest relative energy change over 100 periods {d:.3e}");
+            println!(
+                "{start:?}, A/h = {a}: largest relative energy change over 100 periods {d:.3e}"
+            );
             worst = worst.max(d);
         }
     }
@@ -132,7 +134,10 @@ fn energy_drift_table() {
     for spp in [100usize, 200, 300, 400, 500, 600, 800] {
         let m = modal(&sys, Some(spp));
         for start in [Start::LeadOnly, Start::QuasiStatic] {
-            let d: Vec<f64> = [0.5, 1.0, 2.0].iter().map(|&a| drift(&m, start, a)).collect();
+            let d: Vec<f64> = [0.5, 1.0, 2.0]
+                .iter()
+                .map(|&a| drift(&m, start, a))
+                .collect();
             println!(
                 "| {spp} | {start:?} | {:.2e} | {:.2e} | {:.2e} |",
                 d[0], d[1], d[2]
@@ -166,28 +171,7 @@ fn energy_drift_table() {
 fn continued_orbits_at_100_and_700_steps() {
     use shellflutter::nonlinear::continuation::ContinuationOptions;
     let (m100, _) = shellflutter::samples::seed_donnell_lco(0.5).unwrap();
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys =
-        StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 2,
-            companion: false,
-            axisymmetric_modes: Some(3),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        ..Default::default()
-    };
-    let m700 = NonlinearModalSystem::new(
-        &sys,
-        Prestress::new(0.5, 0.0),
-        &shellflutter::samples::seed_flow(),
-        NonlinearModel::Coupled,
-        &opts,
-    )
-    .unwrap();
+    let (m700, _) = shellflutter::samples::seed_donnell_lco_with_step(0.5, None).unwrap();
     assert!((m100.dt / m700.dt - 7.0).abs() < 1e-12);
     let copts = ContinuationOptions {
         orbits: 8,
@@ -205,7 +189,12 @@ fn continued_orbits_at_100_and_700_steps() {
         let dp = (x.p_inf / y.p_inf - 1.0).abs();
         println!(
             "p = {:.6} / {:.6} psi: A/h {:.8} / {:.8} ({da:.1e}), {:.6} / {:.6} Hz ({df:.1e})",
-            x.p_inf, y.p_inf, x.amplitude, y.amplitude, x.freq_hz(), y.freq_hz()
+            x.p_inf,
+            y.p_inf,
+            x.amplitude,
+            y.amplitude,
+            x.freq_hz(),
+            y.freq_hz()
         );
         worst = worst.max(da).max(df).max(dp);
     }

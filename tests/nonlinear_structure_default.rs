@@ -56,8 +56,14 @@ fn limit_cycles_default_to_donnell_and_frequency_studies_to_linear() {
             .unwrap()
             .to_string()
     };
-    assert_eq!(plan("lco = true"), plan("lco = true\nstructure = \"donnell\""));
-    assert_ne!(plan("lco = true"), plan("lco = true\nstructure = \"linear\""));
+    assert_eq!(
+        plan("lco = true"),
+        plan("lco = true\nstructure = \"donnell\"")
+    );
+    assert_ne!(
+        plan("lco = true"),
+        plan("lco = true\nstructure = \"linear\"")
+    );
     // A given step is kept with either structure.
     assert_eq!(
         parsed("lco = true\nsteps_per_period = 150"),
