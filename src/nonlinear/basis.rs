@@ -265,7 +265,10 @@ pub fn coupled_basis(
         }));
     }
     let k0 = spec.axisymmetric_modes.unwrap_or(k);
-    for (wanted, wave, count) in [(spec.axisymmetric, 0, k0), (spec.double, 2 * n, spec.double_modes.unwrap_or(k))] {
+    for (wanted, wave, count) in [
+        (spec.axisymmetric, 0, k0),
+        (spec.double, 2 * n, spec.double_modes.unwrap_or(k)),
+    ] {
         if wanted && count > 0 {
             let other = StructuralSystem::new(&sys.shell, sys.ends, &sys.mesh, wave)?;
             if wave == 0 && spec.axisymmetric_ritz {

@@ -680,6 +680,20 @@ pub fn continue_branch<S: PeriodicSystem + ?Sized>(
         };
         let x: Vec<f64> = xb.iter().zip(&tau).map(|(b, t)| b + ds * t).collect();
         match correct(s, &sc, x, &xb, &tau, ds, opts)? {
+            // The trivial equilibrium q = 0 is a "periodic orbit" of every
+            // period, and a long step can land the corrector on it: a branch
+            // does not lose three decades of amplitude in one step, so that
+            // is a failure with its reason, not an orbit.
+            Some(o) if o.amplitude < 1e-3 * branch[k - 1].amplitude || o.amplitude < 1e-9 => {
+                return Err(Error::Other(format!(
+                    "continuation: the corrector fell onto the trivial equilibrium after \
+                     orbit {k} (p_inf = {:.6}, A/h {:.3e} -> {:.3e}); use a smaller \
+                     continuation_step",
+                    branch[k - 1].p_inf,
+                    branch[k - 1].amplitude,
+                    o.amplitude
+                )));
+            }
             Some(o) => branch.push(o),
             None => {
                 return Err(Error::Other(format!(
