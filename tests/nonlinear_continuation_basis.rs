@@ -98,14 +98,20 @@ const CASES: [(usize, f64, f64, f64); 4] = [
 fn study_basis_hopf_points_are_converged_onsets() {
     for (n, pm, table, freq) in CASES {
         let onset = converged_onset(n, pm, 0.0);
-        assert!((onset / table - 1.0).abs() < 1e-5, "{onset} vs table {table}");
+        assert!(
+            (onset / table - 1.0).abs() < 1e-5,
+            "{onset} vs table {table}"
+        );
         let (p, f) = hopf(n, pm, 160, 12, 2, 3, 0.0);
         println!(
             "n = {n}, pm = {pm}: Hopf {p:.6} psi at {f:.3} Hz, converged onset {onset:.6} ({:+.2e})",
             p / onset - 1.0
         );
         assert!((p / onset - 1.0).abs() < 1e-3);
-        assert!((f / freq - 1.0).abs() < 1e-3, "{f} Hz: not the flutter of n");
+        assert!(
+            (f / freq - 1.0).abs() < 1e-3,
+            "{f} Hz: not the flutter of n"
+        );
     }
 }
 
@@ -121,7 +127,9 @@ fn basis_convergence_table() {
             p / r - 1.0
         );
     };
-    println!("| n | pm | elements | axial | cos 2nθ | axisym. | ζ | Hopf psi | Hz | converged | rel |");
+    println!(
+        "| n | pm | elements | axial | cos 2nθ | axisym. | ζ | Hopf psi | Hz | converged | rel |"
+    );
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (n, pm, _, _) in CASES {
         let r = converged_onset(n, pm, 0.0);

@@ -42,10 +42,7 @@ fn bad_structure_options_exit_2_with_key_and_value() {
             "axisymmetric_modes = 0\n",
             &["nonlinear.axisymmetric_modes", "0"][..],
         ),
-        (
-            "double_modes = 51\n",
-            &["nonlinear.double_modes", "51"][..],
-        ),
+        ("double_modes = 51\n", &["nonlinear.double_modes", "51"][..]),
         ("start = \"warm\"\n", &["nonlinear.start", "warm"][..]),
     ] {
         let study = write(&dir, "s.toml", &backbone(extra));
