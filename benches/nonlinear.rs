@@ -134,26 +134,7 @@ fn backbone_point(bencher: divan::Bencher, steps: Option<usize>) {
 /// 40 orbits from the Hopf point, 12 modes (issue 9 target ≤ 120 s on one core).
 #[divan::bench(sample_count = 1, sample_size = 1)]
 fn continuation_branch_40_orbits_12_modes() -> f64 {
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 4,
-            companion: false,
-            axisymmetric_modes: Some(4),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        steps_per_period: Some(100),
-        ..Default::default()
-    };
-    let m = NonlinearModalSystem::new(
-        &system(),
-        Prestress::new(0.5, 0.0),
-        &Flow::classical(3.0, 8400.0),
-        NonlinearModel::Coupled,
-        &opts,
-    )
-    .unwrap();
-    let (pc, w) = m.hopf_point(4.0, 1e-10).unwrap();
+    let (m, pc, w) = continuation_system(4, 4, Some(100));
     let opts = shellflutter::nonlinear::continuation::ContinuationOptions {
         orbits: 40,
         ..Default::default()
