@@ -115,6 +115,14 @@ fn cmp(a: f64, b: f64) -> Ordering {
     a.total_cmp(&b)
 }
 
+/// The order of a (n, pm, px, mach) case, the grid's own.
+fn case_cmp(a: &ResultLine, b: &ResultLine) -> Ordering {
+    a.n.cmp(&b.n)
+        .then(cmp(a.pm, b.pm))
+        .then(cmp(a.px, b.px))
+        .then(opt_cmp(a.mach, b.mach))
+}
+
 pub(crate) fn opt_cmp(a: Option<f64>, b: Option<f64>) -> Ordering {
     cmp(
         a.unwrap_or(f64::NEG_INFINITY),
@@ -396,10 +404,7 @@ fn nonlinear(lines: &[&ResultLine], format: Format, out: &mut String) {
     }
     let mut lines = lines.to_vec();
     lines.sort_by(|a, b| {
-        a.n.cmp(&b.n)
-            .then(cmp(a.pm, b.pm))
-            .then(cmp(a.px, b.px))
-            .then(opt_cmp(a.mach, b.mach))
+        case_cmp(a, b)
             .then(opt_cmp(a.p_inf, b.p_inf))
             .then(opt_cmp(a.amplitude, b.amplitude))
     });
@@ -458,13 +463,7 @@ fn nonlinear(lines: &[&ResultLine], format: Format, out: &mut String) {
 /// shows where the motion settles (supercritical) or diverges.
 fn limit_cycles(lines: &[&ResultLine], format: Format, out: &mut String) {
     let mut lines = lines.to_vec();
-    lines.sort_by(|a, b| {
-        a.n.cmp(&b.n)
-            .then(cmp(a.pm, b.pm))
-            .then(cmp(a.px, b.px))
-            .then(opt_cmp(a.mach, b.mach))
-            .then(opt_cmp(a.p_inf, b.p_inf))
-    });
+    lines.sort_by(|a, b| case_cmp(a, b).then(opt_cmp(a.p_inf, b.p_inf)));
     let status = |l: &ResultLine| l.lco_status.clone().unwrap_or_else(|| l.status.clone());
     let beyond = |l: &ResultLine| {
         l.beyond_linear_structure
@@ -521,12 +520,7 @@ fn limit_cycles(lines: &[&ResultLine], format: Format, out: &mut String) {
 /// with its error.
 fn branches(lines: &[&ResultLine], format: Format, out: &mut String) {
     let mut lines = lines.to_vec();
-    lines.sort_by(|a, b| {
-        a.n.cmp(&b.n)
-            .then(cmp(a.pm, b.pm))
-            .then(cmp(a.px, b.px))
-            .then(opt_cmp(a.mach, b.mach))
-    });
+    lines.sort_by(|a, b| case_cmp(a, b));
     let is_fold = |l: &ResultLine, k: usize| {
         l.fold
             .as_ref()
