@@ -471,6 +471,22 @@ impl NonlinearModalSystem {
         );
     }
 
+    /// [`Self::coupled_rhs`] with the lead-mode operators (frequency points).
+    #[inline]
+    fn lead_rhs(&self, p_inf: f64, nonlinear: bool, y: &[f64], dy: &mut [f64]) {
+        Self::rhs_with(
+            &self.lead_tensors,
+            self.lead_structure.as_ref(),
+            &self.omega2,
+            &self.inv_mass,
+            &self.damping,
+            p_inf,
+            nonlinear,
+            y,
+            dy,
+        );
+    }
+
     #[inline]
     #[allow(clippy::too_many_arguments)]
     fn rhs_with(
@@ -541,19 +557,7 @@ impl NonlinearModalSystem {
                     Start::QuasiStatic => self.quasi_static_state(p_inf, a_over_h, nonlinear)?,
                 };
                 zero_crossing_frequency(
-                    |y, dy| {
-                        Self::rhs_with(
-                            &self.lead_tensors,
-                            self.lead_structure.as_ref(),
-                            &self.omega2,
-                            &self.inv_mass,
-                            &self.damping,
-                            p_inf,
-                            nonlinear,
-                            y,
-                            dy,
-                        )
-                    },
+                    |y, dy| self.lead_rhs(p_inf, nonlinear, y, dy),
                     &y0,
                     self.lead,
                     n + self.lead,
@@ -588,17 +592,7 @@ impl NonlinearModalSystem {
         let others: Vec<usize> = (0..n).filter(|&i| i != self.lead).collect();
         let acc = |y: &[f64]| {
             let mut dy = vec![0.0; 2 * n];
-            Self::rhs_with(
-                &self.lead_tensors,
-                self.lead_structure.as_ref(),
-                &self.omega2,
-                &self.inv_mass,
-                &self.damping,
-                p_inf,
-                nonlinear,
-                y,
-                &mut dy,
-            );
+            self.lead_rhs(p_inf, nonlinear, y, &mut dy);
             dy[n..].to_vec()
         };
         let scale = self.omega2[self.lead] * a.abs();
