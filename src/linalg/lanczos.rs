@@ -136,9 +136,6 @@ fn lowest_by_slices(
             let a = Banded::combination(&[(1.0, ks), (-sigma, ms)]);
             match BandLdlt::factor(&a) {
                 Some(f) if f.negative == k => {
-                    if std::env::var_os("LANCZOS_DEBUG").is_some() {
-                        eprintln!("lanczos: restart with {k} locked at σ₁ = {sigma:e}");
-                    }
                     let solve = |x: &mut [f64]| f.solve_in_place(x);
                     let locked = Some(vectors.as_ref());
                     run =
@@ -240,11 +237,6 @@ fn shift_invert(
                 let k = estimate.prefix;
                 let (values, vectors) = rayleigh_ritz(ks, &krylov, processed, k, locked)?;
                 let next = 1.0 / estimate.theta[k] - shift;
-                if std::env::var_os("LANCZOS_DEBUG").is_some() {
-                    eprintln!(
-                        "lanczos: n={n} count={count} capped at {processed} with {k} converged"
-                    );
-                }
                 return Ok(Run::Stalled {
                     locked: (values, vectors),
                     next,
@@ -264,11 +256,6 @@ fn shift_invert(
                         None => mu += 1e-6 * highest.abs().max(floor),
                     }
                 };
-                if std::env::var_os("LANCZOS_DEBUG").is_some() {
-                    eprintln!(
-                        "lanczos: n={n} count={count} columns={processed} locked={fixed} wanted={wanted} below={below}"
-                    );
-                }
                 if below <= wanted + fixed {
                     break;
                 }
