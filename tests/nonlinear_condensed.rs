@@ -13,6 +13,12 @@
 //!   of the axisymmetric response at twice the flutter frequency,
 //!   1/(1 − (2 · 574.6/2757)²) − 1, that the condensation neglects (measured
 //!   1.4 %).
+//! - The reduced Jacobian (implicit function theorem, with the chord Newton
+//!   and the predicted start of the solve) against central differences of
+//!   the reduced field at an orbit-sized state: within 1e-9 of the largest
+//!   entry (differences of 1e-6 relative: rounding ~1e-10, the Newton
+//!   tolerance 1e-13 of the ring stiffness; measured 2.4e-12); the combined
+//!   call equals the separate ones.
 //! - Convergence (ignored, 3 minutes): with 10, 12 and 16 condensed modes the
 //!   Hopf point is subcritical and the p/p_c of the orbit of A/h = 0.05
 //!   converges (measured 0.99801, 0.99686, 0.99646; 12 against 16 within
@@ -21,7 +27,9 @@
 
 use shellflutter::nonlinear::NonlinearModalSystem;
 use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-use shellflutter::nonlinear::continuation::{ContinuationOptions, continue_branch, hopf_point};
+use shellflutter::nonlinear::continuation::{
+    ContinuationOptions, PeriodicSystem, continue_branch, hopf_point,
+};
 
 fn modal(axi: usize) -> NonlinearModalSystem {
     shellflutter::samples::seed_donnell_basis(23, 0.5, 20, 4, axi, 0.002, None).unwrap()
@@ -63,6 +71,50 @@ fn condensed_axisymmetric_family_keeps_the_hopf_point_and_the_small_orbits() {
         );
         assert!(diff < bound, "{diff}");
     }
+}
+
+#[test]
+fn reduced_jacobian_matches_central_differences() {
+    let m = modal(4);
+    let c = QuasiStaticAxisymmetric::new(&m, 150).unwrap();
+    let nf = c.coordinates();
+    let h = m.h;
+    let p = 1.2;
+    // An orbit-sized state: the lead at 0.3 h, the others smaller, with velocities.
+    let omega = m.basis[m.lead].omega2.sqrt();
+    let y: Vec<f64> = (0..2 * nf)
+        .map(|k| {
+            let a = if k == c.lead() { 0.3 } else { 0.02 * ((k as f64 * 1.7).sin()) };
+            if k < nf { a * h } else { a * h * omega * 0.5 }
+        })
+        .collect();
+    let mut f0 = vec![0.0; 2 * nf];
+    let j = c.vector_field_and_jacobian(p, &y, &mut f0);
+    let mut f1 = vec![0.0; 2 * nf];
+    c.vector_field(p, &y, &mut f1);
+    let j1 = c.vector_field_jacobian(p, &y);
+    let scale = j.norm_max();
+    let mut worst = 0.0f64;
+    for k in 0..2 * nf {
+        let eps = 1e-6 * if k < nf { h } else { h * omega };
+        let (mut yp, mut ym) = (y.clone(), y.clone());
+        yp[k] += eps;
+        ym[k] -= eps;
+        let (mut fp, mut fm) = (vec![0.0; 2 * nf], vec![0.0; 2 * nf]);
+        c.vector_field(p, &yp, &mut fp);
+        c.vector_field(p, &ym, &mut fm);
+        for r in 0..2 * nf {
+            let d = (fp[r] - fm[r]) / (2.0 * eps);
+            worst = worst.max((d - j[(r, k)]).abs() / scale);
+        }
+    }
+    println!("reduced Jacobian vs central differences: {worst:.2e} of its largest entry");
+    assert!(worst < 1e-9, "{worst}");
+    let fscale = f0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    for (a, b) in f0.iter().zip(&f1) {
+        assert!((a - b).abs() <= 1e-12 * fscale, "{a} vs {b}");
+    }
+    assert!((&j - &j1).norm_max() <= 1e-12 * scale);
 }
 
 /// `cargo test --release --test nonlinear_condensed -- --ignored --nocapture`

@@ -24,10 +24,11 @@
 //! the condensed Hopf point is subcritical and converged (test below).
 
 use super::NonlinearModalSystem;
-use super::continuation::PeriodicSystem;
+use super::continuation::{PeriodicSystem, add_row_gradient};
+use super::tensors::PistonTensors;
 use crate::error::{Error, Result};
 use faer::Mat;
-use faer::linalg::solvers::Solve;
+use faer::linalg::solvers::{PartialPivLu, Solve};
 use std::f64::consts::PI;
 use std::sync::Mutex;
 
@@ -36,13 +37,29 @@ use std::sync::Mutex;
 #[derive(Debug)]
 pub struct QuasiStaticAxisymmetric<'a> {
     system: &'a NonlinearModalSystem,
+    /// The piston operators without the entries of q̇_A (always zero here).
+    piston: PistonTensors,
     /// Basis indices of the dynamic (F) and the condensed (A) coordinates.
     free: Vec<usize>,
     slaved: Vec<usize>,
     lead: usize,
     dt: f64,
-    /// The last q_A (Newton's start).
-    last: Mutex<Vec<f64>>,
+    /// Newton's tolerance on the A rows' accelerations.
+    tol: f64,
+    last: Mutex<Last>,
+}
+
+/// What the last solve left for the next one: Newton's start is the last
+/// q_A plus its sensitivity times the change of y_F (RK4's stages lie close),
+/// and its matrix the last J_AA (a chord iteration: the ring-frequency
+/// stiffness dominates J_AA, the state changes it little).
+#[derive(Debug, Default)]
+struct Last {
+    yf: Vec<f64>,
+    qa: Vec<f64>,
+    /// ∂q_A/∂y_F (na × 2nf) at `yf`.
+    sensitivity: Option<Mat<f64>>,
+    jaa: Option<PartialPivLu<f64>>,
 }
 
 impl<'a> QuasiStaticAxisymmetric<'a> {
@@ -65,11 +82,19 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
             .iter()
             .map(|&i| system.basis[i].omega2.max(0.0).sqrt())
             .fold(0.0, f64::max);
+        let keep: Vec<bool> = (0..2 * n).map(|a| a < n || system.basis[a - n].n != 0).collect();
+        let tol = 1e-13
+            * slaved
+                .iter()
+                .map(|&i| system.basis[i].omega2 * system.h)
+                .fold(0.0, f64::max);
         Ok(Self {
             system,
+            piston: system.tensors.without_variables(&keep),
             lead,
             dt: 2.0 * PI / (w_max * steps_per_period as f64),
-            last: Mutex::new(vec![0.0; slaved.len()]),
+            tol,
+            last: Mutex::new(Last::default()),
             free,
             slaved,
         })
@@ -80,43 +105,114 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
         &self.slaved
     }
 
+    /// q̈_i of [`NonlinearModalSystem::coupled_rhs`] (nonlinear terms on) at
+    /// a full state with q̇_A = 0.
+    fn acceleration(&self, p: f64, y: &[f64], i: usize) -> f64 {
+        let m = self.system;
+        let n = m.basis_size();
+        let mut acc = -m.omega2[i] * y[i];
+        if p != 0.0 {
+            acc -= p * m.inv_mass[i] * self.piston.contract_row(i, y);
+        }
+        if let Some(s) = &m.structure {
+            acc -= m.inv_mass[i] * s.force_of(i, &y[..n]);
+        }
+        if let Some(c) = m.damping_coefficient(i) {
+            acc -= c * y[n + i];
+        }
+        acc
+    }
+
+    /// Row `i` of the Jacobian of [`Self::acceleration`] (2n entries).
+    fn acceleration_gradient(&self, p: f64, y: &[f64], i: usize, row: &mut [f64]) {
+        let m = self.system;
+        let n = m.basis_size();
+        row.iter_mut().for_each(|v| *v = 0.0);
+        let inv_m = m.inv_mass[i];
+        row[i] -= m.omega2[i];
+        if let Some(c) = m.damping_coefficient(i) {
+            row[n + i] -= c;
+        }
+        if p != 0.0 {
+            let t = &self.piston;
+            let s = -p * inv_m;
+            for (a, l) in t.linear[i * 2 * n..(i + 1) * 2 * n].iter().enumerate() {
+                row[a] += s * l;
+            }
+            add_row_gradient(&t.quadratic, i, y, s, row);
+            add_row_gradient(&t.cubic, i, y, s, row);
+        }
+        if let Some(st) = &m.structure {
+            add_row_gradient(&st.quadratic, i, &y[..n], -inv_m, &mut row[..n]);
+            add_row_gradient(&st.cubic, i, &y[..n], -inv_m, &mut row[..n]);
+        }
+    }
+
+    /// J_AA = ∂q̈_A/∂q_A at a full state.
+    fn jaa(&self, p: f64, y: &[f64]) -> Mat<f64> {
+        let n2 = 2 * self.system.basis_size();
+        let mut row = vec![0.0; n2];
+        let na = self.slaved.len();
+        let mut j = Mat::<f64>::zeros(na, na);
+        for (r, &i) in self.slaved.iter().enumerate() {
+            self.acceleration_gradient(p, y, i, &mut row);
+            for (c, &a) in self.slaved.iter().enumerate() {
+                j[(r, c)] = row[a];
+            }
+        }
+        j
+    }
+
     /// The full state `(q, q̇)` of the basis for a state `y_F` of the dynamic
     /// coordinates: q_A solved, q̇_A = 0.
     pub fn full_state(&self, p: f64, yf: &[f64]) -> Vec<f64> {
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        self.solve(p, yf, &mut last)
+    }
+
+    fn solve(&self, p: f64, yf: &[f64], last: &mut Last) -> Vec<f64> {
         let m = self.system;
         let n = m.basis_size();
-        let nf = self.free.len();
+        let (nf, na) = (self.free.len(), self.slaved.len());
         let mut y = vec![0.0; 2 * n];
         for (k, &i) in self.free.iter().enumerate() {
             y[i] = yf[k];
             y[n + i] = yf[nf + k];
         }
-        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        let mut qa = if last.iter().all(|v| v.is_finite()) {
-            last.clone()
+        let mut qa = if last.qa.len() == na && last.qa.iter().all(|v| v.is_finite()) {
+            let mut qa = last.qa.clone();
+            if let Some(s) = &last.sensitivity {
+                for (c, (a, b)) in yf.iter().zip(&last.yf).enumerate() {
+                    let d = a - b;
+                    for (k, q) in qa.iter_mut().enumerate() {
+                        *q += s[(k, c)] * d;
+                    }
+                }
+            }
+            qa
         } else {
-            vec![0.0; self.slaved.len()]
+            vec![0.0; na]
         };
-        let scale = self
-            .slaved
-            .iter()
-            .map(|&i| m.basis[i].omega2 * m.h)
-            .fold(0.0, f64::max);
-        let mut dy = vec![0.0; 2 * n];
+        let mut res = vec![0.0; na];
+        let mut previous = f64::INFINITY;
         for _ in 0..30 {
             for (k, &i) in self.slaved.iter().enumerate() {
                 y[i] = qa[k];
             }
-            m.coupled_rhs(p, true, &y, &mut dy);
-            let res: Vec<f64> = self.slaved.iter().map(|&i| dy[n + i]).collect();
-            if res.iter().fold(0.0f64, |s, v| s.max(v.abs())) < 1e-13 * scale {
+            for (r, &i) in self.slaved.iter().enumerate() {
+                res[r] = self.acceleration(p, &y, i);
+            }
+            let norm = res.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            if !norm.is_finite() || norm < self.tol {
                 break;
             }
-            let j = m.rhs_jacobian(p, &y);
-            let na = self.slaved.len();
-            let jaa = Mat::from_fn(na, na, |r, c| j[(n + self.slaved[r], self.slaved[c])]);
+            // A chord step that does not contract well enough gets a fresh J_AA.
+            if last.jaa.is_none() || norm > 0.25 * previous {
+                last.jaa = Some(self.jaa(p, &y).partial_piv_lu());
+            }
+            previous = norm;
             let rhs = Mat::from_fn(na, 1, |r, _| -res[r]);
-            let d = jaa.partial_piv_lu().solve(&rhs);
+            let d = last.jaa.as_ref().expect("set above").solve(&rhs);
             for (k, q) in qa.iter_mut().enumerate() {
                 *q += d[(k, 0)];
             }
@@ -124,7 +220,9 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
         for (k, &i) in self.slaved.iter().enumerate() {
             y[i] = qa[k];
         }
-        *last = qa;
+        last.qa = qa;
+        last.yf.clear();
+        last.yf.extend_from_slice(yf);
         y
     }
 
@@ -136,6 +234,52 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
         } else {
             self.system.basis_size() + self.free[c - nf]
         }
+    }
+
+    /// `dy_F` at a solved full state.
+    fn reduced_field(&self, p: f64, y: &[f64], dyf: &mut [f64]) {
+        let n = self.system.basis_size();
+        let nf = self.free.len();
+        for (k, &i) in self.free.iter().enumerate() {
+            dyf[k] = y[n + i];
+            dyf[nf + k] = self.acceleration(p, y, i);
+        }
+    }
+
+    /// The reduced Jacobian at a solved full state; leaves J_AA and ∂q_A/∂y_F
+    /// for the next solve.
+    fn reduced_jacobian(&self, p: f64, y: &[f64], last: &mut Last) -> Mat<f64> {
+        let n = self.system.basis_size();
+        let (nf, na) = (self.free.len(), self.slaved.len());
+        // Rows of the accelerations of every coordinate.
+        let mut j = Mat::<f64>::zeros(n, 2 * n);
+        let mut row = vec![0.0; 2 * n];
+        for i in 0..n {
+            self.acceleration_gradient(p, y, i, &mut row);
+            for (c, v) in row.iter().enumerate() {
+                j[(i, c)] = *v;
+            }
+        }
+        let jaa = Mat::from_fn(na, na, |r, c| j[(self.slaved[r], self.slaved[c])]);
+        let minus_jaf = Mat::from_fn(na, 2 * nf, |r, c| -j[(self.slaved[r], self.full_index(c))]);
+        let lu = jaa.partial_piv_lu();
+        // ∂q_A/∂y_F = −J_AA⁻¹ J_AF
+        let s = lu.solve(&minus_jaf);
+        let out = Mat::from_fn(2 * nf, 2 * nf, |r, c| {
+            if r < nf {
+                // d q_F / dt = q̇_F
+                return (c == nf + r) as u8 as f64;
+            }
+            let row = self.free[r - nf];
+            let mut v = j[(row, self.full_index(c))];
+            for (k, &a) in self.slaved.iter().enumerate() {
+                v += j[(row, a)] * s[(k, c)];
+            }
+            v
+        });
+        last.jaa = Some(lu);
+        last.sensitivity = Some(s);
+        out
     }
 }
 
@@ -153,32 +297,18 @@ impl PeriodicSystem for QuasiStaticAxisymmetric<'_> {
         self.dt
     }
     fn vector_field(&self, p: f64, yf: &[f64], dyf: &mut [f64]) {
-        let n = self.system.basis_size();
         let y = self.full_state(p, yf);
-        let mut dy = vec![0.0; 2 * n];
-        self.system.coupled_rhs(p, true, &y, &mut dy);
-        for (c, d) in dyf.iter_mut().enumerate() {
-            *d = dy[self.full_index(c)];
-        }
+        self.reduced_field(p, &y, dyf);
     }
     fn vector_field_jacobian(&self, p: f64, yf: &[f64]) -> Mat<f64> {
-        let n = self.system.basis_size();
-        let (nf, na) = (self.free.len(), self.slaved.len());
-        let y = self.full_state(p, yf);
-        let j = self.system.rhs_jacobian(p, &y);
-        let jaa = Mat::from_fn(na, na, |r, c| j[(n + self.slaved[r], self.slaved[c])]);
-        let jaf = Mat::from_fn(na, 2 * nf, |r, c| {
-            j[(n + self.slaved[r], self.full_index(c))]
-        });
-        // ∂q_A/∂y_F = −J_AA⁻¹ J_AF
-        let s = jaa.partial_piv_lu().solve(&jaf);
-        Mat::from_fn(2 * nf, 2 * nf, |r, c| {
-            let row = self.full_index(r);
-            let mut v = j[(row, self.full_index(c))];
-            for (k, &a) in self.slaved.iter().enumerate() {
-                v -= j[(row, a)] * s[(k, c)];
-            }
-            v
-        })
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        let y = self.solve(p, yf, &mut last);
+        self.reduced_jacobian(p, &y, &mut last)
+    }
+    fn vector_field_and_jacobian(&self, p: f64, yf: &[f64], dyf: &mut [f64]) -> Mat<f64> {
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        let y = self.solve(p, yf, &mut last);
+        self.reduced_field(p, &y, dyf);
+        self.reduced_jacobian(p, &y, &mut last)
     }
 }

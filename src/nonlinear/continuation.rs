@@ -60,6 +60,12 @@ pub trait PeriodicSystem {
     fn vector_field(&self, p: f64, y: &[f64], dy: &mut [f64]);
     /// `∂f/∂y` at (y, p), exact (the monodromy matrix is integrated with it).
     fn vector_field_jacobian(&self, p: f64, y: &[f64]) -> Mat<f64>;
+    /// Both at once (the variational equations need both at every stage; a
+    /// system that solves for hidden coordinates does it once).
+    fn vector_field_and_jacobian(&self, p: f64, y: &[f64], dy: &mut [f64]) -> Mat<f64> {
+        self.vector_field(p, y, dy);
+        self.vector_field_jacobian(p, y)
+    }
 }
 
 impl PeriodicSystem for NonlinearModalSystem {
@@ -166,7 +172,7 @@ impl Default for ContinuationOptions {
 
 /// `∂/∂z` of `Σ_e c_e Π_k z[idx_e,k]` for one row (entries `e`), added
 /// with factor `scale` into `row` (length of z).
-fn add_row_gradient<const K: usize>(
+pub(super) fn add_row_gradient<const K: usize>(
     rows: &super::tensors::SparseRows<K>,
     i: usize,
     z: &[f64],
@@ -336,9 +342,8 @@ fn period_map<S: PeriodicSystem + ?Sized>(
     }
     let mut g = |z: &[f64], dz: &mut [f64]| {
         let (y, yy) = z.split_at(n2);
-        f(y, &mut dz[..n2]);
-        let j = s.vector_field_jacobian(p_inf, y);
-        let (_, dyy) = dz.split_at_mut(n2);
+        let (dy, dyy) = dz.split_at_mut(n2);
+        let j = s.vector_field_and_jacobian(p_inf, y, dy);
         for c in 0..n2 {
             for r in 0..n2 {
                 let mut s = 0.0;

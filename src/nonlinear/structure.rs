@@ -615,7 +615,7 @@ impl StructureTensors {
     /// `∂(C + Q_eff)/∂q_i` of one mode i: its rows of the quadratic and cubic
     /// force tensors.
     #[inline]
-    fn force_of(&self, i: usize, q: &[f64]) -> f64 {
+    pub(crate) fn force_of(&self, i: usize, q: &[f64]) -> f64 {
         let mut acc = 0.0;
         let s = &self.quadratic;
         for e in s.row_start[i]..s.row_start[i + 1] {

@@ -314,6 +314,54 @@ impl PistonTensors {
         }
     }
 
+    /// The same operators without the entries that hold a state variable
+    /// `a` (of `2N`) with `keep[a] == false`: exact on states that vanish
+    /// there (the condensed axisymmetric family has no velocity of its own).
+    pub fn without_variables(&self, keep: &[bool]) -> Self {
+        fn prune<const K: usize>(rows: &SparseRows<K>, keep: &[bool]) -> SparseRows<K> {
+            let mut out = SparseRows::<K>::default();
+            for i in 0..rows.row_start.len() - 1 {
+                out.row_start.push(out.coef.len());
+                for e in rows.row_start[i]..rows.row_start[i + 1] {
+                    if rows.idx[e].iter().all(|&k| keep[k as usize]) {
+                        out.idx.push(rows.idx[e]);
+                        out.coef.push(rows.coef[e]);
+                    }
+                }
+            }
+            out.row_start.push(out.coef.len());
+            out
+        }
+        let n2 = 2 * self.modes;
+        Self {
+            modes: self.modes,
+            linear: (0..self.modes * n2)
+                .map(|e| if keep[e % n2] { self.linear[e] } else { 0.0 })
+                .collect(),
+            quadratic: prune(&self.quadratic, keep),
+            cubic: prune(&self.cubic, keep),
+        }
+    }
+
+    /// Row `i` of [`Self::contract`] (nonlinear terms on).
+    #[inline]
+    pub fn contract_row(&self, i: usize, z: &[f64]) -> f64 {
+        let n2 = 2 * self.modes;
+        let row = &self.linear[i * n2..(i + 1) * n2];
+        let mut acc: f64 = row.iter().zip(z).map(|(l, v)| l * v).sum();
+        let q = &self.quadratic;
+        for e in q.row_start[i]..q.row_start[i + 1] {
+            let [a, b] = q.idx[e];
+            acc += q.coef[e] * z[a as usize] * z[b as usize];
+        }
+        let c = &self.cubic;
+        for e in c.row_start[i]..c.row_start[i + 1] {
+            let [a, b, g] = c.idx[e];
+            acc += c.coef[e] * z[a as usize] * z[b as usize] * z[g as usize];
+        }
+        acc
+    }
+
     /// Generalized forces `Q_i = ∫∫ pa W_i Θ_i dA` at p∞ for the state z.
     pub fn forces(&self, z: &[f64], p_inf: f64, nonlinear: bool) -> Vec<f64> {
         let mut out = vec![0.0; self.modes];
