@@ -19,6 +19,10 @@
 //!   entry (differences of 1e-6 relative: rounding ~1e-10, the Newton
 //!   tolerance 1e-13 of the ring stiffness; measured 2.4e-12); the combined
 //!   call equals the separate ones.
+//! - A stable condensed orbit against the settled RK4 run of the same
+//!   condensed field (`lco::settle`, from the orbit's state with the lead
+//!   2 % off, envelope settled to 1e-6): amplitude (the run's last extremum
+//!   against the same side of the orbit) and frequency within 1e-3 (issue 9).
 //! - Convergence (ignored, 3 minutes): with 10, 12 and 16 condensed modes the
 //!   Hopf point is subcritical and the p/p_c of the orbit of A/h = 0.05
 //!   converges (measured 0.99801, 0.99686, 0.99646; 12 against 16 within
@@ -115,6 +119,65 @@ fn reduced_jacobian_matches_central_differences() {
         assert!((a - b).abs() <= 1e-12 * fscale, "{a} vs {b}");
     }
     assert!((&j - &j1).norm_max() <= 1e-12 * scale);
+}
+
+#[test]
+fn stable_condensed_orbit_matches_the_settled_run() {
+    use shellflutter::nonlinear::{LcoOptions, LcoStatus, lco::settle};
+    let m = modal(3);
+    let c = QuasiStaticAxisymmetric::new(&m, 150).unwrap();
+    let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
+    let branch = continue_branch(
+        &c,
+        pc,
+        w,
+        &ContinuationOptions {
+            orbits: 5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // The most stable orbit (this branch loses stability near 1.14 p_c,
+    // floquet_max 1.006: a secondary bifurcation of the 3-mode basis).
+    let orbit = branch
+        .iter()
+        .filter(|o| o.stable)
+        .min_by(|a, b| a.floquet_max.total_cmp(&b.floquet_max))
+        .expect("the first orbits of the supercritical 3-mode branch are stable");
+    let mut y = orbit.y0.clone();
+    y[c.lead()] *= 1.02;
+    let run = settle(
+        &c,
+        orbit.p_inf,
+        y,
+        orbit.period,
+        &LcoOptions {
+            disturbance_over_h: orbit.amplitude,
+            settle_tol: 1e-6,
+            max_periods: 8000,
+            ..Default::default()
+        },
+    );
+    let side = [orbit.q_max, -orbit.q_min]
+        .into_iter()
+        .map(|a| (a / run.amplitude - 1.0).abs())
+        .fold(f64::INFINITY, f64::min);
+    let df = (orbit.freq_hz() / run.freq_hz - 1.0).abs();
+    println!(
+        "p/p_c {:.4}: orbit A/h in [{:.6}, {:.6}], {:.5} Hz, floquet_max {:.5}; settled ({:?}, {:.0} periods) A/h {:.6}, {:.5} Hz: {side:.2e}, {df:.2e}",
+        orbit.p_inf / pc,
+        orbit.q_min,
+        orbit.q_max,
+        orbit.freq_hz(),
+        orbit.floquet_max,
+        run.status,
+        run.periods,
+        run.amplitude,
+        run.freq_hz
+    );
+    assert_eq!(run.status, LcoStatus::Settled);
+    assert!(side < 1e-3, "{side}");
+    assert!(df < 1e-3, "{df}");
 }
 
 /// `cargo test --release --test nonlinear_condensed -- --ignored --nocapture`

@@ -18,6 +18,7 @@
 //! would matter there).
 
 use super::NonlinearModalSystem;
+use super::continuation::PeriodicSystem;
 use super::frequency::hermite;
 use super::rk4::Rk4;
 use crate::error::Result;
@@ -105,90 +106,104 @@ impl NonlinearModalSystem {
             ));
         }
         let n = self.basis.len();
-        let (lead, h, dt) = (self.lead, self.h, self.dt);
         let mut y = vec![0.0; 2 * n];
-        y[lead] = opts.disturbance_over_h * h;
-        let mut rk = Rk4::new(2 * n);
-        let mut f = |y: &[f64], dy: &mut [f64]| self.coupled_rhs(p_inf, true, y, dy);
-        let period = 2.0 * PI / self.basis[lead].omega2.max(0.0).sqrt();
-        let max_steps = (opts.max_periods as f64 * period / dt).ceil() as usize;
-        let w = 2 * opts.window_periods;
-        let mut peaks: Vec<f64> = Vec::new();
-        let mut crossings: Vec<f64> = Vec::new();
-        let mut peak_coords = vec![0.0f64; n];
-        let mut window_coords = vec![0.0f64; n];
-        let mut status = LcoStatus::NotSettled;
-        let mut last_change = f64::NAN;
-        let mut step = 0usize;
-        while step < max_steps {
-            let (x0, v0) = (y[lead], y[n + lead]);
-            rk.step(&mut f, &mut y, dt);
-            step += 1;
-            let (x1, v1) = (y[lead], y[n + lead]);
-            for (p, q) in window_coords.iter_mut().zip(&y[..n]) {
-                *p = p.max(q.abs());
+        y[self.lead] = opts.disturbance_over_h * self.h;
+        let period = 2.0 * PI / self.basis[self.lead].omega2.max(0.0).sqrt();
+        Ok(settle(self, p_inf, y, period, opts))
+    }
+}
+
+/// The same run for any [`PeriodicSystem`] from the state `y` (its lead
+/// coordinate at `opts.disturbance_over_h`·h sets the decay threshold), in
+/// its own time step; `period` (s) converts `max_periods` into steps.
+pub fn settle<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    p_inf: f64,
+    mut y: Vec<f64>,
+    period: f64,
+    opts: &LcoOptions,
+) -> LimitCycle {
+    let n = s.coordinates();
+    let (lead, h, dt) = (s.lead(), s.length_scale(), s.time_step());
+    let mut rk = Rk4::new(2 * n);
+    let mut f = |y: &[f64], dy: &mut [f64]| s.vector_field(p_inf, y, dy);
+    let max_steps = (opts.max_periods as f64 * period / dt).ceil() as usize;
+    let w = 2 * opts.window_periods;
+    let mut peaks: Vec<f64> = Vec::new();
+    let mut crossings: Vec<f64> = Vec::new();
+    let mut peak_coords = vec![0.0f64; n];
+    let mut window_coords = vec![0.0f64; n];
+    let mut status = LcoStatus::NotSettled;
+    let mut last_change = f64::NAN;
+    let mut step = 0usize;
+    while step < max_steps {
+        let (x0, v0) = (y[lead], y[n + lead]);
+        rk.step(&mut f, &mut y, dt);
+        step += 1;
+        let (x1, v1) = (y[lead], y[n + lead]);
+        for (p, q) in window_coords.iter_mut().zip(&y[..n]) {
+            *p = p.max(q.abs());
+        }
+        if !y.iter().all(|v| v.is_finite()) || x1.abs() > opts.max_amplitude_over_h * h {
+            status = LcoStatus::Diverged;
+            peaks.push(x1.abs());
+            break;
+        }
+        if (x0 > 0.0) != (x1 > 0.0) {
+            let s = super::frequency::hermite_root(x0, v0, x1, v1, dt);
+            crossings.push((step as f64 - 1.0 + s) * dt);
+        }
+        if (v0 > 0.0) != (v1 > 0.0) {
+            peaks.push(hermite_extremum(x0, v0, x1, v1, dt).abs());
+            let k = peaks.len();
+            if k % w == 0 {
+                peak_coords.copy_from_slice(&window_coords);
+                window_coords.iter_mut().for_each(|p| *p = 0.0);
             }
-            if !y.iter().all(|v| v.is_finite()) || x1.abs() > opts.max_amplitude_over_h * h {
-                status = LcoStatus::Diverged;
-                peaks.push(x1.abs());
+            if peaks[k - 1] < 0.01 * opts.disturbance_over_h * h {
+                status = LcoStatus::Decayed;
                 break;
             }
-            if (x0 > 0.0) != (x1 > 0.0) {
-                let s = super::frequency::hermite_root(x0, v0, x1, v1, dt);
-                crossings.push((step as f64 - 1.0 + s) * dt);
-            }
-            if (v0 > 0.0) != (v1 > 0.0) {
-                peaks.push(hermite_extremum(x0, v0, x1, v1, dt).abs());
-                let k = peaks.len();
-                if k % w == 0 {
-                    peak_coords.copy_from_slice(&window_coords);
-                    window_coords.iter_mut().for_each(|p| *p = 0.0);
-                }
-                if peaks[k - 1] < 0.01 * opts.disturbance_over_h * h {
-                    status = LcoStatus::Decayed;
+            if k > 2 * w && k % w == 0 {
+                let c1 = peaks[k - 1] / peaks[k - 1 - w] - 1.0;
+                let c2 = peaks[k - 1 - w] / peaks[k - 1 - 2 * w] - 1.0;
+                last_change = c1;
+                let rho = c1 / c2;
+                let tail = if (0.0..1.0).contains(&rho) {
+                    c1.abs() * rho / (1.0 - rho)
+                } else {
+                    f64::INFINITY
+                };
+                if c1.abs() < opts.settle_tol
+                    && (c1.abs() + tail < opts.settle_tol || c2.abs() < opts.settle_tol)
+                {
+                    status = LcoStatus::Settled;
                     break;
                 }
-                if k > 2 * w && k % w == 0 {
-                    let c1 = peaks[k - 1] / peaks[k - 1 - w] - 1.0;
-                    let c2 = peaks[k - 1 - w] / peaks[k - 1 - 2 * w] - 1.0;
-                    last_change = c1;
-                    let rho = c1 / c2;
-                    let tail = if (0.0..1.0).contains(&rho) {
-                        c1.abs() * rho / (1.0 - rho)
-                    } else {
-                        f64::INFINITY
-                    };
-                    if c1.abs() < opts.settle_tol
-                        && (c1.abs() + tail < opts.settle_tol || c2.abs() < opts.settle_tol)
-                    {
-                        status = LcoStatus::Settled;
-                        break;
-                    }
-                }
             }
         }
-        let amplitude = peaks.last().copied().unwrap_or(opts.disturbance_over_h * h) / h;
-        let tail: Vec<f64> = crossings.iter().rev().take(w + 1).copied().collect();
-        let freq_hz = if tail.len() >= 3 {
-            (tail.len() - 1) as f64 / (2.0 * (tail[0] - tail[tail.len() - 1]))
-        } else {
-            f64::NAN
-        };
-        if peak_coords.iter().all(|&p| p == 0.0) {
-            peak_coords = window_coords;
-        }
-        let time = step as f64 * dt;
-        Ok(LimitCycle {
-            status,
-            p_inf,
-            amplitude,
-            peak_coordinates: peak_coords.iter().map(|p| p / h).collect(),
-            freq_hz,
-            last_change,
-            time,
-            periods: time / period,
-            beyond_linear_structure: amplitude > 1.0,
-        })
+    }
+    let amplitude = peaks.last().copied().unwrap_or(opts.disturbance_over_h * h) / h;
+    let tail: Vec<f64> = crossings.iter().rev().take(w + 1).copied().collect();
+    let freq_hz = if tail.len() >= 3 {
+        (tail.len() - 1) as f64 / (2.0 * (tail[0] - tail[tail.len() - 1]))
+    } else {
+        f64::NAN
+    };
+    if peak_coords.iter().all(|&p| p == 0.0) {
+        peak_coords = window_coords;
+    }
+    let time = step as f64 * dt;
+    LimitCycle {
+        status,
+        p_inf,
+        amplitude,
+        peak_coordinates: peak_coords.iter().map(|p| p / h).collect(),
+        freq_hz,
+        last_change,
+        time,
+        periods: time / period,
+        beyond_linear_structure: amplitude > 1.0,
     }
 }
 
