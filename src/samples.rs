@@ -162,7 +162,8 @@ pub fn seed_donnell_lco_with_step(
 /// seed shell, simply supported, `elements` uniform elements, wave number
 /// `n`, internal pressure `pm`, Mach 3 ([`seed_flow`]), the Donnell structure
 /// on `axial` radial modes of cos nθ and of cos 2nθ (no companion) and `axi`
-/// axisymmetric (Ritz) modes, modal damping ζ = `zeta`, RK4 at
+/// axisymmetric modes (of the Ritz space that a nonlinear structure takes,
+/// `BasisSpec::axisymmetric_ritz`), modal damping ζ = `zeta`, RK4 at
 /// `steps_per_period` (`None`: the default step).
 pub fn seed_donnell_basis(
     n: usize,
@@ -173,20 +174,48 @@ pub fn seed_donnell_basis(
     zeta: f64,
     steps_per_period: Option<usize>,
 ) -> crate::Result<crate::nonlinear::NonlinearModalSystem> {
-    use crate::nonlinear::{
-        BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
+    let basis = crate::nonlinear::BasisSpec {
+        axial_modes: axial,
+        companion: false,
+        axisymmetric_modes: Some(axi),
+        ..Default::default()
     };
+    seed_donnell_system(n, pm, elements, basis, zeta, steps_per_period)
+}
+
+/// The basis of `studies/olson-fung-lco-continuation.toml` at (n, pm): 160
+/// elements, 12 radial modes of cos nθ, 2 of cos 2nθ, `axi` axisymmetric
+/// (Ritz) modes, no damping, 100 RK4 steps per shortest period.
+pub fn seed_continuation_basis(
+    n: usize,
+    pm: f64,
+    axi: usize,
+) -> crate::Result<crate::nonlinear::NonlinearModalSystem> {
+    let basis = crate::nonlinear::BasisSpec {
+        axial_modes: 12,
+        companion: false,
+        double_modes: Some(2),
+        axisymmetric_modes: Some(axi),
+        ..Default::default()
+    };
+    seed_donnell_system(n, pm, 160, basis, 0.0, Some(100))
+}
+
+fn seed_donnell_system(
+    n: usize,
+    pm: f64,
+    elements: usize,
+    basis: crate::nonlinear::BasisSpec,
+    zeta: f64,
+    steps_per_period: Option<usize>,
+) -> crate::Result<crate::nonlinear::NonlinearModalSystem> {
+    use crate::nonlinear::{NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions};
     use crate::shell::{EndCondition, Ends, Mesh, StructuralSystem};
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, elements)?;
     let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, n)?;
     let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: axial,
-            companion: false,
-            axisymmetric_modes: Some(axi),
-            ..Default::default()
-        },
+        basis,
         structure: StructureOptions::donnell(),
         damping_ratio: zeta,
         steps_per_period,

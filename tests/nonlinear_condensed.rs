@@ -23,6 +23,9 @@
 //!   condensed field (`lco::settle`, from the orbit's state with the lead
 //!   2 % off, envelope settled to 1e-6): amplitude (the run's last extremum
 //!   against the same side of the orbit) and frequency within 1e-3 (issue 9).
+//! - The shipped study's basis (ignored, 30 minutes): the fold of n = 26,
+//!   pm = 0.5 with 16, 20 and 24 condensed modes; 20 within 3e-3 p_c of 24
+//!   (the whole Ritz space).
 //! - Convergence (ignored, 3 minutes): with 10, 12 and 16 condensed modes the
 //!   Hopf point is subcritical and the p/p_c of the orbit of A/h = 0.05
 //!   converges (measured 0.99801, 0.99686, 0.99646; 12 against 16 within
@@ -202,4 +205,54 @@ fn condensed_axisymmetric_family_converges_to_a_subcritical_hopf_point() {
         ratios.push(r);
     }
     assert!((ratios[1] - ratios[2]).abs() < 1e-3, "{ratios:?}");
+}
+
+/// The shipped continuation study's basis (`samples::seed_continuation_basis`:
+/// 160 elements, 12 + 2 modes of cos nθ and cos 2nθ) at n = 26, pm = 0.5, with
+/// 16, 20 and 24 condensed axisymmetric modes (24: the whole Ritz space of
+/// degree 24): 24 orbits from the Hopf point, the fold refined by
+/// `fold_point`. About 30 minutes on one core:
+/// `cargo test --release --test nonlinear_condensed -- --ignored --nocapture shipped_basis`
+#[test]
+#[ignore]
+fn shipped_basis_fold_in_the_axisymmetric_modes() {
+    use shellflutter::nonlinear::continuation::fold_point;
+    let opts = ContinuationOptions {
+        orbits: 24,
+        ..Default::default()
+    };
+    let mut folds = Vec::new();
+    for axi in [16usize, 20, 24] {
+        let t = std::time::Instant::now();
+        let m = shellflutter::samples::seed_continuation_basis(26, 0.5, axi).unwrap();
+        let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+        let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
+        let b = continue_branch(&c, pc, w, &opts).unwrap();
+        assert!(b[0].p_inf < pc && !b[0].stable, "subcritical");
+        let k = (1..b.len() - 1)
+            .find(|&k| b[k].p_inf < b[k - 1].p_inf && b[k].p_inf <= b[k + 1].p_inf)
+            .expect("the branch turns at a fold within 24 orbits");
+        let f = fold_point(&c, &b, k, pc, w, &opts).unwrap();
+        let after = b.last().unwrap();
+        println!(
+            "{axi} condensed modes: Hopf {pc:.6} psi, fold p/p_c {:.5} ({:.5} psi) at A/h {:.4}, |mu| {:.6}; \
+             last orbit p/p_c {:.4}, A/h {:.3}, stable {} ({:.0} s)",
+            f.p_inf / pc,
+            f.p_inf,
+            f.amplitude,
+            f.floquet_max,
+            after.p_inf / pc,
+            after.amplitude,
+            after.stable,
+            t.elapsed().as_secs_f64()
+        );
+        assert!(!b[k - 1].stable && after.stable, "unstable below the fold, stable past it");
+        folds.push(f.p_inf / pc);
+    }
+    println!("fold p/p_c: {folds:?}");
+    // The shipped study's 20 modes against the whole Ritz space (24): within
+    // 3e-3 of p_c (the branches' lowest orbits, 0.8716 and 0.8703, differ by
+    // 1.3e-3); the fold falls as modes are added (16: 0.8823).
+    assert!(folds[0] > folds[1] && folds[1] > folds[2], "{folds:?}");
+    assert!(folds[1] - folds[2] < 3e-3, "{folds:?}");
 }
