@@ -209,7 +209,9 @@ fn seed_donnell_system(
     zeta: f64,
     steps_per_period: Option<usize>,
 ) -> crate::Result<crate::nonlinear::NonlinearModalSystem> {
-    use crate::nonlinear::{NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions};
+    use crate::nonlinear::{
+        NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
+    };
     use crate::shell::{EndCondition, Ends, Mesh, StructuralSystem};
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, elements)?;

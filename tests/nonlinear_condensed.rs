@@ -91,7 +91,11 @@ fn reduced_jacobian_matches_central_differences() {
     let omega = m.basis[m.lead].omega2.sqrt();
     let y: Vec<f64> = (0..2 * nf)
         .map(|k| {
-            let a = if k == c.lead() { 0.3 } else { 0.02 * ((k as f64 * 1.7).sin()) };
+            let a = if k == c.lead() {
+                0.3
+            } else {
+                0.02 * ((k as f64 * 1.7).sin())
+            };
             if k < nf { a * h } else { a * h * omega * 0.5 }
         })
         .collect();
@@ -246,7 +250,10 @@ fn shipped_basis_fold_in_the_axisymmetric_modes() {
             after.stable,
             t.elapsed().as_secs_f64()
         );
-        assert!(!b[k - 1].stable && after.stable, "unstable below the fold, stable past it");
+        assert!(
+            !b[k - 1].stable && after.stable,
+            "unstable below the fold, stable past it"
+        );
         folds.push(f.p_inf / pc);
     }
     println!("fold p/p_c: {folds:?}");

@@ -82,7 +82,9 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
             .iter()
             .map(|&i| system.basis[i].omega2.max(0.0).sqrt())
             .fold(0.0, f64::max);
-        let keep: Vec<bool> = (0..2 * n).map(|a| a < n || system.basis[a - n].n != 0).collect();
+        let keep: Vec<bool> = (0..2 * n)
+            .map(|a| a < n || system.basis[a - n].n != 0)
+            .collect();
         let tol = 1e-13
             * slaved
                 .iter()
