@@ -616,18 +616,8 @@ impl StructureTensors {
     /// force tensors.
     #[inline]
     pub(crate) fn force_of(&self, i: usize, q: &[f64]) -> f64 {
-        let mut acc = 0.0;
-        let s = &self.quadratic;
-        for e in s.row_start[i]..s.row_start[i + 1] {
-            let [a, b] = s.idx[e];
-            acc += s.coef[e] * q[a as usize] * q[b as usize];
-        }
-        let c = &self.cubic;
-        for e in c.row_start[i]..c.row_start[i + 1] {
-            let [a, b, g] = c.idx[e];
-            acc += c.coef[e] * q[a as usize] * q[b as usize] * q[g as usize];
-        }
-        acc
+        let acc = self.quadratic.accumulate_row(i, q, 0.0);
+        self.cubic.accumulate_row(i, q, acc)
     }
 
     /// `∂(C + Q_eff)/∂q_i` into `out` (N entries).

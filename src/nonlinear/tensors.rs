@@ -44,6 +44,17 @@ impl<const K: usize> SparseRows<K> {
     pub fn nnz(&self) -> usize {
         self.coef.len()
     }
+
+    /// `acc + Σ_e c_e Π_k z[idx_e,k]` over the entries of row `i`.
+    #[inline]
+    pub fn accumulate_row(&self, i: usize, z: &[f64], mut acc: f64) -> f64 {
+        for e in self.row_start[i]..self.row_start[i + 1] {
+            acc += self.idx[e]
+                .iter()
+                .fold(self.coef[e], |p, &k| p * z[k as usize]);
+        }
+        acc
+    }
 }
 
 /// The modal piston-theory operators of one basis at unit p∞.
@@ -215,20 +226,13 @@ impl PistonTensors {
         let n2 = 2 * self.modes;
         for (i, o) in out.iter_mut().enumerate().take(self.modes) {
             let row = &self.linear[i * n2..(i + 1) * n2];
-            let mut acc: f64 = row.iter().zip(z).map(|(l, v)| l * v).sum();
-            if nonlinear {
-                let q = &self.quadratic;
-                for e in q.row_start[i]..q.row_start[i + 1] {
-                    let [a, b] = q.idx[e];
-                    acc += q.coef[e] * z[a as usize] * z[b as usize];
-                }
-                let c = &self.cubic;
-                for e in c.row_start[i]..c.row_start[i + 1] {
-                    let [a, b, g] = c.idx[e];
-                    acc += c.coef[e] * z[a as usize] * z[b as usize] * z[g as usize];
-                }
-            }
-            *o = acc;
+            let acc: f64 = row.iter().zip(z).map(|(l, v)| l * v).sum();
+            *o = if nonlinear {
+                let acc = self.quadratic.accumulate_row(i, z, acc);
+                self.cubic.accumulate_row(i, z, acc)
+            } else {
+                acc
+            };
         }
     }
 
@@ -348,18 +352,9 @@ impl PistonTensors {
     pub fn contract_row(&self, i: usize, z: &[f64]) -> f64 {
         let n2 = 2 * self.modes;
         let row = &self.linear[i * n2..(i + 1) * n2];
-        let mut acc: f64 = row.iter().zip(z).map(|(l, v)| l * v).sum();
-        let q = &self.quadratic;
-        for e in q.row_start[i]..q.row_start[i + 1] {
-            let [a, b] = q.idx[e];
-            acc += q.coef[e] * z[a as usize] * z[b as usize];
-        }
-        let c = &self.cubic;
-        for e in c.row_start[i]..c.row_start[i + 1] {
-            let [a, b, g] = c.idx[e];
-            acc += c.coef[e] * z[a as usize] * z[b as usize] * z[g as usize];
-        }
-        acc
+        let acc: f64 = row.iter().zip(z).map(|(l, v)| l * v).sum();
+        let acc = self.quadratic.accumulate_row(i, z, acc);
+        self.cubic.accumulate_row(i, z, acc)
     }
 
     /// Generalized forces `Q_i = ∫∫ pa W_i Θ_i dA` at p∞ for the state z.
