@@ -263,3 +263,51 @@ fn shipped_basis_fold_in_the_axisymmetric_modes() {
     assert!(folds[0] > folds[1] && folds[1] > folds[2], "{folds:?}");
     assert!(folds[1] - folds[2] < 3e-3, "{folds:?}");
 }
+
+/// The axisymmetric Ritz space follows the count: a degree-d space holds
+/// d + 1 modes, and more than `RITZ_DEGREE + 1` raise the degree. Nested
+/// spaces (Rayleigh–Ritz with the in-plane field minimised in each): every
+/// ω² of the larger is at most that of the smaller (to 1e-10 relative,
+/// round-off of the generalised eigen solve). Measured (seed shell, 40
+/// elements, pm = 0.5): degree 31 leaves the lowest 11 of degree 24 within
+/// 1e-6 and lowers the 15th by 1.1e-3 and the top ones by up to 94 %: the
+/// top of a polynomial space is not converged.
+#[test]
+fn axisymmetric_ritz_space_follows_the_count() {
+    use shellflutter::nonlinear::AxialRule;
+    use shellflutter::nonlinear::structure::{RITZ_DEGREE, ritz_axisymmetric_modes};
+    use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
+    let shell = shellflutter::samples::seed_shell();
+    let mesh = Mesh::uniform(shell.length, 40).unwrap();
+    let sys =
+        StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 0).unwrap();
+    let rule = AxialRule::new(&sys, 16);
+    let p = Prestress::new(0.5, 0.0);
+    let small = ritz_axisymmetric_modes(&sys, p, &rule, RITZ_DEGREE, RITZ_DEGREE + 1).unwrap();
+    let large = ritz_axisymmetric_modes(&sys, p, &rule, 31, 32).unwrap();
+    assert_eq!((small.len(), large.len()), (RITZ_DEGREE + 1, 32));
+    let drop: Vec<f64> = small
+        .iter()
+        .zip(&large)
+        .map(|(a, b)| {
+            assert!(
+                b.omega2 <= a.omega2 * (1.0 + 1e-10),
+                "{} > {}",
+                b.omega2,
+                a.omega2
+            );
+            1.0 - b.omega2 / a.omega2
+        })
+        .collect();
+    let converged = drop.iter().position(|&d| d >= 1e-6).unwrap_or(drop.len());
+    let worst = drop.iter().copied().fold(0.0, f64::max);
+    let shown: Vec<String> = drop.iter().map(|d| format!("{d:.1e}")).collect();
+    println!("relative decrease of ω² by mode: {}", shown.join(" "));
+    println!(
+        "degree 31 against {RITZ_DEGREE}: the lowest {converged} ω² within 1e-6; largest decrease over the first {} {worst:.2e}",
+        small.len()
+    );
+    // Through the basis: 32 axisymmetric modes were an error before.
+    let m = shellflutter::samples::seed_donnell_basis(23, 0.5, 20, 1, 32, 0.0, None).unwrap();
+    assert_eq!(m.basis.iter().filter(|b| b.n == 0).count(), 32);
+}

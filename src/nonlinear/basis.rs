@@ -276,7 +276,8 @@ pub fn coupled_basis(
                     &other,
                     prestress,
                     rule,
-                    super::structure::RITZ_DEGREE,
+                    // A degree-d space holds d + 1 modes: larger counts raise it.
+                    super::structure::RITZ_DEGREE.max(count.saturating_sub(1)),
                     count,
                 )?);
             } else {

@@ -1018,7 +1018,9 @@ fn legendre_fields(
     out
 }
 
-/// Polynomial degree of the axisymmetric Ritz space ([`ritz_axisymmetric_modes`]).
+/// Polynomial degree of the axisymmetric Ritz space ([`ritz_axisymmetric_modes`]);
+/// a basis of more than `RITZ_DEGREE + 1` axisymmetric modes takes the degree
+/// `count − 1` instead.
 pub const RITZ_DEGREE: usize = 24;
 
 /// Axisymmetric (n = 0) radial modes from a smooth Ritz space with the
