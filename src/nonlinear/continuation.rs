@@ -843,6 +843,13 @@ pub fn fold_point<S: PeriodicSystem + ?Sized>(
             break;
         }
         let v = b - 0.5 * num / den;
+        // Near the fold p(a) is flat: the correctors' tolerance sets a floor
+        // on the spacing of a below which the parabola is noise. Three orbits
+        // within 1e-6 (1 + |a|) are the fold.
+        if !(v.is_finite() && v > a - (c - a) && v < c + (c - a)) && c - a < 1e-6 * (1.0 + b.abs())
+        {
+            return Ok(pts.swap_remove(1));
+        }
         if !(v.is_finite() && v > a - (c - a) && v < c + (c - a)) {
             return Err(Error::Other(format!(
                 "fold_point: no extremum of p between a = {a} and {c}"
