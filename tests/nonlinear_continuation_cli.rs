@@ -241,20 +241,15 @@ fn quasi_static_axisymmetric_continuation_through_the_binary() {
         write(&dir, "q.toml", &quasi),
     );
     let (oa, ob) = (dir.join("d.jsonl"), dir.join("q.jsonl"));
-    run_ok(&[
-        "run",
-        a.to_str().unwrap(),
-        "--out",
-        oa.to_str().unwrap(),
-        "--fresh",
-    ]);
-    run_ok(&[
-        "run",
-        b.to_str().unwrap(),
-        "--out",
-        ob.to_str().unwrap(),
-        "--fresh",
-    ]);
+    for (study, out) in [(&a, &oa), (&b, &ob)] {
+        run_ok(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--fresh",
+        ]);
+    }
     let (ra, rb) = (records(&[&oa]), records(&[&ob]));
     let (d, q) = (ra.values().next().unwrap(), rb.values().next().unwrap());
     assert_eq!(q["status"], "ok", "{q}");

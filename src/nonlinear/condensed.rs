@@ -24,7 +24,7 @@
 //! the condensed Hopf point is subcritical and converged (test below).
 
 use super::NonlinearModalSystem;
-use super::continuation::{PeriodicSystem, add_row_gradient};
+use super::continuation::PeriodicSystem;
 use super::tensors::PistonTensors;
 use crate::error::{Error, Result};
 use faer::Mat;
@@ -127,27 +127,8 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
 
     /// Row `i` of the Jacobian of [`Self::acceleration`] (2n entries).
     fn acceleration_gradient(&self, p: f64, y: &[f64], i: usize, row: &mut [f64]) {
-        let m = self.system;
-        let n = m.basis_size();
-        row.iter_mut().for_each(|v| *v = 0.0);
-        let inv_m = m.inv_mass[i];
-        row[i] -= m.omega2[i];
-        if let Some(c) = m.damping_coefficient(i) {
-            row[n + i] -= c;
-        }
-        if p != 0.0 {
-            let t = &self.piston;
-            let s = -p * inv_m;
-            for (a, l) in t.linear[i * 2 * n..(i + 1) * 2 * n].iter().enumerate() {
-                row[a] += s * l;
-            }
-            add_row_gradient(&t.quadratic, i, y, s, row);
-            add_row_gradient(&t.cubic, i, y, s, row);
-        }
-        if let Some(st) = &m.structure {
-            add_row_gradient(&st.quadratic, i, &y[..n], -inv_m, &mut row[..n]);
-            add_row_gradient(&st.cubic, i, &y[..n], -inv_m, &mut row[..n]);
-        }
+        self.system
+            .acceleration_gradient(&self.piston, p, y, i, row);
     }
 
     /// J_AA = ∂q̈_A/∂q_A at a full state.

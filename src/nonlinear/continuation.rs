@@ -172,7 +172,7 @@ impl Default for ContinuationOptions {
 
 /// `∂/∂z` of `Σ_e c_e Π_k z[idx_e,k]` for one row (entries `e`), added
 /// with factor `scale` into `row` (length of z).
-pub(super) fn add_row_gradient<const K: usize>(
+fn add_row_gradient<const K: usize>(
     rows: &super::tensors::SparseRows<K>,
     i: usize,
     z: &[f64],
@@ -204,30 +204,44 @@ impl NonlinearModalSystem {
         let mut row = vec![0.0; n2];
         for i in 0..n {
             j[(i, n + i)] = 1.0;
-            row.iter_mut().for_each(|v| *v = 0.0);
-            let inv_m = 1.0 / self.basis[i].mass;
-            row[i] -= self.basis[i].omega2;
-            if let Some(c) = self.damping_coefficient(i) {
-                row[n + i] -= c;
-            }
-            if p_inf != 0.0 {
-                let t = &self.tensors;
-                let s = -p_inf * inv_m;
-                for (a, l) in t.linear[i * n2..(i + 1) * n2].iter().enumerate() {
-                    row[a] += s * l;
-                }
-                add_row_gradient(&t.quadratic, i, y, s, &mut row);
-                add_row_gradient(&t.cubic, i, y, s, &mut row);
-            }
-            if let Some(st) = &self.structure {
-                add_row_gradient(&st.quadratic, i, &y[..n], -inv_m, &mut row[..n]);
-                add_row_gradient(&st.cubic, i, &y[..n], -inv_m, &mut row[..n]);
-            }
+            self.acceleration_gradient(&self.tensors, p_inf, y, i, &mut row);
             for (a, v) in row.iter().enumerate() {
                 j[(n + i, a)] = *v;
             }
         }
         j
+    }
+
+    /// `∂q̈_i/∂y` (2n entries) with the piston operators `piston` (the
+    /// system's own, or a restriction exact on the states at hand).
+    pub(super) fn acceleration_gradient(
+        &self,
+        piston: &super::tensors::PistonTensors,
+        p_inf: f64,
+        y: &[f64],
+        i: usize,
+        row: &mut [f64],
+    ) {
+        let n = self.basis.len();
+        let n2 = 2 * n;
+        row.iter_mut().for_each(|v| *v = 0.0);
+        let inv_m = 1.0 / self.basis[i].mass;
+        row[i] -= self.basis[i].omega2;
+        if let Some(c) = self.damping_coefficient(i) {
+            row[n + i] -= c;
+        }
+        if p_inf != 0.0 {
+            let s = -p_inf * inv_m;
+            for (a, l) in piston.linear[i * n2..(i + 1) * n2].iter().enumerate() {
+                row[a] += s * l;
+            }
+            add_row_gradient(&piston.quadratic, i, y, s, row);
+            add_row_gradient(&piston.cubic, i, y, s, row);
+        }
+        if let Some(st) = &self.structure {
+            add_row_gradient(&st.quadratic, i, &y[..n], -inv_m, &mut row[..n]);
+            add_row_gradient(&st.cubic, i, &y[..n], -inv_m, &mut row[..n]);
+        }
     }
 
     /// The Hopf point of the modal system ([`hopf_point`]).
