@@ -13,6 +13,8 @@
 //! `s` are accurate to ~ε ω_max. Flutter onset: the lowest p∞ > 0 at which some
 //! `Re s > 0`; the flutter frequency is `|Im s| / 2π` of that eigenvalue.
 
+mod proof;
+
 use crate::aero::Flow;
 use crate::error::{Error, Result};
 use crate::linalg::{Banded, SymmetricEigen};
@@ -20,6 +22,7 @@ use crate::shell::{Prestress, StructuralSystem, invalid};
 use faer::Mat;
 use num_complex::Complex64 as C64;
 use std::f64::consts::PI;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Options of the flutter search.
@@ -108,6 +111,9 @@ pub struct AeroelasticSystem {
     damping: Vec<f64>,
     /// Eigen solves since the last search started (atomic: the system is Sync).
     solves: AtomicUsize,
+    /// The last two solves' p∞ and eigenvalues: the onset's mode is found at
+    /// the bracket's unstable end, which the refinement has just solved.
+    recent: Mutex<Vec<(f64, Vec<C64>)>>,
 }
 
 impl AeroelasticSystem {
@@ -171,6 +177,7 @@ impl AeroelasticSystem {
             k_aero,
             c_aero,
             solves: AtomicUsize::new(0),
+            recent: Mutex::new(Vec::new()),
         })
     }
 
@@ -225,6 +232,14 @@ impl AeroelasticSystem {
     /// (3–4× faster than faer's general solver at these sizes), with faer's
     /// as the fallback should the QR iteration not converge.
     pub fn eigenvalues(&self, p_inf: f64) -> Result<Vec<C64>> {
+        let recent = |memo: &Vec<(f64, Vec<C64>)>| {
+            memo.iter()
+                .find(|(p, _)| p.to_bits() == p_inf.to_bits())
+                .map(|(_, v)| v.clone())
+        };
+        if let Some(values) = recent(&self.recent.lock().unwrap()) {
+            return Ok(values);
+        }
         self.solves.fetch_add(1, Ordering::Relaxed);
         let a = self.state_matrix(p_inf);
         let n = a.nrows();
@@ -232,11 +247,18 @@ impl AeroelasticSystem {
         for i in 0..n {
             dense.extend((0..n).map(|j| a[(i, j)]));
         }
-        if let Some(values) = crate::linalg::small_eigen::real_eigenvalues(&mut dense, n) {
-            return Ok(values);
+        let values = match crate::linalg::small_eigen::real_eigenvalues(&mut dense, n) {
+            Some(values) => values,
+            None => a.eigenvalues().map_err(|e| {
+                Error::Eigen(format!("aeroelastic eigenvalues at p_inf = {p_inf}: {e:?}"))
+            })?,
+        };
+        let mut memo = self.recent.lock().unwrap();
+        if memo.len() == 2 {
+            memo.remove(0);
         }
-        a.eigenvalues()
-            .map_err(|e| Error::Eigen(format!("aeroelastic eigenvalues at p_inf = {p_inf}: {e:?}")))
+        memo.push((p_inf, values.clone()));
+        Ok(values)
     }
 
     /// `max Re s` at p∞: negative when every mode is damped.
@@ -330,6 +352,21 @@ impl AeroelasticSystem {
     /// quadratic interpolation safeguarded by bisection) then narrows the
     /// bracket to `rel_tol`, keeping the unstable end.
     pub fn critical_p_inf(&self, opts: &FlutterOptions) -> Result<FlutterResult> {
+        self.search(opts, true)
+    }
+
+    /// [`Self::critical_p_inf`] with every scan point's eigenvalues solved,
+    /// none proved stable instead: the oracle of the tests that the proof
+    /// changes no step of the search.
+    #[doc(hidden)]
+    pub fn critical_p_inf_solving_every_point(
+        &self,
+        opts: &FlutterOptions,
+    ) -> Result<FlutterResult> {
+        self.search(opts, false)
+    }
+
+    fn search(&self, opts: &FlutterOptions, certify: bool) -> Result<FlutterResult> {
         opts.validate()?;
         self.solves.store(0, Ordering::Relaxed);
         let noise = self.noise();
@@ -337,30 +374,62 @@ impl AeroelasticSystem {
         let lo = opts.p_inf_max * 1e-4;
         let ratio = (opts.p_inf_max / lo).powf(1.0 / (count - 1) as f64);
         let grid: Vec<f64> = (0..count).map(|k| lo * ratio.powi(k as i32)).collect();
-        let mut rates = Vec::with_capacity(count);
-        let mut bracket = None;
+        // Scan points whose interval from the previous one is proved stable
+        // ([`Self::proved_stable`]) get their growth rate only if a later step
+        // reads it: the search takes the same steps as with every rate solved.
+        // The proof is second order in the coupling, which grows with p∞:
+        // once it fails, the scan stops trying.
+        let mut certified = vec![false; count];
+        let mut proving = certify;
+        let mut rates: Vec<Option<f64>> = vec![None; count];
         let mut artifact: Option<(f64, usize)> = None;
+        let rate = |k: usize,
+                    rates: &mut [Option<f64>],
+                    artifact: &mut Option<(f64, usize)>|
+         -> Result<f64> {
+            if let Some(g) = rates[k] {
+                return Ok(g);
+            }
+            let (g, art) = self.trusted_growth_rate(grid[k])?;
+            if let (None, Some(mode)) = (*artifact, art) {
+                *artifact = Some((grid[k], mode));
+            }
+            rates[k] = Some(g);
+            Ok(g)
+        };
+        let mut bracket = None;
         for (k, &p) in grid.iter().enumerate() {
-            let (g, art) = self.trusted_growth_rate(p)?;
-            if let (None, Some(mode)) = (artifact, art) {
-                artifact = Some((p, mode));
+            if proving {
+                certified[k] = self.proved_stable(grid[k.saturating_sub(1)], p);
+                proving = certified[k];
             }
-            rates.push(g);
-            if g > noise {
-                // The scan's growth rates at both ends serve the refinement.
-                let below = if k == 0 {
-                    (0.0, Some(-noise))
-                } else {
-                    (grid[k - 1], Some(rates[k - 1] - noise))
-                };
-                bracket = Some((below, (p, Some(g - noise))));
-                break;
-            }
-            // Peak below zero at k−1: look between k−2 and k for a hidden window.
-            if k >= 2 && rates[k - 1] > rates[k - 2] && rates[k - 1] > g {
-                if let Some(b) = self.hidden_window(grid[k - 2], grid[k], noise)? {
-                    bracket = Some(((b.0, None), (b.1, None)));
+            if !certified[k] {
+                let g = rate(k, &mut rates, &mut artifact)?;
+                if g > noise {
+                    // The scan's growth rates at both ends serve the refinement.
+                    let below = if k == 0 {
+                        (0.0, Some(-noise))
+                    } else {
+                        (
+                            grid[k - 1],
+                            Some(rate(k - 1, &mut rates, &mut artifact)? - noise),
+                        )
+                    };
+                    bracket = Some((below, (p, Some(g - noise))));
                     break;
+                }
+            }
+            // Peak below zero at k−1: look between k−2 and k for a hidden
+            // window (none where both intervals are proved stable).
+            if k >= 2 && !(certified[k - 1] && certified[k]) {
+                let g1 = rate(k - 1, &mut rates, &mut artifact)?;
+                if g1 > rate(k, &mut rates, &mut artifact)?
+                    && g1 > rate(k - 2, &mut rates, &mut artifact)?
+                {
+                    if let Some(b) = self.hidden_window(grid[k - 2], grid[k], noise)? {
+                        bracket = Some(((b.0, None), (b.1, None)));
+                        break;
+                    }
                 }
             }
         }
