@@ -290,7 +290,6 @@ impl AeroelasticSystem {
         if raw <= noise || size < 5 {
             return Ok((raw, None));
         }
-        let a = self.state_matrix(p_inf);
         let mut trusted = f64::NEG_INFINITY;
         let mut artifact = None;
         for s in &values {
@@ -298,7 +297,7 @@ impl AeroelasticSystem {
             let unstable = s.re > noise;
             let dominant = if unstable {
                 let t = if s.im >= 0.0 { *s } else { s.conj() };
-                dominant_mode(&self.modal_amplitudes(&a, t)?)
+                dominant_mode(&self.modal_amplitudes(p_inf, t)?)
             } else {
                 0
             };
@@ -311,19 +310,31 @@ impl AeroelasticSystem {
         Ok((trusted, artifact))
     }
 
-    /// Modal amplitudes |q_i| of the eigenvector of eigenvalue `s` of the state
-    /// matrix `a`, by two steps of inverse iteration with a shift just off `s`
-    /// (one complex LU of the 2m×2m matrix: far cheaper than a full eigen solve).
-    fn modal_amplitudes(&self, a: &Mat<f64>, s: C64) -> Result<Vec<f64>> {
+    /// Modal amplitudes |q_i| of the eigenvector of eigenvalue `s` of the
+    /// state matrix at p∞, by two steps of inverse iteration with a shift μ
+    /// just off `s` on the modal equations themselves,
+    ///
+    /// ```text
+    /// Q(μ) q = (μ² I + μ (p C_q + D) + Ω² + p K_q) q       (q̇ = s q)
+    /// ```
+    ///
+    /// one complex LU of m×m (an eighth of the 2m×2m state matrix's).
+    fn modal_amplitudes(&self, p_inf: f64, s: C64) -> Result<Vec<f64>> {
         use faer::linalg::solvers::Solve;
-        let n = a.nrows();
-        let shift = s + C64::new(0.0, 1e-9 * s.norm().max(1.0));
-        let shifted = Mat::<C64>::from_fn(n, n, |i, j| {
-            let d = if i == j { shift } else { C64::new(0.0, 0.0) };
-            C64::new(a[(i, j)], 0.0) - d
+        let m = self.basis_size();
+        let mu = s + C64::new(0.0, 1e-9 * s.norm().max(1.0));
+        let q = Mat::<C64>::from_fn(m, m, |i, j| {
+            let (w2, d) = if i == j {
+                (self.omega[i] * self.omega[i], self.damping[i])
+            } else {
+                (0.0, 0.0)
+            };
+            mu * (p_inf * self.c_aero[(i, j)] + d)
+                + (w2 + p_inf * self.k_aero[(i, j)])
+                + if i == j { mu * mu } else { C64::new(0.0, 0.0) }
         });
-        let lu = shifted.partial_piv_lu();
-        let mut x = Mat::<C64>::from_fn(n, 1, |i, _| C64::new(1.0 + 0.1 * i as f64, 0.0));
+        let lu = q.partial_piv_lu();
+        let mut x = Mat::<C64>::from_fn(m, 1, |i, _| C64::new(1.0 + 0.1 * i as f64, 0.0));
         for _ in 0..2 {
             x = lu.solve(&x);
             let norm = x.norm_l2();
@@ -332,8 +343,7 @@ impl AeroelasticSystem {
             }
             x = x * faer::Scale(C64::new(1.0 / norm, 0.0));
         }
-        let m = self.basis_size();
-        Ok((0..m).map(|i| x[(i, 0)].norm() / self.scale[i]).collect())
+        Ok((0..m).map(|i| x[(i, 0)].norm()).collect())
     }
 
     /// Round-off level of eigenvalue real parts: `Re s` above it is growth.
@@ -625,13 +635,12 @@ impl AeroelasticSystem {
         // is trusted: the same choice as classifying every eigenvector.
         let mut values = self.eigenvalues(p_inf)?;
         values.sort_by(|a, b| b.re.total_cmp(&a.re));
-        let a = self.state_matrix(p_inf);
         let size = self.basis_size();
         let noise = self.noise();
         let mut chosen = None;
         for s in &values {
             let t = if s.im >= 0.0 { *s } else { s.conj() };
-            let amp = self.modal_amplitudes(&a, t)?;
+            let amp = self.modal_amplitudes(p_inf, t)?;
             let artifact = size >= 5 && s.re > noise && dominant_mode(&amp) * 5 > size * 4;
             if !artifact {
                 chosen = Some((*s, amp));
@@ -642,7 +651,7 @@ impl AeroelasticSystem {
             Some(c) => c,
             None => {
                 let s = values[0];
-                let amp = self.modal_amplitudes(&a, if s.im >= 0.0 { s } else { s.conj() })?;
+                let amp = self.modal_amplitudes(p_inf, if s.im >= 0.0 { s } else { s.conj() })?;
                 (s, amp)
             }
         };
