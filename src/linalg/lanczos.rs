@@ -194,6 +194,8 @@ fn shift_invert(
         krylov.push_random(&mut seed);
     }
     let mut processed = fixed;
+    // The largest Ritz values of the last convergence check.
+    let mut theta: Vec<f64> = Vec::new();
     // Pairs sought beside the locked ones: `count − fixed`, or more when the
     // Sturm check finds eigenvalues below the last one that the Krylov space
     // has not reached yet.
@@ -228,6 +230,7 @@ fn shift_invert(
         if complete || (processed >= next_check && processed % BLOCK == 0) {
             next_check = processed + ((processed - fixed) / 8).max(2);
             let estimate = krylov.ritz_estimate(processed, wanted)?;
+            theta.clone_from(&estimate.theta);
             if complete {
                 break;
             }
@@ -235,7 +238,8 @@ fn shift_invert(
                 // Capped: hand the converged lowest pairs on, with the
                 // estimate of the next eigenvalue.
                 let k = estimate.prefix;
-                let (values, vectors) = rayleigh_ritz(ks, &krylov, processed, k, locked)?;
+                let (values, vectors) =
+                    rayleigh_ritz(ks, &krylov, processed, &estimate.theta[..k], locked)?;
                 let next = 1.0 / estimate.theta[k] - shift;
                 return Ok(Run::Stalled {
                     locked: (values, vectors),
@@ -267,25 +271,32 @@ fn shift_invert(
             }
         }
     }
-    let (values, vectors) = rayleigh_ritz(ks, &krylov, processed, wanted, locked)?;
+    let (values, vectors) = rayleigh_ritz(
+        ks,
+        &krylov,
+        processed,
+        &theta[..wanted.min(theta.len())],
+        locked,
+    )?;
     Ok(Run::Done(
         values.into_iter().take(count).collect(),
         vectors.subcols(0, count).to_owned(),
     ))
 }
 
-/// Rayleigh–Ritz of the pencil itself on the Ritz vectors of the `wanted`
-/// largest θ of the Krylov block (and the locked vectors, all M-orthonormal):
-/// the eigenvalues ascending, to the square of the vectors' error, not the θ's.
+/// Rayleigh–Ritz of the pencil itself on the Ritz vectors of the Ritz
+/// values `theta` (the largest of the last convergence check) of the Krylov
+/// block (and the locked vectors, all M-orthonormal): the eigenvalues
+/// ascending, to the square of the vectors' error, not the θ's.
 fn rayleigh_ritz(
     ks: &Banded,
     krylov: &Krylov<'_>,
     processed: usize,
-    wanted: usize,
+    theta: &[f64],
     locked: Option<faer::MatRef<'_, f64>>,
 ) -> Result<(Vec<f64>, Mat<f64>)> {
     let fixed = krylov.first;
-    let ritz = krylov.ritz(processed, wanted)?;
+    let ritz = krylov.ritz(processed, theta)?;
     let j = processed - fixed;
     let coords = Mat::from_fn(j, ritz.vectors.len(), |r, c| ritz.vectors[c][r]);
     let block = krylov.q.subcols(fixed, j) * &coords;
@@ -539,16 +550,7 @@ impl<'a> Krylov<'a> {
         let f = self.first;
         let at = |c: usize, r: usize| self.h[c - f].get(r).copied().unwrap_or(0.0);
         let size = j - f;
-        let mut d: Vec<f64> = (f..j).map(|c| at(c, c)).collect();
-        let mut e: Vec<f64> = (f..j)
-            .map(|c| {
-                if c + 1 < j {
-                    0.5 * (at(c, c + 1) + at(c + 1, c))
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let (mut d, mut e) = self.tridiagonal(j);
         let mut last = vec![0.0; size];
         last[size - 1] = 1.0;
         tridiagonal_ql(&mut d, &mut e, &mut last)
@@ -575,26 +577,145 @@ impl<'a> Krylov<'a> {
         })
     }
 
-    /// Rayleigh–Ritz on the first `j` basis vectors (the whole H, with its
-    /// reorthogonalisation entries): the vectors of the `count` largest θ.
-    fn ritz(&self, j: usize, count: usize) -> Result<Ritz> {
-        // Column c has entries for the q that existed when it was made; the
-        // later ones are zero (T q_c lies in that span).
-        let f = self.first;
-        let at = |c: usize, r: usize| self.h[c - f].get(r).copied().unwrap_or(0.0);
-        let j = j - f;
-        let h = Mat::from_fn(j, j, |r, c| 0.5 * (at(c + f, r + f) + at(r + f, c + f)));
-        let evd = h
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|e| Error::Eigen(format!("Lanczos Ritz values: {e:?}")))?;
-        let u = evd.U();
-        let vectors = (0..j)
-            .rev()
-            .take(count)
-            .map(|c| (0..j).map(|r| u[(r, c)]).collect())
-            .collect();
+    /// Rayleigh–Ritz on the first `j` basis vectors: the coordinates of the
+    /// Ritz vectors of the Ritz values `theta`, eigenvectors of the
+    /// tridiagonal part of H (the rest is reorthogonalisation round-off, an
+    /// ε-rotation of the vectors that the pencil's Rayleigh–Ritz makes second
+    /// order in the eigenvalues), by inverse iteration: O(j) a vector, where a
+    /// dense eigen of H was O(j³) (0.26 ms of a 1.7 ms 20-mode solve).
+    fn ritz(&self, j: usize, theta: &[f64]) -> Result<Ritz> {
+        let (d, e) = self.tridiagonal(j);
+        let vectors = tridiagonal_vectors(&d, &e, theta)
+            .ok_or_else(|| Error::Eigen("Lanczos Ritz vectors: inverse iteration failed".into()))?;
         Ok(Ritz { vectors })
     }
+
+    /// The tridiagonal part of H over the first `j` columns (diagonal, and
+    /// the symmetrised off-diagonal, `e[i]` coupling i and i + 1, the last
+    /// unused); the rest of H is reorthogonalisation round-off.
+    fn tridiagonal(&self, j: usize) -> (Vec<f64>, Vec<f64>) {
+        let f = self.first;
+        let at = |c: usize, r: usize| self.h[c - f].get(r).copied().unwrap_or(0.0);
+        let d = (f..j).map(|c| at(c, c)).collect();
+        let e = (f..j)
+            .map(|c| {
+                if c + 1 < j {
+                    0.5 * (at(c, c + 1) + at(c + 1, c))
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        (d, e)
+    }
+}
+
+/// Orthonormal eigenvectors of the symmetric tridiagonal matrix (diagonal
+/// `d`, off-diagonal `e`) for its eigenvalues `theta`, by inverse iteration
+/// (EISPACK `tinvit`; Wilkinson & Reinsch II/18): three solves with `T − θI`
+/// (Gaussian elimination with partial pivoting, a zero pivot replaced by
+/// ε‖T‖), each vector made orthogonal, twice, to the previous ones whose θ
+/// lies within 1e-3 ‖T‖ (`tinvit`'s groups), so that equal or close
+/// eigenvalues (rigid modes, clusters) get independent vectors, and after
+/// the last solve to all the previous ones (apart, they are orthogonal to
+/// ε‖T‖/gap only). `None` if a vector vanishes.
+fn tridiagonal_vectors(d: &[f64], e: &[f64], theta: &[f64]) -> Option<Vec<Vec<f64>>> {
+    let n = d.len();
+    let norm_t = (0..n)
+        .map(|i| d[i].abs() + e[i].abs() + if i > 0 { e[i - 1].abs() } else { 0.0 })
+        .fold(0.0, f64::max);
+    let tiny = f64::EPSILON * norm_t.max(f64::MIN_POSITIVE);
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut out: Vec<Vec<f64>> = Vec::with_capacity(theta.len());
+    let group = 1e-3 * norm_t;
+    // Elimination of T − θI: row i keeps (u0, u1, u2) on columns i, i+1, i+2.
+    let mut u = vec![[0.0f64; 3]; n];
+    let mut mult = vec![0.0f64; n];
+    let mut swap = vec![false; n];
+    for (k, &t) in theta.iter().enumerate() {
+        let close: Vec<usize> = (0..k).filter(|&c| (theta[c] - t).abs() <= group).collect();
+        let mut row = [d[0] - t, if n > 1 { e[0] } else { 0.0 }, 0.0];
+        for i in 0..n {
+            if i + 1 == n {
+                u[i] = row;
+                break;
+            }
+            let below = [e[i], d[i + 1] - t, if i + 2 < n { e[i + 1] } else { 0.0 }];
+            if below[0].abs() > row[0].abs() {
+                // Pivot: row i + 1 goes on top.
+                let m = row[0] / below[0];
+                u[i] = below;
+                mult[i] = m;
+                swap[i] = true;
+                row = [row[1] - m * below[1], row[2] - m * below[2], 0.0];
+            } else {
+                let m = if row[0] == 0.0 {
+                    0.0
+                } else {
+                    below[0] / row[0]
+                };
+                u[i] = row;
+                mult[i] = m;
+                swap[i] = false;
+                row = [below[1] - m * row[1], below[2] - m * row[2], 0.0];
+            }
+        }
+        for r in u.iter_mut() {
+            if r[0].abs() < tiny {
+                r[0] = tiny;
+            }
+        }
+        let mut x: Vec<f64> = (0..n)
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        for iteration in 0..3 {
+            // Forward: the row operations of the elimination.
+            for i in 0..n.saturating_sub(1) {
+                if swap[i] {
+                    x.swap(i, i + 1);
+                }
+                x[i + 1] -= mult[i] * x[i];
+            }
+            // Back substitution with U (three diagonals).
+            for i in (0..n).rev() {
+                let mut s = x[i];
+                if i + 1 < n {
+                    s -= u[i][1] * x[i + 1];
+                }
+                if i + 2 < n {
+                    s -= u[i][2] * x[i + 2];
+                }
+                x[i] = s / u[i][0];
+            }
+            // Against the close ones at every step, against all at the end:
+            // the Rayleigh–Ritz needs the vectors orthonormal to ε.
+            let against: Vec<usize> = if iteration == 2 {
+                (0..k).collect()
+            } else {
+                close.clone()
+            };
+            for _ in 0..2 {
+                for v in against.iter().map(|&c| &out[c]) {
+                    let c = dot(v, &x);
+                    for (xi, vi) in x.iter_mut().zip(v) {
+                        *xi -= c * vi;
+                    }
+                }
+            }
+            let norm = dot(&x, &x).sqrt();
+            if !(norm.is_finite() && norm > 0.0) {
+                return None;
+            }
+            x.iter_mut().for_each(|xi| *xi /= norm);
+        }
+        out.push(x);
+    }
+    Some(out)
 }
 
 #[cfg(test)]
