@@ -272,15 +272,33 @@ impl NonlinearModalSystem {
     }
 }
 
-/// State-space matrix of the linearised system at y = 0 (central differences).
+/// State-space matrix of the linearised system at y = 0: the exact Jacobian
+/// of the vector field (central differences resolved Re s only to ~4e-4 1/s
+/// and put noise of 1e-8 to 1e-6 on Hopf points).
 fn linear_matrix<S: PeriodicSystem + ?Sized>(s: &S, p_inf: f64) -> Mat<f64> {
-    let n2 = 2 * s.coordinates();
-    let zero = vec![0.0; n2];
-    jacobian(
-        &|y: &[f64], dy: &mut [f64]| s.vector_field(p_inf, y, dy),
-        &zero,
-        1e-9 * s.length_scale(),
-    )
+    s.vector_field_jacobian(p_inf, &vec![0.0; 2 * s.coordinates()])
+}
+
+/// `D J D⁻¹` of a state matrix `J = [[0, I], [−K, −C]]` of `m` coordinates,
+/// `D = diag(√|K_ii|, 1)`: `[[0, S], [−K S⁻¹, −C]]`, the same eigenvalues at
+/// a norm of ω_max instead of ω_max² (the axisymmetric modes' ω² reach 1e10:
+/// unscaled, the eigenvalues' round-off ε‖J‖ of 1e-6 1/s put noise of 1e-8
+/// on Hopf points).
+fn balanced(mut j: Mat<f64>, m: usize) -> Mat<f64> {
+    let s: Vec<f64> = (0..m)
+        .map(|i| {
+            let k = j[(m + i, i)].abs().sqrt();
+            if k.is_finite() && k > 0.0 { k } else { 1.0 }
+        })
+        .collect();
+    for r in 0..2 * m {
+        for c in 0..2 * m {
+            let dr = if r < m { s[r] } else { 1.0 };
+            let dc = if c < m { s[c] } else { 1.0 };
+            j[(r, c)] *= dr / dc;
+        }
+    }
+    j
 }
 
 /// The Hopf point: the lowest p∞ in (0, p_max] where a complex pair of the
@@ -288,7 +306,7 @@ fn linear_matrix<S: PeriodicSystem + ?Sized>(s: &S, p_inf: f64) -> Mat<f64> {
 /// `rel` relative), and ω = Im s there.
 pub fn hopf_point<S: PeriodicSystem + ?Sized>(s: &S, p_max: f64, rel: f64) -> Result<(f64, f64)> {
     let growth = |p: f64| -> Result<(f64, f64)> {
-        let ev = linear_matrix(s, p)
+        let ev = balanced(linear_matrix(s, p), s.coordinates())
             .eigenvalues()
             .map_err(|e| Error::Eigen(format!("{e:?}")))?;
         let best = ev
@@ -887,23 +905,4 @@ pub fn fold_point<S: PeriodicSystem + ?Sized>(
     Err(Error::Other(format!(
         "fold_point: the parabolic search near orbit {k} did not settle (last a = {last})"
     )))
-}
-
-/// Central-difference Jacobian of `f` at y.
-fn jacobian(f: &dyn Fn(&[f64], &mut [f64]), y: &[f64], eps: f64) -> Mat<f64> {
-    let n = y.len();
-    let mut j = Mat::<f64>::zeros(n, n);
-    let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-    let mut yy = y.to_vec();
-    for c in 0..n {
-        yy[c] = y[c] + eps;
-        f(&yy, &mut fp);
-        yy[c] = y[c] - eps;
-        f(&yy, &mut fm);
-        yy[c] = y[c];
-        for r in 0..n {
-            j[(r, c)] = (fp[r] - fm[r]) / (2.0 * eps);
-        }
-    }
-    j
 }
