@@ -115,9 +115,10 @@ fn proved_intervals_have_no_unstable_eigenvalue() {
 #[test]
 fn the_proof_changes_no_step_of_the_search() {
     let opts = FlutterOptions::default();
-    let (mut fewer, mut all, mut onsets) = (0, 0, 0);
+    let (mut fewer, mut all, mut onsets, mut searched) = (0, 0, 0, 0);
     for c in cases() {
         let Some(aero) = system(&c) else { continue };
+        searched += 1;
         let opts = FlutterOptions {
             modes: c.modes,
             ..opts
@@ -145,7 +146,9 @@ fn the_proof_changes_no_step_of_the_search() {
         all += without.eigen_solves;
         onsets += usize::from(with.p_inf_crit.is_some());
     }
-    println!("eigen solves: {fewer} with the proof, {all} without ({onsets} onsets)");
+    println!(
+        "{searched} searches ({onsets} onsets): {fewer} eigen solves with the proof, {all} without"
+    );
     assert!(
         onsets > 10,
         "too few cases flutter to test the search: {onsets}"
