@@ -6,7 +6,9 @@
 //!
 //! - Hopf point: the families decouple in the linear part, so condensing
 //!   n = 0 leaves the linearisation of the others, and the Hopf point, as
-//!   they were (tolerance 1e-8 relative, the bisection's).
+//!   they were (tolerance 1e-9 relative, ten times the bisection's 1e-10;
+//!   measured equal to the printed digits since the linearisation is exact
+//!   and balanced).
 //! - Against the dynamic model with 3 axisymmetric modes (which do not
 //!   flutter on their own): the first two orbits of the branch, at p_c(1 +
 //!   1e-3) and p_c(1 + 2e-3), within 21 % in A/h — the dynamic amplification
@@ -57,7 +59,7 @@ fn condensed_axisymmetric_family_keeps_the_hopf_point_and_the_small_orbits() {
     let (pd, wd) = m.hopf_point(4.0, 1e-10).unwrap();
     let (pc, wc) = hopf_point(&c, 4.0, 1e-10).unwrap();
     println!("Hopf: dynamic {pd:.9} psi at {wd:.6} rad/s, condensed {pc:.9} at {wc:.6}");
-    assert!((pc / pd - 1.0).abs() < 1e-8 && (wc / wd - 1.0).abs() < 1e-8);
+    assert!((pc / pd - 1.0).abs() < 1e-9 && (wc / wd - 1.0).abs() < 1e-9);
     let dynamic = m.continue_branch(pd, wd, &two_orbits()).unwrap();
     let condensed = continue_branch(&c, pc, wc, &two_orbits()).unwrap();
     let bound = 1.0 / (1.0 - (2.0f64 * 574.6 / 2757.2).powi(2)) - 1.0;
@@ -69,7 +71,7 @@ fn condensed_axisymmetric_family_keeps_the_hopf_point_and_the_small_orbits() {
             d.amplitude,
             q.amplitude
         );
-        // The same fixed p of the start, p_c(1 + 1e-3) of each (Hopf points within 1e-8).
+        // The same fixed p of the start, p_c(1 + 1e-3) of each (Hopf points within 1e-9).
         assert!(
             (q.p_inf / d.p_inf - 1.0).abs() < 1e-7,
             "{} vs {}",

@@ -222,9 +222,9 @@ fn folded_branch_is_drawn_in_order_with_its_fold() {
 /// `continuation_axisymmetric = "quasi-static"` (the axisymmetric modes
 /// condensed, `nonlinear::condensed`): the same tiny study's branch, whose
 /// Hopf point equals the dynamic one's (the families decouple linearly; to
-/// 2e-6, the noise of `hopf_point`'s central-difference linearisation: Re s
-/// is resolved to ~4e-4 1/s of entries ω² ~ 1.6e7, measured 6e-7 here, 5e-8
-/// in the kernel) and whose first orbits lie within 21 % in A/h of it (the neglected
+/// 1e-9, ten times the bisection's 1e-10: the linearisation is exact and
+/// balanced, measured equal to every digit; with central differences it was
+/// 6e-7) and whose first orbits lie within 21 % in A/h of it (the neglected
 /// dynamic amplification of the axisymmetric response at twice the flutter
 /// frequency, `tests/nonlinear_condensed.rs`); the key is in the plan (a
 /// different id) and in the provenance; a bad value, or the key without
@@ -258,7 +258,7 @@ fn quasi_static_axisymmetric_continuation_through_the_binary() {
         d["hopf_p_inf"].as_f64().unwrap(),
         q["hopf_p_inf"].as_f64().unwrap(),
     );
-    assert!((pq / pd - 1.0).abs() < 2e-6, "{pd} vs {pq}");
+    assert!((pq / pd - 1.0).abs() < 1e-9, "{pd} vs {pq}");
     let (bd, bq) = (
         d["branch"].as_array().unwrap(),
         q["branch"].as_array().unwrap(),
