@@ -633,7 +633,6 @@ fn tridiagonal_vectors(d: &[f64], e: &[f64], theta: &[f64]) -> Option<Vec<Vec<f6
     let mut mult = vec![0.0f64; n];
     let mut swap = vec![false; n];
     for (k, &t) in theta.iter().enumerate() {
-        let close: Vec<usize> = (0..k).filter(|&c| (theta[c] - t).abs() <= group).collect();
         let mut row = [d[0] - t, if n > 1 { e[0] } else { 0.0 }, 0.0];
         for i in 0..n {
             if i + 1 == n {
@@ -694,13 +693,9 @@ fn tridiagonal_vectors(d: &[f64], e: &[f64], theta: &[f64]) -> Option<Vec<Vec<f6
             }
             // Against the close ones at every step, against all at the end:
             // the Rayleigh–Ritz needs the vectors orthonormal to ε.
-            let against: Vec<usize> = if iteration == 2 {
-                (0..k).collect()
-            } else {
-                close.clone()
-            };
+            let against = |c: &usize| iteration == 2 || (theta[*c] - t).abs() <= group;
             for _ in 0..2 {
-                for v in against.iter().map(|&c| &out[c]) {
+                for v in (0..k).filter(against).map(|c| &out[c]) {
                     let c = dot(v, &x);
                     for (xi, vi) in x.iter_mut().zip(v) {
                         *xi -= c * vi;

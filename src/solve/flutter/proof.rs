@@ -37,20 +37,15 @@ use num_complex::Complex64 as C64;
 impl AeroelasticSystem {
     /// Whether every eigenvalue of the state matrix has `Re s < 0` for every
     /// p∞ in `[pa, pb]` (see the module's text): a proof that costs about a
-    /// tenth of one eigen solve.
-    pub fn proved_stable(&self, pa: f64, pb: f64) -> bool {
-        self.isolating_discs(pa, pb).is_some()
-    }
-
-    /// The discs (centre λ+_i, radius) of the rows (i, +), which hold the
-    /// eigenvalues of Im s > 0 for every p∞ in [pa, pb] (their mirror images
-    /// hold the others), each row scaled the least that isolates it, all in
-    /// Re s < 0; `None` where that fails.
+    /// tenth of one eigen solve. The rows (i, +) decide, their discs centred
+    /// at λ+_i (their mirror images, the rows (i, −), hold the eigenvalues of
+    /// Im s < 0); each is scaled the least that isolates it, and must then lie
+    /// in Re s < 0.
     ///
     /// Row r's scaling δ isolates it from row c when `δ R_r + b/δ < G`
     /// (`b` the bound of entry (c, r), `G` the distance of the centres less
     /// the radii that do not scale): δ between the roots of `R_r δ² − G δ + b`.
-    fn isolating_discs(&self, pa: f64, pb: f64) -> Option<Vec<(C64, f64)>> {
+    pub fn proved_stable(&self, pa: f64, pb: f64) -> bool {
         let m = self.basis_size();
         let (pm, h) = (0.5 * (pa + pb), 0.5 * (pb - pa));
         let mut lambda = Vec::with_capacity(m);
@@ -59,7 +54,7 @@ impl AeroelasticSystem {
             let b = pm * self.c_aero[(i, i)] + self.damping[i];
             let q = a - 0.25 * b * b;
             if !(q > 0.0 && b > 0.0) {
-                return None;
+                return false;
             }
             lambda.push(C64::new(-0.5 * b, q.sqrt()));
         }
@@ -79,8 +74,7 @@ impl AeroelasticSystem {
         let rows: Vec<f64> = (0..m)
             .map(|i| 2.0 * w[i * m..(i + 1) * m].iter().sum::<f64>() - e[i])
             .collect();
-        let mut discs = Vec::with_capacity(m);
-        for i in 0..m {
+        (0..m).all(|i| {
             // Rows (j, ±) other than (i, +), as (b, G).
             let constraint = |j: usize, conjugate: bool| {
                 let b = w[j * m + i];
@@ -102,14 +96,14 @@ impl AeroelasticSystem {
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
             for (b, g) in others() {
                 if !(g > 0.0) {
-                    return None;
+                    return false;
                 }
                 if r == 0.0 || b == 0.0 {
                     continue;
                 }
                 let disc = g * g - 4.0 * r * b;
                 if !(disc > 0.0) {
-                    return None;
+                    return false;
                 }
                 let root = disc.sqrt();
                 lo = lo.max(2.0 * b / (g + root));
@@ -119,13 +113,8 @@ impl AeroelasticSystem {
             let delta = if r == 0.0 { 1.0 } else { lo + 1e-6 * (hi - lo) };
             let isolated =
                 delta > 0.0 && delta < hi && others().all(|(b, g)| delta * r + b / delta < g);
-            let radius = e[i] + delta * r;
-            if !isolated || !(lambda[i].re + radius < 0.0) {
-                return None;
-            }
-            discs.push((lambda[i], radius));
-        }
-        Some(discs)
+            isolated && lambda[i].re + e[i] + delta * r < 0.0
+        })
     }
 }
 
