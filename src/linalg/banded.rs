@@ -78,20 +78,57 @@ impl Banded {
         self.data[s] += v;
     }
 
-    /// `a_{off+i, off+j} += block[i][j]`: an element matrix added into the
-    /// band (it must fit: `N − 1 ≤ b`, `off + N ≤ n`).
-    pub fn add_block<const N: usize>(&mut self, off: usize, block: &[[f64; N]; N]) {
+    /// `Σ_e` of the element matrices `blocks[e]` at rows and columns
+    /// `stride·e …` (they must fit: `N − 1 ≤ b`), added diagonal by diagonal
+    /// in the storage order, each entry's terms in element order.
+    pub fn assemble<const N: usize>(
+        n: usize,
+        b: usize,
+        stride: usize,
+        blocks: &[&[[f64; N]; N]],
+    ) -> Banded {
         assert!(
-            N <= self.b + 1 && off + N <= self.n,
-            "a {N}-block at {off} outside the band {} of a {}-matrix",
-            self.b,
-            self.n
+            N <= b + 1 && stride * blocks.len().saturating_sub(1) + N <= n,
+            "{} {N}-blocks at stride {stride} outside the band {b} of a {n}-matrix",
+            blocks.len()
         );
-        for (i, row) in block.iter().enumerate() {
-            for (j, v) in row.iter().enumerate() {
-                self.data[(j + self.b - i) * self.n + off + i] += v;
+        let mut out = Banded::zeros(n, b);
+        let uniform = blocks.iter().all(|x| std::ptr::eq(*x, blocks[0]));
+        for k in b + 1 - N..b + N {
+            let row = &mut out.data[k * n..(k + 1) * n];
+            // Block entries (i, i + k − b) for the rows i where the column exists.
+            let (lo, hi) = (b.saturating_sub(k), (N + b - k).min(N));
+            let entry = |block: &[[f64; N]; N], i: usize| {
+                if (lo..hi).contains(&i) {
+                    block[i][i + k - b]
+                } else {
+                    0.0
+                }
+            };
+            if uniform && blocks.len() > 2 && N == 2 * stride {
+                // Equal elements, each sharing its last `stride` rows with the
+                // next one's first: interior rows repeat with period `stride`,
+                // the same two terms in the same order.
+                for i in 0..stride {
+                    let v = 0.0 + entry(blocks[0], i + stride) + entry(blocks[0], i);
+                    for r in (stride + i..stride * blocks.len()).step_by(stride) {
+                        row[r] = v;
+                    }
+                }
+                for i in 0..stride {
+                    row[i] += entry(blocks[0], i);
+                    row[stride * blocks.len() + i] += entry(blocks[0], stride + i);
+                }
+            } else {
+                for (e, block) in blocks.iter().enumerate() {
+                    let at = &mut row[stride * e..stride * e + N];
+                    for i in lo..hi {
+                        at[i] += block[i][i + k - b];
+                    }
+                }
             }
         }
+        out
     }
 
     /// `y = A x`.
@@ -147,16 +184,16 @@ impl Banded {
     pub fn restrict(&self, keep: &[usize]) -> Banded {
         let (len, b) = (keep.len(), self.b);
         let mut out = Banded::zeros(len, b);
-        for (i, &gi) in keep.iter().enumerate() {
-            let hi = (i + b).min(len.saturating_sub(1));
-            for (j, &gj) in keep
-                .iter()
-                .enumerate()
-                .take(hi + 1)
-                .skip(i.saturating_sub(b))
-            {
+        // Diagonal by diagonal (the storage order): out_{i, i+k−b} is
+        // a_{gi, gj}, on the source's diagonal gj − gi + b, which is k itself
+        // wherever no dof between i and j was dropped.
+        for k in 0..2 * b + 1 {
+            let (lo, hi) = (b.saturating_sub(k), (len + b).saturating_sub(k).min(len));
+            let row = &mut out.data[k * len..(k + 1) * len];
+            for i in lo..hi {
+                let (gi, gj) = (keep[i], keep[i + k - b]);
                 if gi.abs_diff(gj) <= b {
-                    out.data[(j + b - i) * len + i] = self.data[(gj + b - gi) * self.n + gi];
+                    row[i] = self.data[(gj + b - gi) * self.n + gi];
                 }
             }
         }
@@ -561,6 +598,38 @@ mod tests {
             .sqrt();
         let norm: f64 = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
         assert!(err < 1e-12 * norm, "residual {err:e}");
+    }
+
+    /// The diagonal-wise assembly, with and without the periodic fill of
+    /// equal elements, against element matrices added entry by entry in
+    /// element order: the same bits (each entry sums at most two terms).
+    #[test]
+    fn assembly_adds_every_element_matrix() {
+        let mut seed = 5u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let blocks: Vec<[[f64; 8]; 8]> = (0..3)
+            .map(|_| std::array::from_fn(|_| std::array::from_fn(|_| next())))
+            .collect();
+        for kinds in [vec![0; 9], vec![0, 1, 2, 1, 0, 0, 2], vec![1], vec![2, 2]] {
+            let picked: Vec<&[[f64; 8]; 8]> = kinds.iter().map(|&k| &blocks[k]).collect();
+            let n = 4 * (kinds.len() + 1);
+            let fast = Banded::assemble(n, 7, 4, &picked);
+            let mut slow = Banded::zeros(n, 7);
+            for (e, block) in picked.iter().enumerate() {
+                for (i, row) in block.iter().enumerate() {
+                    for (j, v) in row.iter().enumerate() {
+                        slow.add(4 * e + i, 4 * e + j, *v);
+                    }
+                }
+            }
+            let bits = |a: &Banded| a.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&slow), "element kinds {kinds:?}");
+        }
     }
 
     #[test]

@@ -200,11 +200,8 @@ impl StructuralSystem {
         }
         let dofs = 4 * (mesh.elements() + 1);
         let assemble = |pick: &dyn Fn(&ElementMatrices) -> &Mat8| {
-            let mut g = Banded::zeros(dofs, BANDWIDTH);
-            for (e, &k) in element_kind.iter().enumerate() {
-                g.add_block(4 * e, pick(&kinds[k].1));
-            }
-            g
+            let blocks: Vec<&Mat8> = element_kind.iter().map(|&k| pick(&kinds[k].1)).collect();
+            Banded::assemble(dofs, BANDWIDTH, 4, &blocks)
         };
         // The exact integrals of symmetric forms are symmetric; their computed
         // asymmetry is round-off (up to ~1e-6 of an entry for very thin shells
