@@ -109,8 +109,12 @@ pub fn lowest_eigenpairs(k: &Banded, m: &Banded, count: usize) -> Result<Symmetr
 /// K − σ₁M = L D Lᵀ  (banded, indefinite: exactly k negative pivots, checked),   θ = 1/(λ − σ₁)
 /// ```
 ///
-/// and so on up the cluster. If no σ₁ gives k negative pivots, or the
-/// pivots are too small, a run about the first shift goes on without a cap.
+/// and so on up the cluster. The next run starts from the sum of the capped
+/// run's unconverged Ritz vectors (in the locked space's complement), not a
+/// random direction: they already hold most of the wanted eigenvectors (n = 1
+/// of the seed shell, ten pairs: 117 columns in four runs from random starts,
+/// 94 in three). If no σ₁ gives k negative pivots, or the pivots are too
+/// small, a run about the first shift goes on without a cap.
 fn lowest_by_slices(
     ks: &Banded,
     ms: &Banded,
@@ -120,14 +124,15 @@ fn lowest_by_slices(
 ) -> Result<(Vec<f64>, Mat<f64>)> {
     let solve = |x: &mut [f64]| chol.solve_in_place(x);
     let cap = |remaining: usize| 3 * remaining + 10;
-    let mut run = shift_invert(ks, ms, &solve, shift, shift, count, None, cap(count))?;
+    let mut run = shift_invert(ks, ms, &solve, shift, shift, count, None, None, cap(count))?;
     'restart: loop {
-        let (values, vectors, next) = match run {
+        let (values, vectors, next, start) = match run {
             Run::Done(values, vectors) => return Ok((values, vectors)),
             Run::Stalled {
                 locked: (values, vectors),
                 next,
-            } => (values, vectors, next),
+                start,
+            } => (values, vectors, next, start),
         };
         let k = values.len();
         let last = values[k - 1];
@@ -138,8 +143,17 @@ fn lowest_by_slices(
                 Some(f) if f.negative == k => {
                     let solve = |x: &mut [f64]| f.solve_in_place(x);
                     let locked = Some(vectors.as_ref());
-                    run =
-                        shift_invert(ks, ms, &solve, -sigma, shift, count, locked, cap(count - k))?;
+                    run = shift_invert(
+                        ks,
+                        ms,
+                        &solve,
+                        -sigma,
+                        shift,
+                        count,
+                        locked,
+                        Some(&start),
+                        cap(count - k),
+                    )?;
                     continue 'restart;
                 }
                 // σ₁ passed λ_{k+1} (or sits on a leading block's eigenvalue):
@@ -149,7 +163,7 @@ fn lowest_by_slices(
         }
         break;
     }
-    match shift_invert(ks, ms, &solve, shift, shift, count, None, usize::MAX)? {
+    match shift_invert(ks, ms, &solve, shift, shift, count, None, None, usize::MAX)? {
         Run::Done(values, vectors) => Ok((values, vectors)),
         Run::Stalled { .. } => unreachable!("no cap"),
     }
@@ -162,6 +176,8 @@ enum Run {
     Stalled {
         locked: (Vec<f64>, Mat<f64>),
         next: f64,
+        /// The sum of the unconverged Ritz vectors: the next run's start.
+        start: Vec<f64>,
     },
 }
 
@@ -180,6 +196,7 @@ fn shift_invert(
     floor: f64,
     count: usize,
     locked: Option<faer::MatRef<'_, f64>>,
+    start: Option<&[f64]>,
     cap: usize,
 ) -> Result<Run> {
     let n = ks.dim();
@@ -190,7 +207,8 @@ fn shift_invert(
         krylov.lock(x);
     }
     let mut seed = 0x9e37_79b9_7f4a_7c15u64 ^ n as u64;
-    for _ in 0..BLOCK {
+    let started = start.is_some_and(|v| krylov.push_start(v));
+    for _ in usize::from(started)..BLOCK {
         krylov.push_random(&mut seed);
     }
     let mut processed = fixed;
@@ -241,9 +259,19 @@ fn shift_invert(
                 let (values, vectors) =
                     rayleigh_ritz(ks, &krylov, processed, &estimate.theta[..k], locked)?;
                 let next = 1.0 / estimate.theta[k] - shift;
+                let rest = krylov.ritz(processed, &estimate.theta[k..])?;
+                let coords: Vec<f64> = (0..processed - fixed)
+                    .map(|r| rest.vectors.iter().map(|v| v[r]).sum())
+                    .collect();
+                let start = (krylov.q.subcols(fixed, processed - fixed)
+                    * faer::ColRef::from_slice(&coords))
+                .iter()
+                .copied()
+                .collect();
                 return Ok(Run::Stalled {
                     locked: (values, vectors),
                     next,
+                    start,
                 });
             }
             if estimate.converged {
@@ -518,6 +546,18 @@ impl<'a> Krylov<'a> {
             self.mq[(i, self.len)] = mv * inv;
         }
         self.len += 1;
+    }
+
+    /// `v` made M-orthogonal to the basis, unless it lies in it (false).
+    fn push_start(&mut self, v: &[f64]) -> bool {
+        let mut w = v.to_vec();
+        let start = self.m.bilinear(&w, &w).max(0.0).sqrt();
+        let o = self.orthogonalise(&mut w);
+        let fresh = o.norm > 1e-8 * start;
+        if fresh {
+            self.push_normalised(&w, &o.mw, o.norm);
+        }
+        fresh
     }
 
     /// A pseudo-random direction (fixed seed: runs are reproducible), made
