@@ -51,18 +51,30 @@ fn hessenberg(a: &mut [f64], n: usize) {
             }
         }
         if x != 0.0 {
+            // A ← L⁻¹ A L, L = I + y e_mᵀ: the rows first (R_i −= y_i R_m),
+            // then column m (C_m += Σ y_i C_i) row by row as one dot product
+            // over contiguous entries; interleaved per i, the column pass
+            // ran down strided columns (half of the reduction's time).
+            let mut y = vec![0.0; n];
             for i in m + 1..n {
-                let mut y = at(a, n, i, m - 1);
-                if y != 0.0 {
-                    y /= x;
-                    a[i * n + m - 1] = y;
-                    for j in m..n {
-                        a[i * n + j] -= y * a[m * n + j];
-                    }
-                    for j in 0..n {
-                        a[j * n + m] += y * a[j * n + i];
+                let yi = at(a, n, i, m - 1);
+                if yi != 0.0 {
+                    y[i] = yi / x;
+                    a[i * n + m - 1] = y[i];
+                }
+            }
+            let (head, tail) = a.split_at_mut((m + 1) * n);
+            let pivot_row = &head[m * n + m..(m + 1) * n];
+            for (i, row) in tail.chunks_exact_mut(n).enumerate() {
+                let yi = y[m + 1 + i];
+                if yi != 0.0 {
+                    for (r, p) in row[m..].iter_mut().zip(pivot_row) {
+                        *r -= yi * p;
                     }
                 }
+            }
+            for row in a.chunks_exact_mut(n) {
+                row[m] += crate::linalg::banded::dot(&row[m + 1..], &y[m + 1..]);
             }
         }
     }
@@ -229,15 +241,25 @@ fn hqr(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
                             *a0 -= pp * x;
                         }
                     }
+                    // Columns k, k+1 (and k+2) over rows l..=min(nu, k+3),
+                    // the test of the 2×2 case out of the loop.
                     let mmin = if nu < k + 3 { nu } else { k + 3 };
-                    for i in l..=mmin {
-                        let mut pp = x * a[i * n + k] + y * a[i * n + k + 1];
-                        if k != nu - 1 {
-                            pp += z * a[i * n + k + 2];
-                            a[i * n + k + 2] -= pp * r;
+                    let rows = a[l * n..(mmin + 1) * n].chunks_exact_mut(n);
+                    if k != nu - 1 {
+                        for row in rows {
+                            let c = &mut row[k..k + 3];
+                            let pp = x * c[0] + y * c[1] + z * c[2];
+                            c[2] -= pp * r;
+                            c[1] -= pp * q;
+                            c[0] -= pp;
                         }
-                        a[i * n + k + 1] -= pp * q;
-                        a[i * n + k] -= pp;
+                    } else {
+                        for row in rows {
+                            let c = &mut row[k..k + 2];
+                            let pp = x * c[0] + y * c[1];
+                            c[1] -= pp * q;
+                            c[0] -= pp;
+                        }
                     }
                 }
                 k += 1;
