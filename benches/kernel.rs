@@ -82,17 +82,18 @@ fn flutter_job(args: (usize, usize)) -> Option<f64> {
     .p_inf_crit
 }
 
-/// A flutter job as a study runs it: one Lanczos solve for the check basis
-/// (30 modes), the onset in the lowest 20 and again in all 30 (`basis_change`).
+/// A flutter job as a study runs it: one Lanczos solve and one modal
+/// projection for the check basis (30 modes), the onset in its lowest 20 and
+/// again in all 30 (`basis_change`).
 #[divan::bench]
 fn flutter_job_with_basis_check_160_elements() -> (Option<f64>, Option<f64>) {
     let sys = system(divan::black_box(160));
     let p = Prestress::new(0.5, 0.0);
     let flow = Flow::classical(3.0, 8400.0);
     let eig = AeroelasticSystem::in_vacuo_basis(&sys, p, 30).unwrap();
+    let full = AeroelasticSystem::from_eigen(&sys, &eig, 30, &flow).unwrap();
     let onset = |modes: usize| {
-        AeroelasticSystem::from_eigen(&sys, &eig, modes, &flow)
-            .unwrap()
+        full.leading(modes)
             .critical_p_inf(&FlutterOptions {
                 modes,
                 ..FlutterOptions::default()

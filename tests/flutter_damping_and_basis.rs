@@ -9,6 +9,11 @@
 //!   `check_basis_size` = ⌈1.5 flutter_modes⌉, `basis_change` and
 //!   `converged`, and its onset agrees with a fixed 160-element run within
 //!   the 1e-4 tolerance (plus the search's own 1e-6).
+//! - The leading block of a larger basis' system (how a study shares one
+//!   projection between the search and the check basis) is the system
+//!   projected on those modes alone: state-matrix eigenvalues within 1e-12
+//!   of the largest, the same onset within 1e-9 (the projections differ in
+//!   summation order only).
 
 mod study_support;
 
@@ -38,6 +43,46 @@ fn modal_damping_gives_damped_oscillator_eigenvalues_without_flow() {
             (v.re - want.0).abs() < 1e-9 * w && (v.im - want.1).abs() < 1e-9 * w,
             "mode {i}: {v} vs {want:?}"
         );
+    }
+}
+
+#[test]
+fn leading_block_is_the_smaller_basis_system() {
+    let shell = seed_shell();
+    let mesh = Mesh::uniform(shell.length, 80).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
+    let eig = AeroelasticSystem::in_vacuo_basis(&sys, Prestress::new(0.5, 0.0), 15).unwrap();
+    let zeta = |i: usize| 0.002 + 0.0005 * i as f64;
+    let full = AeroelasticSystem::from_eigen(&sys, &eig, 15, &seed_flow())
+        .unwrap()
+        .with_damping(zeta);
+    for modes in [10, 15] {
+        let alone = AeroelasticSystem::from_eigen(&sys, &eig, modes, &seed_flow())
+            .unwrap()
+            .with_damping(zeta);
+        let lead = full.leading(modes);
+        assert_eq!(lead.basis_size(), modes);
+        assert_eq!(lead.omega, alone.omega);
+        let sorted = |a: &AeroelasticSystem| {
+            let mut s = a.eigenvalues(1.1).unwrap();
+            s.sort_by(|x, y| x.im.total_cmp(&y.im).then(x.re.total_cmp(&y.re)));
+            s
+        };
+        let (a, b) = (sorted(&lead), sorted(&alone));
+        let top = b.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).norm() < 1e-12 * top, "{modes} modes: {x} vs {y}");
+        }
+        let opts = shellflutter::solve::flutter::FlutterOptions {
+            modes,
+            ..Default::default()
+        };
+        let (p, q) = (
+            lead.critical_p_inf(&opts).unwrap().p_inf_crit.unwrap(),
+            alone.critical_p_inf(&opts).unwrap().p_inf_crit.unwrap(),
+        );
+        assert!((p - q).abs() < 1e-9 * q, "{modes} modes: onset {p} vs {q}");
     }
 }
 

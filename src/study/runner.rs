@@ -663,17 +663,19 @@ fn evaluate_flutter(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), 
         p_inf_max: f.p_inf_max,
         ..Default::default()
     };
-    let onset = |sys: &StructuralSystem, eig: &crate::linalg::SymmetricEigen, modes: usize| {
+    let system = |sys: &StructuralSystem, eig: &crate::linalg::SymmetricEigen, modes: usize| {
         AeroelasticSystem::from_eigen(sys, eig, modes, &flow)
             .map(|a| a.with_damping(|i| study.damping_ratio(i)))
-            .and_then(|a| a.critical_p_inf(&opts(modes)))
             .map_err(|e| e.to_string())
+    };
+    let onset = |a: &AeroelasticSystem, modes: usize| {
+        a.critical_p_inf(&opts(modes)).map_err(|e| e.to_string())
     };
     let wanted = f.flutter_modes.max(f.check_modes);
     let basis = |sys: &StructuralSystem, modes: usize| {
         AeroelasticSystem::in_vacuo_basis(sys, prestress, modes).map_err(|e| e.to_string())
     };
-    let ((r, eig), mesh, sys) = g.on_mesh(|sys| {
+    let ((r, full), mesh, sys) = g.on_mesh(|sys| {
         // Under "auto" only the search basis on the coarser meshes.
         let modes = if study.elements.fixed().is_some() {
             wanted
@@ -681,23 +683,26 @@ fn evaluate_flutter(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), 
             f.flutter_modes
         };
         let eig = basis(sys, if f.flutter_modes == 0 { 0 } else { modes })?;
-        let r = onset(sys, &eig, f.flutter_modes)?;
+        // One projection on every mode solved: the search basis (and the
+        // check's, below) are its leading blocks.
+        let full = system(sys, &eig, 0)?;
+        let r = onset(&full.leading(f.flutter_modes), f.flutter_modes)?;
         let q = match (r.p_inf_crit, r.flutter_freq_hz) {
             (Some(p), Some(fr)) => vec![p, fr],
             _ => vec![eig.values[0].max(0.0).sqrt()],
         };
-        Ok(((r, eig), q))
+        Ok(((r, full), q))
     })?;
     let tolerance = study.elements.tolerance();
     let check = if f.check_modes == 0 {
         None
     } else {
-        let eig = if eig.values.len() >= f.check_modes {
-            eig
+        let a = if full.basis_size() >= f.check_modes {
+            full.leading(f.check_modes)
         } else {
-            basis(&sys, f.check_modes)?
+            system(&sys, &basis(&sys, f.check_modes)?, f.check_modes)?
         };
-        Some(onset(&sys, &eig, f.check_modes)?)
+        Some(onset(&a, f.check_modes)?)
     };
     let basis_change = match (&check, r.p_inf_crit) {
         (Some(c), Some(p)) => c.p_inf_crit.map(|pc| (pc - p).abs() / p),

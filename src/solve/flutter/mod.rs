@@ -165,20 +165,35 @@ impl AeroelasticSystem {
             .iter()
             .map(|v| v.max(0.0).sqrt())
             .collect();
-        let top = omega.last().copied().unwrap_or(1.0);
-        let scale = omega
-            .iter()
-            .map(|&w| if w > 1e-6 * top { w } else { 1.0 })
-            .collect();
         Ok(Self {
             damping: vec![0.0; count],
+            scale: state_scale(&omega),
             omega,
-            scale,
             k_aero,
             c_aero,
             solves: AtomicUsize::new(0),
             recent: Mutex::new(Vec::new()),
         })
+    }
+
+    /// The system on the lowest `modes` of this one's basis (all if 0 or
+    /// more than there are): the leading blocks of its modal matrices, so
+    /// that a study's search basis and its larger check basis share one
+    /// projection. The same system as [`Self::from_eigen`] on those modes
+    /// (to the summation order of the projection).
+    pub fn leading(&self, modes: usize) -> Self {
+        let total = self.basis_size();
+        let count = if modes == 0 { total } else { modes.min(total) };
+        let omega = self.omega[..count].to_vec();
+        Self {
+            scale: state_scale(&omega),
+            omega,
+            k_aero: self.k_aero.subcols(0, count).subrows(0, count).to_owned(),
+            c_aero: self.c_aero.subcols(0, count).subrows(0, count).to_owned(),
+            damping: self.damping[..count].to_vec(),
+            solves: AtomicUsize::new(0),
+            recent: Mutex::new(Vec::new()),
+        }
     }
 
     /// Modal viscous damping: `q̈_i + 2 ζ_i ω_i q̇_i + …`, ζ_i = `zeta(i)` for
@@ -663,6 +678,15 @@ impl AeroelasticSystem {
             modes.into_iter().map(|i| i + 1).collect(),
         ))
     }
+}
+
+/// `s_i = ω_i`, 1 for rigid-body modes (ω below 1e-6 of the basis' top).
+fn state_scale(omega: &[f64]) -> Vec<f64> {
+    let top = omega.last().copied().unwrap_or(1.0);
+    omega
+        .iter()
+        .map(|&w| if w > 1e-6 * top { w } else { 1.0 })
+        .collect()
 }
 
 /// The in-vacuo mode (1-based) with the largest modal amplitude.
