@@ -22,6 +22,9 @@
 //!   ‖Kx − λMx‖/‖Kx‖ of the two vectors and gap the relative distance to the
 //!   rest of the spectrum (Davis–Kahan: a vector's angle to its eigenspace is
 //!   at most its residual over the gap; the factor 10 covers the norms);
+//! - the modal formulations' Φᵀ K Φ = Ω²: off-diagonal entries within 1e-9
+//!   of the diagonal's geometric mean plus the round-off floor (elastic
+//!   modes; measured 3e-14, crowded spectra 4e-13);
 //! - free–free shells keep their rigid-body modes (two at n = 0 and at n = 1);
 //! - buckled shells give the same error, with the same lowest eigenvalue to 1e-6.
 
@@ -39,6 +42,11 @@ const ENDS: [EndCondition; 3] = [
 
 fn free_vectors(sys: &StructuralSystem, shapes: &Mat<f64>, cols: usize) -> Mat<f64> {
     Mat::from_fn(sys.free.len(), cols, |i, j| shapes[(sys.free[i], j)])
+}
+
+thread_local! {
+    /// The worst relative off-diagonal entry of Φᵀ K Φ seen by [`compare`].
+    static K_ORTHOGONALITY: std::cell::Cell<f64> = const { std::cell::Cell::new(0.0) };
 }
 
 /// Compares the `count` lowest banded pairs with the dense ones; returns the
@@ -115,6 +123,23 @@ fn compare(
         let kx = &k * x;
         (&kx - (&m * x) * lam).norm_l2() / kx.norm_l2().max(1e-300)
     };
+    // K-orthogonality, which the modal formulations take as exact (Φᵀ K Φ =
+    // Ω²): off-diagonal entries within 1e-9 of the diagonal's geometric mean
+    // (the Lanczos residual is 1e-10) plus the round-off floor of K;
+    // rigid-body modes (K x = round-off) aside.
+    let kr = xb.transpose() * &k * &xb;
+    let elastic = |i: usize| banded.omega2[i].abs() >= round_off;
+    for i in (0..count).filter(|&i| elastic(i)) {
+        for j in (0..i).filter(|&j| elastic(j)) {
+            let scale = (kr[(i, i)].abs() * kr[(j, j)].abs()).sqrt();
+            let off = kr[(i, j)].abs();
+            assert!(
+                off <= 1e-9 * scale + floor,
+                "{what}: x_{i}ᵀ K x_{j} = {off:e}, against {scale:e} (floor {floor:e})"
+            );
+            K_ORTHOGONALITY.with(|w| w.set(w.get().max(off / (scale + floor))));
+        }
+    }
     for i in 0..count {
         let lam = dense.omega2[i];
         if lam.abs() < round_off {
@@ -196,8 +221,9 @@ fn banded_lanczos_matches_dense_on_random_prestressed_shells() {
         ill.get()
     );
     eprintln!(
-        "{cases} cases, worst relative eigenvalue difference {worst:.1e}; {} eigenvalues of ill-conditioned pencils agreed within their residuals",
-        ill.get()
+        "{cases} cases, worst relative eigenvalue difference {worst:.1e}; {} eigenvalues of ill-conditioned pencils agreed within their residuals; worst relative off-diagonal of Φᵀ K Φ {:.1e}",
+        ill.get(),
+        K_ORTHOGONALITY.with(|w| w.get())
     );
 }
 
@@ -276,5 +302,8 @@ fn crowded_low_wave_numbers_restart_inside_the_spectrum() {
         0,
         "ill-conditioned eigenvalues on the seed shell"
     );
-    eprintln!("crowded spectra: worst relative eigenvalue difference {worst:.1e}");
+    eprintln!(
+        "crowded spectra: worst relative eigenvalue difference {worst:.1e}, off-diagonal of Φᵀ K Φ {:.1e}",
+        K_ORTHOGONALITY.with(|w| w.get())
+    );
 }

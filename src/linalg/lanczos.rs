@@ -21,7 +21,7 @@
 use super::banded::{BandCholesky, BandLdlt, Banded, dot, negative_eigenvalues};
 use super::dense::{SymmetricEigen, lowest_eigenvalue, symmetric_generalized_eigen};
 use crate::error::{Error, Result};
-use faer::{ColMut, ColRef, Mat, Side};
+use faer::{ColMut, ColRef, Mat};
 
 /// Start block size: the largest multiplicity found reliably.
 const BLOCK: usize = 1;
@@ -184,9 +184,9 @@ enum Run {
 /// Lanczos on `T = (K + σM)⁻¹ M` (`solve` applies `(K + σM)⁻¹`) in the
 /// M-complement of `locked` (M-orthonormal eigenvectors of the lowest
 /// eigenvalues, below −σ; none in a first run) until the wanted Ritz pairs
-/// converge, then a Rayleigh–Ritz of (K, M) on their span and the locked
-/// vectors. With more than `cap` columns unconverged, it returns the
-/// converged lowest pairs instead (if any).
+/// converge, then their Ritz pairs ([`ritz_pairs`]) after the locked ones.
+/// With more than `cap` columns unconverged, it returns the converged lowest
+/// pairs instead (if any).
 #[allow(clippy::too_many_arguments)]
 fn shift_invert(
     ks: &Banded,
@@ -257,7 +257,7 @@ fn shift_invert(
                 // estimate of the next eigenvalue.
                 let k = estimate.prefix;
                 let (values, vectors) =
-                    rayleigh_ritz(ks, &krylov, processed, &estimate.theta[..k], locked)?;
+                    ritz_pairs(ks, &krylov, processed, &estimate.theta[..k], shift, locked)?;
                 let next = 1.0 / estimate.theta[k] - shift;
                 let rest = krylov.ritz(processed, &estimate.theta[k..])?;
                 let coords: Vec<f64> = (0..processed - fixed)
@@ -299,11 +299,12 @@ fn shift_invert(
             }
         }
     }
-    let (values, vectors) = rayleigh_ritz(
+    let (values, vectors) = ritz_pairs(
         ks,
         &krylov,
         processed,
         &theta[..wanted.min(theta.len())],
+        shift,
         locked,
     )?;
     Ok(Run::Done(
@@ -312,15 +313,22 @@ fn shift_invert(
     ))
 }
 
-/// Rayleigh–Ritz of the pencil itself on the Ritz vectors of the Ritz
-/// values `theta` (the largest of the last convergence check) of the Krylov
-/// block (and the locked vectors, all M-orthonormal): the eigenvalues
-/// ascending, to the square of the vectors' error, not the θ's.
-fn rayleigh_ritz(
+/// The eigenpairs of the Ritz values `theta` (the largest of the last
+/// convergence check, converged) of the Krylov block, `λ = 1/θ − σ`, after
+/// the locked ones (their Rayleigh quotients `xᵀ K x`), ascending.
+///
+/// No Rayleigh–Ritz of the pencil on these vectors: the θ are the
+/// eigenvalues of the tridiagonal part of H to ε θ_max (backward stable),
+/// so λ_i + σ is good to ε θ_max/θ_i relative (ε (λ_i + σ)/(λ_1 + σ), 1e-13
+/// for the 30th mode of the seed shell), and the vectors are K-orthogonal
+/// to their residual, 1e-10. A projection of K on them, its dense eigen and
+/// the rotation of the vectors cost 7 % of a 30-pair solve.
+fn ritz_pairs(
     ks: &Banded,
     krylov: &Krylov<'_>,
     processed: usize,
     theta: &[f64],
+    shift: f64,
     locked: Option<faer::MatRef<'_, f64>>,
 ) -> Result<(Vec<f64>, Mat<f64>)> {
     let fixed = krylov.first;
@@ -328,23 +336,28 @@ fn rayleigh_ritz(
     let j = processed - fixed;
     let coords = Mat::from_fn(j, ritz.vectors.len(), |r, c| ritz.vectors[c][r]);
     let block = krylov.q.subcols(fixed, j) * &coords;
+    let mut values: Vec<f64> = Vec::with_capacity(fixed + theta.len());
     let vectors = match locked {
         Some(x) => {
             let mut all = Mat::<f64>::zeros(x.nrows(), fixed + block.ncols());
             all.subcols_mut(0, fixed).copy_from(x);
             all.subcols_mut(fixed, block.ncols()).copy_from(&block);
+            let mut v = vec![0.0; x.nrows()];
+            for c in 0..fixed {
+                for (vi, xi) in v.iter_mut().zip(x.col(c).iter()) {
+                    *vi = *xi;
+                }
+                values.push(ks.bilinear(&v, &v));
+            }
             all
         }
         None => block,
     };
-    let kr = ks.project(vectors.as_ref());
-    let size = vectors.ncols();
-    let kr = Mat::from_fn(size, size, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
-    let evd = kr
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| Error::Eigen(format!("Rayleigh–Ritz of the Lanczos vectors: {e:?}")))?;
-    let values: Vec<f64> = evd.S().column_vector().iter().copied().collect();
-    Ok((values, &vectors * evd.U()))
+    values.extend(theta.iter().map(|t| 1.0 / t - shift));
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let sorted = Mat::from_fn(vectors.nrows(), order.len(), |r, c| vectors[(r, order[c])]);
+    Ok((order.iter().map(|&i| values[i]).collect(), sorted))
 }
 
 /// The M-orthonormal Krylov basis and the columns of H computed so far.
@@ -620,9 +633,8 @@ impl<'a> Krylov<'a> {
     /// Rayleigh–Ritz on the first `j` basis vectors: the coordinates of the
     /// Ritz vectors of the Ritz values `theta`, eigenvectors of the
     /// tridiagonal part of H (the rest is reorthogonalisation round-off, an
-    /// ε-rotation of the vectors that the pencil's Rayleigh–Ritz makes second
-    /// order in the eigenvalues), by inverse iteration: O(j) a vector, where a
-    /// dense eigen of H was O(j³) (0.26 ms of a 1.7 ms 20-mode solve).
+    /// ε-rotation of the vectors), by inverse iteration: O(j) a vector, where
+    /// a dense eigen of H was O(j³) (0.26 ms of a 1.7 ms 20-mode solve).
     fn ritz(&self, j: usize, theta: &[f64]) -> Result<Ritz> {
         let (d, e) = self.tridiagonal(j);
         let vectors = tridiagonal_vectors(&d, &e, theta)
@@ -732,7 +744,7 @@ fn tridiagonal_vectors(d: &[f64], e: &[f64], theta: &[f64]) -> Option<Vec<Vec<f6
                 x[i] = s / u[i][0];
             }
             // Against the close ones at every step, against all at the end:
-            // the Rayleigh–Ritz needs the vectors orthonormal to ε.
+            // the modes must be M-orthonormal to ε.
             let against = |c: &usize| iteration == 2 || (theta[*c] - t).abs() <= group;
             for _ in 0..2 {
                 for v in (0..k).filter(against).map(|c| &out[c]) {
@@ -807,7 +819,7 @@ mod tests {
                 0.0
             }
         });
-        let evd = t.self_adjoint_eigen(Side::Lower).unwrap();
+        let evd = t.self_adjoint_eigen(faer::Side::Lower).unwrap();
         let (mut d, mut e, mut z) = (d0.clone(), e0.clone(), vec![0.0; n]);
         e[n - 1] = 0.0;
         z[n - 1] = 1.0;
@@ -846,8 +858,8 @@ mod tests {
         for (j, &lam) in banded.values.iter().enumerate() {
             let r = &kd * x.col(j) - (&md * x.col(j)) * lam;
             let res = r.norm_l2() / (kd.norm_l2() * x.col(j).norm_l2());
-            // The Ritz residual tolerance is 1e-10 θ (the values, refined by
-            // Rayleigh–Ritz of (K, M), are exact to its square).
+            // The Ritz residual tolerance is 1e-10 θ (the values, Ritz
+            // values of a symmetric operator, are exact to its square).
             assert!(res < 1e-10, "mode {j}: residual {res:e}");
         }
     }
