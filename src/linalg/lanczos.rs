@@ -220,6 +220,7 @@ fn shift_invert(
     let mut wanted = count - fixed;
     // Convergence takes 2–3 columns per wanted pair: the first check at two.
     let mut next_check = fixed + 2 * wanted + BLOCK;
+    let mut last_check: Option<(usize, f64)> = None;
     loop {
         // T q_j, orthogonalised against the basis: column j of H, and the next q.
         let mut w = krylov.m_column(processed);
@@ -246,9 +247,10 @@ fn shift_invert(
         let complete = processed == krylov.len;
         // Ritz checks (a dense eigen of H each) every few columns, not every one.
         if complete || (processed >= next_check && processed % BLOCK == 0) {
-            next_check = processed + ((processed - fixed) / 8).max(2);
             let estimate = krylov.ritz_estimate(processed, wanted)?;
             theta.clone_from(&estimate.theta);
+            next_check = processed + check_step(processed - fixed, estimate.worst, last_check);
+            last_check = Some((processed - fixed, estimate.worst));
             if complete {
                 break;
             }
@@ -293,6 +295,7 @@ fn shift_invert(
                 }
                 wanted = (below - fixed).min(n - fixed);
                 next_check = next_check.max(fixed + 2 * wanted + BLOCK);
+                last_check = None;
                 if krylov.len < n {
                     krylov.push_random(&mut seed);
                 }
@@ -311,6 +314,23 @@ fn shift_invert(
         values.into_iter().take(count).collect(),
         vectors.subcols(0, count).to_owned(),
     ))
+}
+
+/// Columns to the next convergence check (each is a QL of the j×j
+/// tridiagonal, O(j²)), after a check at `j` columns whose worst residual is
+/// `worst` times its tolerance: where the last two checks show the residual
+/// falling, as many as a geometric fall through them takes to the
+/// tolerance, at most j/4; else j/8. At least 2.
+fn check_step(j: usize, worst: f64, last: Option<(usize, f64)>) -> usize {
+    let cap = (j / 4).max(2);
+    match last {
+        Some((j0, w0)) if worst > 1.0 && worst < w0 && j > j0 => {
+            let per_column = (worst / w0).ln() / (j - j0) as f64;
+            let need = (worst.ln() / -per_column).ceil();
+            (need as usize).clamp(2, cap)
+        }
+        _ => (j / 8).max(2),
+    }
 }
 
 /// The eigenpairs of the Ritz values `theta` (the largest of the last
@@ -391,6 +411,9 @@ struct RitzEstimate {
     /// How many of the largest θ have converged to 1e-12 θ, in order (the
     /// pairs a capped run locks).
     prefix: usize,
+    /// The largest residual of the `count` largest, over its tolerance
+    /// (≤ 1 when converged).
+    worst: f64,
 }
 
 /// Eigenvalues of the symmetric tridiagonal matrix with diagonal `d` and
@@ -623,10 +646,16 @@ impl<'a> Krylov<'a> {
             .take(count.min(size.saturating_sub(1)))
             .take_while(|&&i| lockable(i))
             .count();
+        let worst = order
+            .iter()
+            .take(count)
+            .map(|&i| (beta * last[i]).abs() / (1e-10 * d[i].abs()))
+            .fold(0.0, f64::max);
         Ok(RitzEstimate {
             theta,
             converged,
             prefix,
+            worst,
         })
     }
 
