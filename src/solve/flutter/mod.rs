@@ -213,32 +213,27 @@ impl AeroelasticSystem {
         self.omega.len()
     }
 
-    fn state_matrix(&self, p_inf: f64) -> Mat<f64> {
+    /// The state matrix at p∞, row-major (the QR's layout), built by blocks.
+    fn state_matrix(&self, p_inf: f64) -> Vec<f64> {
         let m = self.basis_size();
+        let n = 2 * m;
         let s = &self.scale;
-        Mat::from_fn(2 * m, 2 * m, |i, j| match (i < m, j < m) {
-            (true, true) => 0.0,
-            (true, false) => {
-                if i == j - m {
-                    s[i]
-                } else {
-                    0.0
-                }
-            }
-            (false, true) => {
-                let r = i - m;
-                let diag = if r == j {
-                    self.omega[r] * self.omega[r]
+        let mut a = vec![0.0; n * n];
+        for i in 0..m {
+            a[i * n + m + i] = s[i];
+            let row = &mut a[(m + i) * n..(m + i + 1) * n];
+            for j in 0..m {
+                let diag = if i == j {
+                    self.omega[i] * self.omega[i]
                 } else {
                     0.0
                 };
-                -(diag + p_inf * self.k_aero[(r, j)]) / s[j]
+                row[j] = -(diag + p_inf * self.k_aero[(i, j)]) / s[j];
+                let d = if i == j { self.damping[i] } else { 0.0 };
+                row[m + j] = -p_inf * self.c_aero[(i, j)] - d;
             }
-            (false, false) => {
-                let d = if i == j { self.damping[i - m] } else { 0.0 };
-                -p_inf * self.c_aero[(i - m, j - m)] - d
-            }
-        })
+        }
+        a
     }
 
     /// Eigenvalues `s` (1/s) of the state matrix at p∞.
@@ -256,17 +251,18 @@ impl AeroelasticSystem {
             return Ok(values);
         }
         self.solves.fetch_add(1, Ordering::Relaxed);
-        let a = self.state_matrix(p_inf);
-        let n = a.nrows();
-        let mut dense: Vec<f64> = Vec::with_capacity(n * n);
-        for i in 0..n {
-            dense.extend((0..n).map(|j| a[(i, j)]));
-        }
+        let n = 2 * self.basis_size();
+        let mut dense = self.state_matrix(p_inf);
         let values = match crate::linalg::small_eigen::real_eigenvalues(&mut dense, n) {
             Some(values) => values,
-            None => a.eigenvalues().map_err(|e| {
-                Error::Eigen(format!("aeroelastic eigenvalues at p_inf = {p_inf}: {e:?}"))
-            })?,
+            None => {
+                let a = self.state_matrix(p_inf);
+                Mat::from_fn(n, n, |i, j| a[i * n + j])
+                    .eigenvalues()
+                    .map_err(|e| {
+                        Error::Eigen(format!("aeroelastic eigenvalues at p_inf = {p_inf}: {e:?}"))
+                    })?
+            }
         };
         let mut memo = self.recent.lock().unwrap();
         if memo.len() == 2 {

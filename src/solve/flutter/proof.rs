@@ -74,27 +74,36 @@ impl AeroelasticSystem {
         let rows: Vec<f64> = (0..m)
             .map(|i| 2.0 * w[i * m..(i + 1) * m].iter().sum::<f64>() - e[i])
             .collect();
+        // The distances of the centres, |λ_i − λ_j| and |λ_i − λ̄_j| (symmetric in i, j).
+        let mut near = vec![0.0; m * m];
+        let mut far = vec![0.0; m * m];
+        for i in 0..m {
+            for j in 0..=i {
+                let (d, dc) = (
+                    norm(lambda[i] - lambda[j]),
+                    norm(lambda[i] - lambda[j].conj()),
+                );
+                near[i * m + j] = d;
+                near[j * m + i] = d;
+                far[i * m + j] = dc;
+                far[j * m + i] = dc;
+            }
+        }
+        let mut constraints: Vec<(f64, f64)> = Vec::with_capacity(2 * m);
         (0..m).all(|i| {
             // Rows (j, ±) other than (i, +), as (b, G).
-            let constraint = |j: usize, conjugate: bool| {
+            constraints.clear();
+            for j in 0..m {
                 let b = w[j * m + i];
                 let rest = e[i] + e[j] + rows[j] - b;
-                let other = if conjugate {
-                    lambda[j].conj()
-                } else {
-                    lambda[j]
-                };
-                (b, norm(lambda[i] - other) - rest)
-            };
-            let others = || {
-                (0..m).flat_map(move |j| {
-                    let plus = (j != i).then(|| constraint(j, false));
-                    [Some(constraint(j, true)), plus].into_iter().flatten()
-                })
-            };
+                constraints.push((b, far[i * m + j] - rest));
+                if j != i {
+                    constraints.push((b, near[i * m + j] - rest));
+                }
+            }
             let r = rows[i];
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
-            for (b, g) in others() {
+            for &(b, g) in &constraints {
                 if !(g > 0.0) {
                     return false;
                 }
@@ -111,8 +120,9 @@ impl AeroelasticSystem {
             }
             // Just inside the feasible range, and checked as stated.
             let delta = if r == 0.0 { 1.0 } else { lo + 1e-6 * (hi - lo) };
-            let isolated =
-                delta > 0.0 && delta < hi && others().all(|(b, g)| delta * r + b / delta < g);
+            let isolated = delta > 0.0
+                && delta < hi
+                && constraints.iter().all(|&(b, g)| delta * r + b / delta < g);
             isolated && lambda[i].re + e[i] + delta * r < 0.0
         })
     }
