@@ -22,12 +22,16 @@ use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem}
 use shellflutter::solve::flutter::AeroelasticSystem;
 use study_support::*;
 
+/// The seed shell, simply supported, at n = 23.
+fn seed_n23(elements: usize) -> StructuralSystem {
+    let shell = seed_shell();
+    let mesh = Mesh::uniform(shell.length, elements).unwrap();
+    StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap()
+}
+
 #[test]
 fn modal_damping_gives_damped_oscillator_eigenvalues_without_flow() {
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
-        .unwrap();
+    let sys = seed_n23(40);
     let zeta = |i: usize| 0.001 * (1 + i) as f64;
     let aero = AeroelasticSystem::new(&sys, Prestress::new(0.5, 0.0), &seed_flow(), 10)
         .unwrap()
@@ -48,10 +52,7 @@ fn modal_damping_gives_damped_oscillator_eigenvalues_without_flow() {
 
 #[test]
 fn leading_block_is_the_smaller_basis_system() {
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 80).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
-        .unwrap();
+    let sys = seed_n23(80);
     let eig = AeroelasticSystem::in_vacuo_basis(&sys, Prestress::new(0.5, 0.0), 15).unwrap();
     let zeta = |i: usize| 0.002 + 0.0005 * i as f64;
     let full = AeroelasticSystem::from_eigen(&sys, &eig, 15, &seed_flow())

@@ -605,13 +605,8 @@ mod tests {
     /// element order: the same bits (each entry sums at most two terms).
     #[test]
     fn assembly_adds_every_element_matrix() {
-        let mut seed = 5u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::samples::Rng(5);
+        let mut next = || rng.uniform(-0.5, 0.5);
         let blocks: Vec<[[f64; 8]; 8]> = (0..3)
             .map(|_| std::array::from_fn(|_| std::array::from_fn(|_| next())))
             .collect();
