@@ -25,6 +25,10 @@
 //! - the modal formulations' Φᵀ K Φ = Ω²: off-diagonal entries within 1e-9
 //!   of the diagonal's geometric mean plus the round-off floor (elastic
 //!   modes; measured 3e-14, crowded spectra 4e-13);
+//! - on a well-conditioned fine mesh (the seed shell at 320 elements, n = 10
+//!   and 12, as the modes study's "auto" mesh uses) the ten lowest agree
+//!   within 1e-11 (measured 3.2e-12; values of the tridiagonal part of H alone
+//!   were 4e-11 off, which the Rayleigh quotients remove);
 //! - free–free shells keep their rigid-body modes (two at n = 0 and at n = 1);
 //! - buckled shells give the same error, with the same lowest eigenvalue to 1e-6.
 
@@ -306,4 +310,24 @@ fn crowded_low_wave_numbers_restart_inside_the_spectrum() {
         "crowded spectra: worst relative eigenvalue difference {worst:.1e}, off-diagonal of Φᵀ K Φ {:.1e}",
         K_ORTHOGONALITY.with(|w| w.get())
     );
+}
+
+#[test]
+fn fine_meshes_keep_full_precision() {
+    let shell = shellflutter::samples::seed_shell();
+    let mesh = Mesh::uniform(shell.length, 320).unwrap();
+    for n in [10, 12] {
+        let sys =
+            StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, n)
+                .unwrap();
+        let p = Prestress::default();
+        let (dense, banded) = (sys.modes(p).unwrap(), sys.lowest_modes(p, 10).unwrap());
+        for (i, (a, b)) in banded.freqs_hz.iter().zip(&dense.freqs_hz).enumerate() {
+            let d = (a - b).abs() / b;
+            assert!(
+                d < 1e-11,
+                "n = {n}, mode {i}: {a} against dense {b} ({d:.1e})"
+            );
+        }
+    }
 }

@@ -259,7 +259,7 @@ fn shift_invert(
                 // estimate of the next eigenvalue.
                 let k = estimate.prefix;
                 let (values, vectors) =
-                    ritz_pairs(ks, &krylov, processed, &estimate.theta[..k], shift, locked)?;
+                    ritz_pairs(ks, &krylov, processed, &estimate.theta[..k], locked)?;
                 let next = 1.0 / estimate.theta[k] - shift;
                 let rest = krylov.ritz(processed, &estimate.theta[k..])?;
                 let coords: Vec<f64> = (0..processed - fixed)
@@ -307,7 +307,6 @@ fn shift_invert(
         &krylov,
         processed,
         &theta[..wanted.min(theta.len())],
-        shift,
         locked,
     )?;
     Ok(Run::Done(
@@ -334,21 +333,23 @@ fn check_step(j: usize, worst: f64, last: Option<(usize, f64)>) -> usize {
 }
 
 /// The eigenpairs of the Ritz values `theta` (the largest of the last
-/// convergence check, converged) of the Krylov block, `λ = 1/θ − σ`, after
-/// the locked ones (their Rayleigh quotients `xᵀ K x`), ascending.
+/// convergence check, converged) of the Krylov block, after the locked
+/// ones, ascending: each eigenvalue the Rayleigh quotient `xᵀ K x` of its
+/// M-normalised vector.
 ///
-/// No Rayleigh–Ritz of the pencil on these vectors: the θ are the
-/// eigenvalues of the tridiagonal part of H to ε θ_max (backward stable),
-/// so λ_i + σ is good to ε θ_max/θ_i relative (ε (λ_i + σ)/(λ_1 + σ), 1e-13
-/// for the 30th mode of the seed shell), and the vectors are K-orthogonal
-/// to their residual, 1e-10. A projection of K on them, its dense eigen and
-/// the rotation of the vectors cost 7 % of a 30-pair solve.
+/// No Rayleigh–Ritz of the pencil on these vectors (a projection of K, its
+/// dense eigen and a rotation: 7 % of a 30-pair solve): the Ritz vectors are
+/// K-orthogonal to their residual already (3e-14 measured), and a Rayleigh
+/// quotient is, like the Rayleigh–Ritz, exact to the square of the vector's
+/// error. `1/θ − σ` is not: θ is a value of the tridiagonal part of H only,
+/// without the reorthogonalisation's terms, and at 320 elements the lowest
+/// frequency of n = 10 came out 3.6e-11 from the dense solver's (its
+/// Rayleigh quotient 2.2e-12).
 fn ritz_pairs(
     ks: &Banded,
     krylov: &Krylov<'_>,
     processed: usize,
     theta: &[f64],
-    shift: f64,
     locked: Option<faer::MatRef<'_, f64>>,
 ) -> Result<(Vec<f64>, Mat<f64>)> {
     let fixed = krylov.first;
@@ -356,24 +357,24 @@ fn ritz_pairs(
     let j = processed - fixed;
     let coords = Mat::from_fn(j, ritz.vectors.len(), |r, c| ritz.vectors[c][r]);
     let block = krylov.q.subcols(fixed, j) * &coords;
-    let mut values: Vec<f64> = Vec::with_capacity(fixed + theta.len());
     let vectors = match locked {
         Some(x) => {
             let mut all = Mat::<f64>::zeros(x.nrows(), fixed + block.ncols());
             all.subcols_mut(0, fixed).copy_from(x);
             all.subcols_mut(fixed, block.ncols()).copy_from(&block);
-            let mut v = vec![0.0; x.nrows()];
-            for c in 0..fixed {
-                for (vi, xi) in v.iter_mut().zip(x.col(c).iter()) {
-                    *vi = *xi;
-                }
-                values.push(ks.bilinear(&v, &v));
-            }
             all
         }
         None => block,
     };
-    values.extend(theta.iter().map(|t| 1.0 / t - shift));
+    let mut v = vec![0.0; vectors.nrows()];
+    let values: Vec<f64> = (0..vectors.ncols())
+        .map(|c| {
+            for (vi, xi) in v.iter_mut().zip(vectors.col(c).iter()) {
+                *vi = *xi;
+            }
+            ks.bilinear(&v, &v)
+        })
+        .collect();
     let mut order: Vec<usize> = (0..values.len()).collect();
     order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
     let sorted = Mat::from_fn(vectors.nrows(), order.len(), |r, c| vectors[(r, order[c])]);
