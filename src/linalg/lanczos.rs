@@ -375,6 +375,10 @@ fn ritz_pairs(
             ks.bilinear(&v, &v)
         })
         .collect();
+    // Ascending already, as a rule (the locked lowest, then θ descending).
+    if values.windows(2).all(|w| w[0] <= w[1]) {
+        return Ok((values, vectors));
+    }
     let mut order: Vec<usize> = (0..values.len()).collect();
     order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
     let sorted = Mat::from_fn(vectors.nrows(), order.len(), |r, c| vectors[(r, order[c])]);
