@@ -485,8 +485,15 @@ fn merge_terms(terms: Vec<FieldTerm>) -> Vec<FieldTerm> {
 
 fn eval_fields(terms: &[FieldTerm], x: f64) -> [C64; FIELDS] {
     let mut out = [C64::new(0.0, 0.0); FIELDS];
+    let zero = C64::new(0.0, 0.0);
     for t in terms {
-        let e = (t.mu * (x - t.a)).exp() * x.powi(t.p as i32);
+        let power = x.powi(t.p as i32);
+        // A polynomial term's exponential is e⁰ = 1 exactly: skip the call.
+        let e = if t.mu == zero {
+            C64::new(power, 0.0)
+        } else {
+            (t.mu * (x - t.a)).exp() * power
+        };
         for (o, f) in out.iter_mut().zip(t.f) {
             *o += f * e;
         }
