@@ -133,6 +133,7 @@ impl Banded {
 
     /// `y = A x`.
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        super::simd_state::settle();
         let (n, b) = (self.n, self.b);
         assert!(x.len() == n && y.len() == n);
         y.fill(0.0);
@@ -313,6 +314,7 @@ impl BandLdlt {
     /// to round-off, or the shift too close to an eigenvalue of a leading
     /// block: shift it a little and factor again).
     pub fn factor(a: &Banded) -> Option<Self> {
+        super::simd_state::settle();
         let (n, b) = (a.n, a.b);
         let w = b + 1;
         // Row i of L, and of L D (`l_ik d_k`), at `[i w + (k + b − i)]`.
@@ -361,6 +363,7 @@ impl BandLdlt {
     /// [`BandCholesky::solve_in_place`]).
     pub fn solve_in_place(&self, x: &mut [f64]) {
         assert_eq!(x.len(), self.n);
+        super::simd_state::settle();
         forward_sweep(&self.l, self.b, x, None);
         for (xi, d) in x.iter_mut().zip(&self.inv_d) {
             *xi *= d;
@@ -387,6 +390,7 @@ impl BandCholesky {
     /// Factors A; `Err(j)` names the first pivot that is not positive (A is not
     /// positive definite), without a NaN anywhere.
     pub fn factor(a: &Banded) -> std::result::Result<Self, usize> {
+        super::simd_state::settle();
         let (n, b) = (a.n, a.b);
         let w = b + 1;
         let mut l = vec![0.0; n * w];
@@ -437,6 +441,7 @@ impl BandCholesky {
     /// Lᵀ by rows (a copy), so that it, too, is dot products and not updates.
     pub fn solve_in_place(&self, x: &mut [f64]) {
         assert_eq!(x.len(), self.n);
+        super::simd_state::settle();
         forward_sweep(&self.l, self.b, x, Some(&self.inv_diag));
         back_sweep(&self.lt, self.b, x, Some(&self.inv_diag));
     }

@@ -628,6 +628,7 @@ impl<'a> Krylov<'a> {
     /// (implicit QL tracking only that row: O(j²), not a dense eigen of H),
     /// converged when each residual is ≤ 1e-10 θ.
     fn ritz_estimate(&self, j: usize, count: usize) -> Result<RitzEstimate> {
+        super::simd_state::settle();
         let f = self.first;
         let at = |c: usize, r: usize| self.h[c - f].get(r).copied().unwrap_or(0.0);
         let size = j - f;

@@ -7,6 +7,7 @@
 pub mod banded;
 pub mod dense;
 pub mod lanczos;
+pub mod simd_state;
 pub mod small_eigen;
 
 pub use banded::{BandCholesky, BandLdlt, Banded};

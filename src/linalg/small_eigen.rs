@@ -21,6 +21,7 @@ use num_complex::Complex64 as C64;
 /// QR iteration does not converge.
 pub fn real_eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
     assert_eq!(a.len(), n * n);
+    super::simd_state::settle();
     hessenberg(a, n);
     hqr(a, n)
 }

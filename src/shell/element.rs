@@ -568,6 +568,7 @@ impl ElementMatrices {
     /// Builds every element matrix of one element; checks the round-off of the
     /// complex arithmetic (the results must be real) and the symmetry.
     pub fn new(shell: &Shell, n: usize, length: f64) -> Result<(Self, ElementFunctions)> {
+        crate::linalg::simd_state::settle();
         let funcs = ElementFunctions::new(shell, n, length)?;
         let r = shell.radius;
         // θ-integral of cos² nθ and sin² nθ: π, or 2π for n = 0 (the torsional

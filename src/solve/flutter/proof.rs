@@ -46,6 +46,7 @@ impl AeroelasticSystem {
     /// (`b` the bound of entry (c, r), `G` the distance of the centres less
     /// the radii that do not scale): δ between the roots of `R_r δ² − G δ + b`.
     pub fn proved_stable(&self, pa: f64, pb: f64) -> bool {
+        crate::linalg::simd_state::settle();
         let m = self.basis_size();
         let (pm, h) = (0.5 * (pa + pb), 0.5 * (pb - pa));
         let mut lambda = Vec::with_capacity(m);
