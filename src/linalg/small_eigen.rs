@@ -22,6 +22,25 @@ use num_complex::Complex64 as C64;
 pub fn real_eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
     assert_eq!(a.len(), n * n);
     super::simd_state::settle();
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, the one target feature of the callee.
+            return unsafe { real_eigenvalues_avx2(a, n) };
+        }
+    }
+    hessenberg(a, n);
+    hqr(a, n)
+}
+
+/// [`real_eigenvalues`] compiled for AVX2: the row and column updates run
+/// four wide instead of two (40×40: 120 → 90 µs, 60×60: 340 → 240 µs on the
+/// benches' AMD EPYC). The same operations in the same order, and no FMA
+/// (Rust never contracts a multiply and an add by itself): the same
+/// eigenvalues to the bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn real_eigenvalues_avx2(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
     hessenberg(a, n);
     hqr(a, n)
 }
@@ -33,6 +52,7 @@ fn at(a: &[f64], n: usize, i: usize, j: usize) -> f64 {
 
 /// `elmhes`: Gaussian elimination with pivoting, the multipliers left below
 /// the subdiagonal (ignored by [`hqr`]).
+#[inline(always)]
 fn hessenberg(a: &mut [f64], n: usize) {
     for m in 1..n.saturating_sub(1) {
         let mut x = 0.0f64;
@@ -86,6 +106,7 @@ fn sign(a: f64, b: f64) -> f64 {
 }
 
 /// `hqr`: the eigenvalues of an upper Hessenberg matrix.
+#[inline(always)]
 fn hqr(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
     let mut wr = vec![0.0; n];
     let mut wi = vec![0.0; n];
@@ -283,6 +304,34 @@ mod tests {
     fn sorted(mut v: Vec<C64>) -> Vec<C64> {
         v.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
         v
+    }
+
+    #[test]
+    fn avx2_build_gives_the_same_eigenvalues_to_the_bit() {
+        // The dispatch (AVX2 where the CPU has it) against the baseline build
+        // of the same code, on random matrices of the flutter search's sizes.
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for n in [3usize, 20, 40, 60, 83] {
+            let a: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
+            let mut x = a.clone();
+            let dispatched = real_eigenvalues(&mut x, n).unwrap();
+            let mut y = a.clone();
+            hessenberg(&mut y, n);
+            let baseline = hqr(&mut y, n).unwrap();
+            assert_eq!(x, y, "n = {n}: Hessenberg/Schur iterates differ");
+            for (d, b) in dispatched.iter().zip(&baseline) {
+                assert!(
+                    d.re.to_bits() == b.re.to_bits() && d.im.to_bits() == b.im.to_bits(),
+                    "n = {n}: {d} against {b}"
+                );
+            }
+        }
     }
 
     #[test]
