@@ -299,6 +299,7 @@ fn hqr(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::samples::Rng;
     use faer::Mat;
 
     fn sorted(mut v: Vec<C64>) -> Vec<C64> {
@@ -310,13 +311,8 @@ mod tests {
     fn avx2_build_gives_the_same_eigenvalues_to_the_bit() {
         // The dispatch (AVX2 where the CPU has it) against the baseline build
         // of the same code, on random matrices of the flutter search's sizes.
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = Rng(7);
+        let mut rnd = || rng.uniform(-0.5, 0.5);
         for n in [3usize, 20, 40, 60, 83] {
             let a: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
             let mut x = a.clone();
@@ -338,13 +334,8 @@ mod tests {
     fn matches_faer_on_random_matrices() {
         // Every eigenvalue within 1e-10 ‖A‖ of faer's (sets compared sorted,
         // then matched nearest-first).
-        let mut seed = 99u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = Rng(99);
+        let mut rnd = || rng.uniform(-0.5, 0.5);
         for n in [1usize, 2, 3, 5, 8, 20, 40, 61] {
             let m = Mat::<f64>::from_fn(n, n, |_, _| rnd());
             let mut a: Vec<f64> = (0..n * n).map(|k| m[(k / n, k % n)]).collect();
