@@ -1,14 +1,16 @@
 //! The vector registers' upper state after faer.
 //!
-//! faer's matrix products run AVX-512 kernels that return with the upper
-//! halves of the vector registers "dirty" (no `vzeroupper`). Until something
-//! clears them, every legacy-SSE instruction, which is all of this crate's
-//! own floating-point code (built for baseline x86-64), pays a penalty: on
-//! the AMD EPYC (Zen 5) of the benches, the flutter search's 40×40
-//! Hessenberg–QR took 367 µs after a faer product and 89 µs after a
-//! `vzeroupper`. [`settle`] issues that instruction (a cycle), and the hot
-//! scalar kernels (`small_eigen`, the band solves and products) call it on
-//! entry, wherever the faer call that preceded them was.
+//! faer's matrix products (here its AVX-512 kernels) can return with the
+//! upper halves of the vector registers "dirty", without a `vzeroupper`.
+//! Until something clears them, every legacy-SSE instruction, which is all
+//! of this crate's own floating-point code (built for baseline x86-64), pays
+//! a penalty. Measured on the AMD EPYC (Zen 5) of the benches: the flutter
+//! search's 40×40 Hessenberg–QR took 367 µs after a faer product and 89 µs
+//! after a `vzeroupper`. [`settle`] issues that instruction (a cycle), and
+//! the scalar kernels that follow faer calls in a job call it on entry: the
+//! band factors, solves and products, Lanczos' Ritz check, the element
+//! matrices, the flutter QR and stability proof. (Code built with AVX, such
+//! as the QR's AVX2 build, is VEX-encoded and does not pay.)
 
 /// Clears the upper halves of the vector registers (`vzeroupper`) where the
 /// CPU has AVX; nothing elsewhere.
