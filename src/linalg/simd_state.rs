@@ -9,8 +9,9 @@
 //! after a `vzeroupper`. [`settle`] issues that instruction (a cycle), and
 //! the scalar kernels that follow faer calls in a job call it on entry: the
 //! band factors, solves and products, Lanczos' Ritz check, the element
-//! matrices, the flutter QR and stability proof. (Code built with AVX, such
-//! as the QR's AVX2 build, is VEX-encoded and does not pay.)
+//! matrices, the flutter QR's baseline build and the stability proof. (Code
+//! built with AVX, such as the QR's AVX2 build, is VEX-encoded and does not
+//! pay.)
 
 /// Clears the upper halves of the vector registers (`vzeroupper`) where the
 /// CPU has AVX; nothing elsewhere.

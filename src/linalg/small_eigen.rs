@@ -21,7 +21,6 @@ use num_complex::Complex64 as C64;
 /// QR iteration does not converge.
 pub fn real_eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
     assert_eq!(a.len(), n * n);
-    super::simd_state::settle();
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -29,6 +28,8 @@ pub fn real_eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<C64>> {
             return unsafe { real_eigenvalues_avx2(a, n) };
         }
     }
+    // The baseline build is legacy SSE: it pays for a dirty upper state.
+    super::simd_state::settle();
     hessenberg(a, n);
     hqr(a, n)
 }
