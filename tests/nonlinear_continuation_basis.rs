@@ -50,6 +50,7 @@ fn hopf(
             axisymmetric: axisymmetric > 0,
             axisymmetric_modes: Some(axisymmetric.max(1)),
             axisymmetric_ritz: true,
+            double_companion: false,
         },
         damping_ratio: zeta,
         ..Default::default()

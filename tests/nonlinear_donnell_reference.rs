@@ -77,6 +77,7 @@ fn fe_model(
             axisymmetric_modes: Some(axi.max(1)),
             double_modes: None,
             axisymmetric_ritz: true,
+            double_companion: false,
         },
         structure: StructureOptions::donnell(),
         start: Some(start),

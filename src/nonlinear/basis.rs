@@ -36,6 +36,12 @@ pub struct BasisSpec {
     pub axisymmetric: bool,
     /// The `cos 2nθ` family.
     pub double: bool,
+    /// The `sin 2nθ` family beside `cos 2nθ` (with `double`), the same
+    /// x-functions and frequencies: the companion of n drives it
+    /// ((cos nθ)(sin nθ) = ½ sin 2nθ), so a basis that rotates (travelling
+    /// waves, [`super::symmetry::O2Action`]) needs it. Off by default: a
+    /// motion of cos nθ alone leaves it at zero.
+    pub double_companion: bool,
     /// Radial modes of the axisymmetric family when it differs from
     /// `axial_modes` (`None`: the same number). Its breathing modes crowd at
     /// the ring frequency and the quadratic strains of n feed its odd axial
@@ -69,6 +75,7 @@ impl Default for BasisSpec {
             companion: true,
             axisymmetric: true,
             double: true,
+            double_companion: false,
             axisymmetric_modes: None,
             double_modes: None,
             axisymmetric_ritz: false,
@@ -84,6 +91,7 @@ impl BasisSpec {
             companion: false,
             axisymmetric: false,
             double: false,
+            double_companion: false,
             axisymmetric_modes: None,
             double_modes: None,
             axisymmetric_ritz: false,
@@ -236,8 +244,9 @@ pub fn radial_modes(
 }
 
 /// The coupled basis of [`BasisSpec`] around `sys.n` (the lead mode, the
-/// lowest of cos nθ, comes first). Builds the n = 0 and 2n systems on the
-/// same shell, ends and mesh.
+/// lowest of cos nθ, comes first), in the order cos nθ, sin nθ, n = 0,
+/// cos 2nθ, sin 2nθ. Builds the n = 0 and 2n systems on the same shell,
+/// ends and mesh.
 pub fn coupled_basis(
     sys: &StructuralSystem,
     prestress: Prestress,
@@ -281,7 +290,20 @@ pub fn coupled_basis(
                     count,
                 )?);
             } else {
-                basis.extend(radial_modes(&other, prestress, rule, count, Trig::Cos)?);
+                let modes = radial_modes(&other, prestress, rule, count, Trig::Cos)?;
+                let companions: Vec<BasisMode> = if wave != 0 && spec.double_companion {
+                    modes
+                        .iter()
+                        .map(|m| BasisMode {
+                            trig: Trig::Sin,
+                            ..m.clone()
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                basis.extend(modes);
+                basis.extend(companions);
             }
         }
     }

@@ -102,6 +102,16 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
         })
     }
 
+    /// Basis indices of the dynamic coordinates (the reduced state's order).
+    pub fn free(&self) -> &[usize] {
+        &self.free
+    }
+
+    /// The modal system it condenses.
+    pub fn system(&self) -> &NonlinearModalSystem {
+        self.system
+    }
+
     /// Basis indices of the condensed coordinates.
     pub fn slaved(&self) -> &[usize] {
         &self.slaved

@@ -376,7 +376,7 @@ fn linear_matrix<S: PeriodicSystem + ?Sized>(s: &S, p_inf: f64) -> Mat<f64> {
 /// a norm of ω_max instead of ω_max² (the axisymmetric modes' ω² reach 1e10:
 /// unscaled, the eigenvalues' round-off ε‖J‖ of 1e-6 1/s put noise of 1e-8
 /// on Hopf points).
-fn balanced(mut j: Mat<f64>, m: usize) -> Mat<f64> {
+pub(crate) fn balanced(mut j: Mat<f64>, m: usize) -> Mat<f64> {
     let s: Vec<f64> = (0..m)
         .map(|i| {
             let k = j[(m + i, i)].abs().sqrt();

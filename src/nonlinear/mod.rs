@@ -28,6 +28,7 @@
 //! crossings) on the same model, the second with the nonlinear terms off.
 
 pub mod basis;
+pub mod bifurcation;
 pub mod condensed;
 pub mod continuation;
 pub mod frequency;
@@ -37,7 +38,9 @@ pub mod periodic;
 pub mod piston;
 pub mod rk4;
 pub mod structure;
+pub mod symmetry;
 pub mod tensors;
+pub mod travelling;
 pub mod uncoupled;
 
 pub use basis::{AxialRule, BasisMode, BasisSpec, Trig};

@@ -11,11 +11,14 @@
 //! - [`galerkin_flutter`]: Galerkin flutter onset with first-order piston theory.
 //! - [`oscillators`]: the Duffing period (elliptic integral) and Mathieu stability
 //!   boundaries (characteristic values), for the periodic-orbit solvers.
+//! - [`o2_hopf`]: an O(2)-symmetric oscillator pair with its Hopf normal form
+//!   (standing and travelling waves, their stability) in closed form.
 //! - [`donnell_backbone`]: nonlinear free-vibration backbone, Donnell shallow-shell
 //!   theory with the Airy stress function (trigonometric Galerkin, exact integrals).
 
 pub mod donnell_backbone;
 pub mod galerkin_flutter;
+pub mod o2_hopf;
 pub mod oscillators;
 pub mod ss_closed_form;
 

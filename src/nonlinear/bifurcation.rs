@@ -1,0 +1,387 @@
+//! Standing waves in the full basis and the bifurcations along a branch of
+//! either wave (Seydel, *Practical Bifurcation and Stability Analysis*, §5.4
+//! test functions, §7.4–7.6 branching of periodic orbits; Golubitsky,
+//! Stewart & Schaeffer vol. II ch. XVII: the O(2) Hopf bifurcation).
+//!
+//! A standing wave of cos nθ lies in the subspace the reflection κ fixes; it
+//! is solved there ([`FixedSubspace`]) and its monodromy integrated in the
+//! whole basis. At a κ-fixed state the Jacobian commutes with κ, so the
+//! monodromy splits into the symmetric block (cos families and n = 0, the
+//! subspace's own multipliers) and the companion block (sin families):
+//!
+//! ```text
+//! M = diag(M_sym, M_comp);  trivial: μ = 1 of M_sym (time shift, ẏ) and of M_comp (rotation, G y)
+//! stable in the full basis: every other |μ| < 1
+//! ```
+//!
+//! Test functions (continuous in the multipliers μ, or the rotating frame's
+//! eigenvalues λ of a travelling wave; the trivial ones left out), each
+//! changing sign where its bifurcation lies, written as sign(∏)·|∏|^{1/m}
+//! (the geometric mean of the m factors, to keep them of order one):
+//!
+//! ```text
+//! fold                 standing: ∏ (μ − 1) over M_sym     travelling: dp/ds = 0 (the bordered tangent)
+//! branch point         standing: ∏ (μ − 1) over M_comp    travelling: ∏ λ (a real λ through 0, not a fold)
+//! period doubling      standing: ∏ (μ + 1) over all
+//! torus                standing: ∏_{i<j} (μ_i μ_j − 1)     travelling: ∏_{i<j} (λ_i + λ_j)
+//! ```
+//!
+//! A sign change between two orbits of a branch is located by the
+//! bracketing secant ([`super::travelling::illinois`]) on q_lead(0)/h over
+//! amplitude-prescribed orbits. The torus functions also vanish at a real
+//! pair μ, 1/μ (λ, −λ: a neutral saddle, no bifurcation): a located point
+//! whose nearest factor is such a pair is dropped.
+
+use super::continuation::{ContinuationOptions, PeriodicOrbit, orbit_with_amplitude_near};
+use super::harmonic_balance::{FourierSeries, monodromy};
+use super::periodic::{PeriodicSystem, floquet_multipliers};
+use super::symmetry::FixedSubspace;
+use super::travelling::{TravellingWave, WaveProblem, illinois};
+use crate::error::{Error, Result};
+use faer::Mat;
+use num_complex::Complex64;
+
+/// Which bifurcation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BifurcationKind {
+    Fold,
+    BranchPoint,
+    PeriodDoubling,
+    Torus,
+}
+
+impl BifurcationKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BifurcationKind::Fold => "fold",
+            BifurcationKind::BranchPoint => "branch-point",
+            BifurcationKind::PeriodDoubling => "period-doubling",
+            BifurcationKind::Torus => "torus",
+        }
+    }
+}
+
+/// One located bifurcation of a branch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bifurcation {
+    pub kind: BifurcationKind,
+    /// It lies between orbits `orbit` and `orbit + 1` of the branch.
+    pub orbit: usize,
+    pub p_inf: f64,
+    /// A/h (max |q_lead| / h) of the orbit there.
+    pub amplitude: f64,
+    /// The critical Floquet multiplier (a travelling wave's exp(λT)).
+    pub multiplier: Complex64,
+}
+
+/// A standing wave's Floquet multipliers in the full basis (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StandingWaveStability {
+    /// M_sym and M_comp without their trivial multiplier.
+    pub symmetric: Vec<Complex64>,
+    pub companion: Vec<Complex64>,
+    /// The trivial multipliers (time shift, rotation): 1 to the monodromy's error.
+    pub trivial: [Complex64; 2],
+    pub floquet_max: f64,
+    pub stable: bool,
+}
+
+/// The multipliers of `m` without the one nearest 1 (returned apart).
+fn without_trivial(mu: Vec<Complex64>) -> (Vec<Complex64>, Complex64) {
+    let k = (0..mu.len())
+        .min_by(|&a, &b| (mu[a] - 1.0).norm().total_cmp(&(mu[b] - 1.0).norm()))
+        .unwrap_or(0);
+    let t = mu.get(k).copied().unwrap_or(Complex64::new(1.0, 0.0));
+    let rest = mu
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| *i != k)
+        .map(|(_, z)| z)
+        .collect();
+    (rest, t)
+}
+
+/// The series of a subspace orbit in the whole system's coordinates.
+fn embedded<S: PeriodicSystem + ?Sized>(
+    sub: &FixedSubspace<'_, S>,
+    full_coordinates: usize,
+    series: &FourierSeries,
+) -> FourierSeries {
+    let m = series.coordinates;
+    let mut out = FourierSeries::zeros(full_coordinates, series.harmonics);
+    for b in 0..2 * series.harmonics + 1 {
+        for (k, &i) in sub.kept().iter().enumerate() {
+            out.coef[b * full_coordinates + i] = series.coef[b * m + k];
+        }
+    }
+    out
+}
+
+/// The full-basis multipliers of a standing-wave orbit of `sub` (a
+/// harmonic-balance orbit: its series), the monodromy in `steps` RK4 steps.
+pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
+    full: &S,
+    sub: &FixedSubspace<'_, S>,
+    orbit: &PeriodicOrbit,
+    steps: usize,
+) -> Result<StandingWaveStability> {
+    let series = orbit.series.as_ref().ok_or_else(|| {
+        Error::Other("standing wave in the full basis: the orbit has no Fourier series".into())
+    })?;
+    let n = full.coordinates();
+    let m = monodromy(full, orbit.p_inf, &embedded(sub, n, series), orbit.period, steps);
+    let sym: Vec<usize> = sub
+        .kept()
+        .iter()
+        .copied()
+        .chain(sub.kept().iter().map(|i| n + i))
+        .collect();
+    let comp: Vec<usize> = (0..2 * n).filter(|i| !sym.contains(i)).collect();
+    let block = |idx: &[usize]| Mat::from_fn(idx.len(), idx.len(), |r, c| m[(idx[r], idx[c])]);
+    let eig = |b: Mat<f64>| {
+        floquet_multipliers(&b, orbit.period).ok_or_else(|| {
+            Error::Eigen(format!(
+                "Floquet multipliers at p_inf = {} (full basis): no convergence",
+                orbit.p_inf
+            ))
+        })
+    };
+    let (symmetric, t0) = without_trivial(eig(block(&sym))?);
+    let (companion, t1) = if comp.is_empty() {
+        (Vec::new(), Complex64::new(1.0, 0.0))
+    } else {
+        without_trivial(eig(block(&comp))?)
+    };
+    let floquet_max = symmetric
+        .iter()
+        .chain(&companion)
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
+    Ok(StandingWaveStability {
+        symmetric,
+        companion,
+        trivial: [t0, t1],
+        floquet_max,
+        stable: floquet_max < 1.0 + 1e-6,
+    })
+}
+
+/// sign(Re ∏ z)·|∏ z|^{1/m} of m factors whose product is real (closed
+/// under conjugation), None when there are none (module docs).
+fn mean_product_complex(factors: impl Iterator<Item = Complex64>) -> Option<f64> {
+    let (mut prod_arg, mut logs, mut m) = (0.0f64, 0.0f64, 0usize);
+    for f in factors {
+        if f.norm() == 0.0 {
+            return Some(0.0);
+        }
+        prod_arg += f.arg();
+        logs += f.norm().ln();
+        m += 1;
+    }
+    (m > 0).then(|| prod_arg.cos().signum() * (logs / m as f64).exp())
+}
+
+fn pairs(z: &[Complex64]) -> impl Iterator<Item = (Complex64, Complex64)> + '_ {
+    (0..z.len()).flat_map(move |i| (i + 1..z.len()).map(move |j| (z[i], z[j])))
+}
+
+/// The standing wave's test function of `kind` (module docs).
+fn standing_test(kind: BifurcationKind, st: &StandingWaveStability) -> Option<f64> {
+    let all: Vec<Complex64> = st.symmetric.iter().chain(&st.companion).copied().collect();
+    match kind {
+        BifurcationKind::Fold => mean_product_complex(st.symmetric.iter().map(|z| z - 1.0)),
+        BifurcationKind::BranchPoint => {
+            mean_product_complex(st.companion.iter().map(|z| z - 1.0))
+        }
+        BifurcationKind::PeriodDoubling => mean_product_complex(all.iter().map(|z| z + 1.0)),
+        BifurcationKind::Torus => mean_product_complex(pairs(&all).map(|(a, b)| a * b - 1.0)),
+    }
+}
+
+/// The critical multiplier of `kind` at a located point, `None` for a
+/// torus whose nearest factor is a real pair (a neutral saddle).
+fn standing_critical(kind: BifurcationKind, st: &StandingWaveStability) -> Option<Complex64> {
+    let nearest = |z: &[Complex64], target: f64| {
+        z.iter()
+            .copied()
+            .min_by(|a, b| (a - target).norm().total_cmp(&(b - target).norm()))
+    };
+    let all: Vec<Complex64> = st.symmetric.iter().chain(&st.companion).copied().collect();
+    match kind {
+        BifurcationKind::Fold => nearest(&st.symmetric, 1.0),
+        BifurcationKind::BranchPoint => nearest(&st.companion, 1.0),
+        BifurcationKind::PeriodDoubling => nearest(&all, -1.0),
+        BifurcationKind::Torus => {
+            let (a, _) = pairs(&all).min_by(|x, y| {
+                (x.0 * x.1 - 1.0).norm().total_cmp(&(y.0 * y.1 - 1.0).norm())
+            })?;
+            (a.im.abs() > 1e-6 * a.norm()).then_some(if a.im < 0.0 { a.conj() } else { a })
+        }
+    }
+}
+
+/// The branch points, period doublings and tori of a standing-wave branch
+/// of `sub` (its orbits' full-basis multipliers `stability`), each located
+/// between the orbits where its test function changes sign. Folds are the
+/// continuation's ([`super::continuation::fold_point`]).
+#[allow(clippy::too_many_arguments)]
+pub fn standing_wave_bifurcations<S: PeriodicSystem + ?Sized>(
+    full: &S,
+    sub: &FixedSubspace<'_, S>,
+    branch: &[PeriodicOrbit],
+    stability: &[StandingWaveStability],
+    p_c: f64,
+    omega: f64,
+    steps: usize,
+    opts: &ContinuationOptions,
+) -> Result<Vec<Bifurcation>> {
+    let lead = sub.lead();
+    let h = sub.length_scale();
+    let mut out = Vec::new();
+    for kind in [
+        BifurcationKind::BranchPoint,
+        BifurcationKind::PeriodDoubling,
+        BifurcationKind::Torus,
+    ] {
+        for k in 0..branch.len().saturating_sub(1) {
+            let (Some(ga), Some(gb)) = (
+                standing_test(kind, &stability[k]),
+                standing_test(kind, &stability[k + 1]),
+            ) else {
+                continue;
+            };
+            if ga * gb >= 0.0 {
+                continue;
+            }
+            type Point = (PeriodicOrbit, StandingWaveStability);
+            let at = |near: &Point, a: f64| -> Result<Point> {
+                let o = orbit_with_amplitude_near(sub, &near.0, a, p_c, omega, opts)?;
+                let st = standing_wave_stability(full, sub, &o, steps)?;
+                Ok((o, st))
+            };
+            let located = illinois(
+                (branch[k].clone(), stability[k].clone()),
+                (branch[k + 1].clone(), stability[k + 1].clone()),
+                |pt: &Point| standing_test(kind, &pt.1).unwrap_or(0.0),
+                |pt: &Point| pt.0.y0[lead] / h,
+                at,
+            )?;
+            if let Some(mu) = standing_critical(kind, &located.1) {
+                out.push(Bifurcation {
+                    kind,
+                    orbit: k,
+                    p_inf: located.0.p_inf,
+                    amplitude: located.0.amplitude,
+                    multiplier: mu,
+                });
+            }
+        }
+    }
+    out.sort_by_key(|b| b.orbit);
+    Ok(out)
+}
+
+/// The travelling wave's test function of `kind` (module docs; folds by dp/ds).
+fn travelling_test(kind: BifurcationKind, w: &TravellingWave) -> Option<f64> {
+    match kind {
+        BifurcationKind::Fold => Some(w.dp_dclosure),
+        BifurcationKind::BranchPoint => mean_product_complex(w.eigenvalues.iter().copied()),
+        BifurcationKind::Torus => mean_product_complex(pairs(&w.eigenvalues).map(|(a, b)| a + b)),
+        BifurcationKind::PeriodDoubling => None,
+    }
+}
+
+/// The folds, branch points and tori of a travelling-wave branch (module
+/// docs), each located between the waves where its test function changes
+/// sign; a real eigenvalue through 0 between the waves of a fold is the fold's.
+pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
+    problem: &WaveProblem<'_, S>,
+    branch: &[TravellingWave],
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+) -> Result<Vec<Bifurcation>> {
+    let mut out = Vec::new();
+    let sc = super::travelling::WaveScales {
+        p_c,
+        omega0: omega,
+        c0: omega / problem.action.wave(problem.system.lead()) as f64,
+    };
+    let solve = |near: &TravellingWave, a: f64| {
+        problem.wave_with_amplitude(&sc, &super::travelling::WaveGuess::of(near), a, opts)
+    };
+    // Along the branch the closure is the arclength (dp/ds) except on its
+    // first two waves (dp/da): the fold's sign is that of the p increments.
+    let dp: Vec<f64> = branch.windows(2).map(|w| w[1].p_inf - w[0].p_inf).collect();
+    let mut folds = Vec::new();
+    for k in 1..dp.len() {
+        if dp[k - 1] * dp[k] < 0.0 {
+            // The extremum of p lies between waves k − 1 and k + 1.
+            let a = solve(&branch[k - 1], branch[k - 1].amplitude)?;
+            let b = solve(&branch[k], branch[k].amplitude)?;
+            let c = solve(&branch[k + 1], branch[k + 1].amplitude)?;
+            let (lo, hi, at) = if a.dp_dclosure * b.dp_dclosure <= 0.0 {
+                (a, b, k - 1)
+            } else {
+                (b, c, k)
+            };
+            let w = illinois(lo, hi, |w| w.dp_dclosure, |w| w.amplitude, solve)?;
+            folds.push(at);
+            out.push(Bifurcation {
+                kind: BifurcationKind::Fold,
+                orbit: at,
+                p_inf: w.p_inf,
+                amplitude: w.amplitude,
+                multiplier: w
+                    .eigenvalues
+                    .iter()
+                    .min_by(|a, b| a.norm().total_cmp(&b.norm()))
+                    .map_or(Complex64::new(1.0, 0.0), |l| (l * w.period()).exp()),
+            });
+        }
+    }
+    for kind in [BifurcationKind::BranchPoint, BifurcationKind::Torus] {
+        for k in 0..branch.len().saturating_sub(1) {
+            let (Some(ga), Some(gb)) = (
+                travelling_test(kind, &branch[k]),
+                travelling_test(kind, &branch[k + 1]),
+            ) else {
+                continue;
+            };
+            if ga * gb >= 0.0 || (kind == BifurcationKind::BranchPoint && folds.contains(&k)) {
+                continue;
+            }
+            let w = illinois(
+                branch[k].clone(),
+                branch[k + 1].clone(),
+                |w| travelling_test(kind, w).unwrap_or(0.0),
+                |w| w.amplitude,
+                solve,
+            )?;
+            let t = w.period();
+            let critical = match kind {
+                BifurcationKind::BranchPoint => w
+                    .eigenvalues
+                    .iter()
+                    .copied()
+                    .min_by(|a, b| a.norm().total_cmp(&b.norm())),
+                _ => pairs(&w.eigenvalues)
+                    .min_by(|x, y| (x.0 + x.1).norm().total_cmp(&(y.0 + y.1).norm()))
+                    .map(|(a, _)| a)
+                    .filter(|a| a.im.abs() > 1e-6 * a.norm())
+                    .map(|a| if a.im < 0.0 { a.conj() } else { a }),
+            };
+            if let Some(l) = critical {
+                out.push(Bifurcation {
+                    kind,
+                    orbit: k,
+                    p_inf: w.p_inf,
+                    amplitude: w.amplitude,
+                    multiplier: (l * t).exp(),
+                });
+            }
+        }
+    }
+    out.sort_by_key(|b| b.orbit);
+    Ok(out)
+}
