@@ -14,8 +14,9 @@
 //!   (error O(δ²) ~ 1e-9), within 1e-6 of the normal form's 4/(a + 3b);
 //! - the verdicts the normal form predicts (TW stable iff b > a, SW iff
 //!   a > b), the SW's in the full basis (companion multipliers included);
-//!   its companion exponent ln|μ|/T within 2 % of −ω₀ δ (a − b)/(a + 3b) at
-//!   δ ≈ 2.5e-4 (averaging's O(δ) and the monodromy's RK4 error);
+//!   its companion exponent ln|μ|/T within 1e-3 of −ω₀ δ (a − b)/(a + 3b) at
+//!   δ = 2.5e-5, 7.5e-5 (averaging's O(δ) and the monodromy's RK4 error;
+//!   measured 6e-7);
 //! - the travelling wave as a periodic orbit in the fixed frame by harmonic
 //!   balance from a perturbed start: amplitude 1e-8, frequency 1e-10 (the
 //!   issue's tolerances), floquet_max within 1e-6 of exp(max Re λ · T).
@@ -132,7 +133,7 @@ fn regime(a: f64, b: f64) {
     let exponent = st.companion[0].norm().ln() / o1.period;
     let predicted = -W0 * d1 * (a - b) / (a + 3.0 * b);
     println!("SW companion exponent {exponent:.6e} vs normal form {predicted:.6e}");
-    assert!((exponent - predicted).abs() < 2e-2 * predicted.abs());
+    assert!((exponent - predicted).abs() < 1e-3 * predicted.abs());
 
     // The travelling wave in the fixed frame by harmonic balance.
     let w = &waves[3];
