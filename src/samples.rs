@@ -201,6 +201,24 @@ pub fn seed_continuation_basis(
     seed_donnell_system(n, pm, 160, basis, 0.0, Some(100))
 }
 
+/// [`seed_continuation_basis`] with the companions: 12 radial modes of each
+/// of cos nθ and sin nθ, 2 of cos 2nθ and sin 2nθ, `axi` axisymmetric.
+pub fn seed_continuation_basis_with_companions(
+    n: usize,
+    pm: f64,
+    axi: usize,
+) -> crate::Result<crate::nonlinear::NonlinearModalSystem> {
+    let basis = crate::nonlinear::BasisSpec {
+        axial_modes: 12,
+        companion: true,
+        double_companion: true,
+        double_modes: Some(2),
+        axisymmetric_modes: Some(axi),
+        ..Default::default()
+    };
+    seed_donnell_system(n, pm, 160, basis, 0.0, Some(100))
+}
+
 fn seed_donnell_system(
     n: usize,
     pm: f64,

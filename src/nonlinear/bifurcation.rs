@@ -68,8 +68,9 @@ pub struct Bifurcation {
     /// It lies between orbits `orbit` and `orbit + 1` of the branch.
     pub orbit: usize,
     pub p_inf: f64,
-    /// A/h (max |q_lead| / h) of the orbit there.
+    /// A/h (max |q_lead| / h) and frequency (Hz) of the orbit there.
     pub amplitude: f64,
+    pub freq_hz: f64,
     /// The critical Floquet multiplier (a travelling wave's exp(λT)).
     pub multiplier: Complex64,
 }
@@ -272,6 +273,7 @@ pub fn standing_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                     orbit: k,
                     p_inf: located.0.p_inf,
                     amplitude: located.0.amplitude,
+                    freq_hz: located.0.freq_hz(),
                     multiplier: mu,
                 });
             }
@@ -332,6 +334,7 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                 orbit: at,
                 p_inf: w.p_inf,
                 amplitude: w.amplitude,
+                freq_hz: w.freq_hz(),
                 multiplier: w
                     .eigenvalues
                     .iter()
@@ -377,6 +380,7 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                     orbit: k,
                     p_inf: w.p_inf,
                     amplitude: w.amplitude,
+                    freq_hz: w.freq_hz(),
                     multiplier: (l * t).exp(),
                 });
             }

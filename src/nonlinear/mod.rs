@@ -42,6 +42,7 @@ pub mod symmetry;
 pub mod tensors;
 pub mod travelling;
 pub mod uncoupled;
+pub mod waves;
 
 pub use basis::{AxialRule, BasisMode, BasisSpec, Trig};
 pub use lco::{LcoOptions, LcoStatus, LimitCycle};

@@ -284,3 +284,16 @@ impl<S: PeriodicSystem + ?Sized> PeriodicSystem for FixedSubspace<'_, S> {
         self.extract(&d, dfdp);
     }
 }
+
+/// The modal system with its operators restricted to the reflection-fixed
+/// modes (cos families and n = 0): the same field on the subspace at the
+/// cost of the cos families alone (the sin rows and variables dropped).
+pub fn reflection_fixed_operators(s: &NonlinearModalSystem) -> NonlinearModalSystem {
+    let act = O2Action::of_system(s);
+    let mut even = vec![false; s.basis_size()];
+    act.even().into_iter().for_each(|i| even[i] = true);
+    let mut out = s.clone();
+    out.piston = s.piston.restricted(&even);
+    out.structure = s.structure.as_ref().map(|t| t.restricted(&even));
+    out
+}
