@@ -21,6 +21,11 @@
 //!   entry (differences of 1e-6 relative: rounding ~1e-10, the Newton
 //!   tolerance 1e-13 of the ring stiffness; measured 2.4e-12); the combined
 //!   call equals the separate ones.
+//! - The reduced ∂f/∂p (explicit piston term carried through the condensed
+//!   coordinates' sensitivity) against central differences in p∞ (step 1e-5
+//!   relative: truncation ~1e-10, rounding ~1e-10 of the field) within 1e-7
+//!   of its largest entry, and the uncondensed system's exact ∂f/∂p
+//!   likewise; the harmonic balance's Newton converges on either.
 //! - A stable condensed orbit against the settled RK4 run of the same
 //!   condensed field (`lco::settle`, from the orbit's state with the lead
 //!   2 % off, envelope settled to 1e-6): amplitude (the run's last extremum
@@ -128,6 +133,44 @@ fn reduced_jacobian_matches_central_differences() {
         assert!((a - b).abs() <= 1e-12 * fscale, "{a} vs {b}");
     }
     assert!((&j - &j1).norm_max() <= 1e-12 * scale);
+}
+
+#[test]
+fn parameter_derivative_matches_central_differences() {
+    let m = modal(4);
+    let c = QuasiStaticAxisymmetric::new(&m, 150).unwrap();
+    let h = m.h;
+    let omega = m.basis[m.lead].omega2.sqrt();
+    let state = |nf: usize, lead: usize| -> Vec<f64> {
+        (0..2 * nf)
+            .map(|k| {
+                let a = if k % nf == lead {
+                    0.3
+                } else {
+                    0.02 * ((k as f64 * 1.7).sin())
+                };
+                if k < nf { a * h } else { a * h * omega * 0.5 }
+            })
+            .collect()
+    };
+    fn check(s: &dyn PeriodicSystem, y: &[f64], p: f64, what: &str) {
+        let n2 = y.len();
+        let mut f = vec![0.0; n2];
+        let mut exact = vec![0.0; n2];
+        s.linearization(p, y, &mut f, Some(&mut exact));
+        let dp = 1e-5 * p;
+        let (mut fp, mut fm) = (vec![0.0; n2], vec![0.0; n2]);
+        s.vector_field(p + dp, y, &mut fp);
+        s.vector_field(p - dp, y, &mut fm);
+        let scale = exact.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let worst = (0..n2)
+            .map(|r| ((fp[r] - fm[r]) / (2.0 * dp) - exact[r]).abs() / scale)
+            .fold(0.0f64, f64::max);
+        println!("{what}: df/dp vs central differences {worst:.2e} of its largest entry");
+        assert!(scale > 0.0 && worst < 1e-7, "{what}: {worst}");
+    }
+    check(&c, &state(c.coordinates(), c.lead()), 1.2, "condensed");
+    check(&m, &state(m.basis_size(), m.lead), 1.2, "dynamic");
 }
 
 #[test]

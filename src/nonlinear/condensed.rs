@@ -108,13 +108,16 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
     }
 
     /// q̈ of [`NonlinearModalSystem::coupled_rhs`] (nonlinear terms on) of
-    /// every mode at a full state with q̇_A = 0, into `acc` (N entries).
-    fn accelerations(&self, p: f64, y: &[f64], acc: &mut [f64]) {
+    /// every mode at a full state with q̇_A = 0 into `acc`, and the piston
+    /// contraction c(y) (`Q_piston = −p∞ c`) into `c` (N entries each; c is
+    /// left untouched at p∞ = 0, where the force skips it).
+    fn accelerations(&self, p: f64, y: &[f64], acc: &mut [f64], c: &mut [f64]) {
         let m = self.system;
-        let n = m.basis_size();
-        let mut dy = vec![0.0; 2 * n];
-        NonlinearModalSystem::rhs_with(
-            &self.piston,
+        if p != 0.0 {
+            self.piston.contract(y, true, c);
+            acc.copy_from_slice(c);
+        }
+        NonlinearModalSystem::accelerations_from_piston(
             m.structure.as_ref(),
             &m.omega2,
             &m.inv_mass,
@@ -122,9 +125,8 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
             p,
             true,
             y,
-            &mut dy,
+            acc,
         );
-        acc.copy_from_slice(&dy[n..]);
     }
 
     /// J_AA = ∂q̈_A/∂q_A at a full state.
@@ -140,10 +142,10 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
     /// coordinates: q_A solved, q̇_A = 0.
     pub fn full_state(&self, p: f64, yf: &[f64]) -> Vec<f64> {
         let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        self.solve(p, yf, &mut last)
+        self.solve(p, yf, &mut last).y
     }
 
-    fn solve(&self, p: f64, yf: &[f64], last: &mut Last) -> Vec<f64> {
+    fn solve(&self, p: f64, yf: &[f64], last: &mut Last) -> Solved {
         let m = self.system;
         let n = m.basis_size();
         let (nf, na) = (self.free.len(), self.slaved.len());
@@ -168,17 +170,20 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
         };
         let mut res = vec![0.0; na];
         let mut acc = vec![0.0; n];
+        let mut c = vec![0.0; n];
         let mut previous = f64::INFINITY;
+        let mut settled = false;
         for _ in 0..30 {
             for (k, &i) in self.slaved.iter().enumerate() {
                 y[i] = qa[k];
             }
-            self.accelerations(p, &y, &mut acc);
+            self.accelerations(p, &y, &mut acc, &mut c);
             for (r, &i) in self.slaved.iter().enumerate() {
                 res[r] = acc[i];
             }
             let norm = res.iter().fold(0.0f64, |s, v| s.max(v.abs()));
             if !norm.is_finite() || norm < self.tol {
+                settled = true;
                 break;
             }
             // A chord step that does not contract well enough gets a fresh J_AA.
@@ -198,7 +203,11 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
         last.qa = qa;
         last.yf.clear();
         last.yf.extend_from_slice(yf);
-        y
+        if !settled {
+            // The last step moved q_A past the evaluated state.
+            self.accelerations(p, &y, &mut acc, &mut c);
+        }
+        Solved { y, acc, c }
     }
 
     /// Index of the full state of reduced state entry `c` (q_F then q̇_F).
@@ -212,20 +221,27 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
     }
 
     /// `dy_F` at a solved full state.
-    fn reduced_field(&self, p: f64, y: &[f64], dyf: &mut [f64]) {
+    fn reduced_field(&self, solved: &Solved, dyf: &mut [f64]) {
         let n = self.system.basis_size();
         let nf = self.free.len();
-        let mut acc = vec![0.0; n];
-        self.accelerations(p, y, &mut acc);
         for (k, &i) in self.free.iter().enumerate() {
-            dyf[k] = y[n + i];
-            dyf[nf + k] = acc[i];
+            dyf[k] = solved.y[n + i];
+            dyf[nf + k] = solved.acc[i];
         }
     }
 
     /// The reduced Jacobian at a solved full state; leaves J_AA and ∂q_A/∂y_F
-    /// for the next solve.
-    fn reduced_jacobian(&self, p: f64, y: &[f64], last: &mut Last) -> Mat<f64> {
+    /// for the next solve. With `dfdp`, also the reduced ∂f/∂p: the explicit
+    /// `∂q̈/∂p = −c / m` of every mode, the condensed ones' carried through
+    /// their sensitivity, `∂q_A/∂p = −J_AA⁻¹ ∂q̈_A/∂p`.
+    fn reduced_jacobian(
+        &self,
+        p: f64,
+        solved: &Solved,
+        last: &mut Last,
+        dfdp: Option<&mut [f64]>,
+    ) -> Mat<f64> {
+        let y = &solved.y;
         let n = self.system.basis_size();
         let (nf, na) = (self.free.len(), self.slaved.len());
         // Rows of the accelerations of every coordinate.
@@ -248,10 +264,35 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
             }
             v
         });
+        if let Some(d) = dfdp {
+            let m = self.system;
+            let mut c = solved.c.clone();
+            if p == 0.0 {
+                self.piston.contract(y, true, &mut c);
+            }
+            let e: Vec<f64> = c.iter().zip(&m.inv_mass).map(|(c, w)| -c * w).collect();
+            let sp = lu.solve(Mat::from_fn(na, 1, |r, _| -e[self.slaved[r]]));
+            d[..nf].iter_mut().for_each(|v| *v = 0.0);
+            for (r, &row) in self.free.iter().enumerate() {
+                let mut v = e[row];
+                for (k, &a) in self.slaved.iter().enumerate() {
+                    v += j[(row, a)] * sp[(k, 0)];
+                }
+                d[nf + r] = v;
+            }
+        }
         last.jaa = Some(lu);
         last.sensitivity = Some(s);
         out
     }
+}
+
+/// A full state with its condensed coordinates solved, the accelerations of
+/// every mode there and the piston contraction c(y).
+struct Solved {
+    y: Vec<f64>,
+    acc: Vec<f64>,
+    c: Vec<f64>,
 }
 
 impl PeriodicSystem for QuasiStaticAxisymmetric<'_> {
@@ -268,18 +309,33 @@ impl PeriodicSystem for QuasiStaticAxisymmetric<'_> {
         self.dt
     }
     fn vector_field(&self, p: f64, yf: &[f64], dyf: &mut [f64]) {
-        let y = self.full_state(p, yf);
-        self.reduced_field(p, &y, dyf);
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        let solved = self.solve(p, yf, &mut last);
+        self.reduced_field(&solved, dyf);
     }
     fn vector_field_jacobian(&self, p: f64, yf: &[f64]) -> Mat<f64> {
         let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        let y = self.solve(p, yf, &mut last);
-        self.reduced_jacobian(p, &y, &mut last)
+        let solved = self.solve(p, yf, &mut last);
+        self.reduced_jacobian(p, &solved, &mut last, None)
     }
     fn vector_field_and_jacobian(&self, p: f64, yf: &[f64], dyf: &mut [f64]) -> Mat<f64> {
+        self.linearization(p, yf, dyf, None)
+    }
+    fn linearization(
+        &self,
+        p: f64,
+        yf: &[f64],
+        dyf: &mut [f64],
+        dfdp: Option<&mut [f64]>,
+    ) -> Mat<f64> {
         let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        let y = self.solve(p, yf, &mut last);
-        self.reduced_field(p, &y, dyf);
-        self.reduced_jacobian(p, &y, &mut last)
+        let solved = self.solve(p, yf, &mut last);
+        self.reduced_field(&solved, dyf);
+        self.reduced_jacobian(p, &solved, &mut last, dfdp)
+    }
+    /// ∂f/∂p of the reduced field, exact (`linearization`).
+    fn parameter_derivative(&self, p: f64, yf: &[f64], _f: &[f64], dfdp: &mut [f64]) {
+        let mut dy = vec![0.0; yf.len()];
+        self.linearization(p, yf, &mut dy, Some(dfdp));
     }
 }

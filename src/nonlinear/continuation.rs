@@ -74,13 +74,14 @@ impl PeriodicSystem for NonlinearModalSystem {
         NonlinearModalSystem::rhs_jacobian(self, p, y)
     }
     /// The piston force is p∞ times a function of y (seed Eq. 16), the
-    /// rest does not depend on p∞: `∂f/∂p = f(y, 1) − f(y, 0)`, exact.
+    /// rest does not depend on p∞: `∂q̈/∂p = −c(y) / m`, exact.
     fn parameter_derivative(&self, _p: f64, y: &[f64], _f: &[f64], dfdp: &mut [f64]) {
-        let mut f0 = vec![0.0; y.len()];
-        self.coupled_rhs(1.0, true, y, dfdp);
-        self.coupled_rhs(0.0, true, y, &mut f0);
-        for (d, z) in dfdp.iter_mut().zip(&f0) {
-            *d -= z;
+        let n = self.basis.len();
+        dfdp[..n].iter_mut().for_each(|v| *v = 0.0);
+        let acc = &mut dfdp[n..];
+        self.piston.contract(y, true, acc);
+        for (a, m) in acc.iter_mut().zip(&self.inv_mass) {
+            *a *= -m;
         }
     }
 }

@@ -21,8 +21,8 @@
 //! ```
 //!
 //! J_q, J_q̇ are the lower blocks of the system's exact `∂f/∂y` at each sample
-//! (no finite differences; `∂f/∂p` is the system's
-//! [`PeriodicSystem::parameter_derivative`]).
+//! (no finite differences; `∂f/∂p` is the system's, from the same call:
+//! [`PeriodicSystem::linearization`]).
 //!
 //! Aliasing rule: a force polynomial of degree d in (q, q̇) has harmonics up to
 //! dH; sampled at N points, harmonic m appears at |m − N| as well, which
@@ -269,11 +269,10 @@ struct Evaluation {
     /// ∂R/∂Q (scaled: ∂R/∂Q / ω₀²) and ∂R/∂ω (unscaled).
     jq: Mat<f64>,
     domega: Vec<f64>,
-    /// The samples' states y and fields f(y, p), 2n each.
-    states: Vec<f64>,
-    fields: Vec<f64>,
     /// The system's ∂f/∂y at the samples (row-major 2n × 2n each).
     samples: Vec<f64>,
+    /// The system's ∂f/∂p at the samples (2n each; empty when p is fixed).
+    dfdp: Vec<f64>,
 }
 
 fn evaluate<S: PeriodicSystem + ?Sized>(
@@ -283,6 +282,7 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
     p: f64,
     omega0: f64,
     degree: usize,
+    free_p: bool,
 ) -> Option<Evaluation> {
     let n = s.coordinates();
     let h = s.length_scale();
@@ -293,8 +293,7 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
     let mut y = vec![0.0; 2 * n];
     let mut dy = vec![0.0; 2 * n];
     let mut g_coef = vec![0.0; dim];
-    let mut states = Vec::with_capacity(samples * 2 * n);
-    let mut fields = Vec::with_capacity(samples * 2 * n);
+    let mut dfdp = vec![0.0; if free_p { samples * 2 * n } else { 0 }];
     let mut gw_coef = vec![0.0; dim];
     let mut jac = Mat::<f64>::zeros(dim, dim);
     let mut gam = vec![0.0; nb];
@@ -315,14 +314,13 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
         for i in 0..n {
             y[n + i] = omega * dq[i];
         }
-        let jm = s.vector_field_and_jacobian(p, &y, &mut dy);
+        let dp = free_p.then(|| &mut dfdp[j * 2 * n..(j + 1) * 2 * n]);
+        let jm = s.linearization(p, &y, &mut dy, dp);
         for r in 0..2 * n {
             for c in 0..2 * n {
                 jsamples[j * m2 + r * 2 * n + c] = jm[(r, c)];
             }
         }
-        states.extend_from_slice(&y);
-        fields.extend_from_slice(&dy);
         for r in 0..n {
             for c in 0..n {
                 jq[r * n + c] = jm[(n + r, c)];
@@ -377,31 +375,18 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
         residual,
         jq: jac,
         domega,
-        states,
-        fields,
         samples: jsamples,
+        dfdp,
     })
 }
 
-/// ∂R/∂p = −(w_b/N) Σ_j γ_b(τ_j) ∂g/∂p(y_j) at the samples of `ev` (only
-/// needed while Newton has not converged, so computed apart).
-fn parameter_column<S: PeriodicSystem + ?Sized>(
-    s: &S,
-    ev: &Evaluation,
-    p: f64,
-    nb: usize,
-) -> Vec<f64> {
-    let n = s.coordinates();
-    let samples = ev.states.len() / (2 * n);
+/// ∂R/∂p = −(w_b/N) Σ_j γ_b(τ_j) ∂g/∂p(y_j) from the samples of `ev`.
+fn parameter_column(n: usize, ev: &Evaluation, nb: usize) -> Vec<f64> {
+    let samples = ev.dfdp.len() / (2 * n);
     let mut out = vec![0.0; n * nb];
-    let mut dfdp = vec![0.0; 2 * n];
     for j in 0..samples {
         let tau = 2.0 * PI * j as f64 / samples as f64;
-        let (y, f) = (
-            &ev.states[j * 2 * n..(j + 1) * 2 * n],
-            &ev.fields[j * 2 * n..(j + 1) * 2 * n],
-        );
-        s.parameter_derivative(p, y, f, &mut dfdp);
+        let dfdp = &ev.dfdp[j * 2 * n..(j + 1) * 2 * n];
         for b in 0..nb {
             let wb = if b == 0 { 1.0 } else { 2.0 } * basis(b, tau).0 / samples as f64;
             for i in 0..n {
@@ -458,7 +443,7 @@ fn newton<S: PeriodicSystem + ?Sized>(
             return Ok(None);
         }
         let omega = 2.0 * PI / period;
-        let Some(ev) = evaluate(s, &series, omega, p_inf, omega0, opts.degree) else {
+        let Some(ev) = evaluate(s, &series, omega, p_inf, omega0, opts.degree, free_p) else {
             return Ok(None);
         };
         // Phase: Σ_k k Q_sk,lead / h = 0 (q̇_lead(0) / (ω h)).
@@ -510,7 +495,7 @@ fn newton<S: PeriodicSystem + ?Sized>(
         // ∂/∂(T/T₀) = ∂R/∂ω · dω/d(T/T₀) = ∂R/∂ω · (−ω² T₀ / 2π) (scaled).
         let dw = -omega * omega * sc.t0 / (2.0 * PI);
         let dp = if free_p {
-            parameter_column(s, &ev, p_inf, nb)
+            parameter_column(n, &ev, nb)
         } else {
             Vec::new()
         };

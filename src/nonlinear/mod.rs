@@ -554,13 +554,35 @@ impl NonlinearModalSystem {
         let n = omega2.len();
         dy[..n].copy_from_slice(&y[n..2 * n]);
         let (_, acc) = dy.split_at_mut(n);
+        if p_inf != 0.0 {
+            piston.contract(y, nonlinear, acc);
+        }
+        Self::accelerations_from_piston(
+            structure, omega2, inv_mass, damping, p_inf, nonlinear, y, acc,
+        );
+    }
+
+    /// q̈ of [`Self::rhs_with`] from `acc` holding the piston contraction
+    /// `c(y)` (`Q_piston = −p∞ c`; not read when p∞ = 0), in place.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn accelerations_from_piston(
+        structure: Option<&StructureTensors>,
+        omega2: &[f64],
+        inv_mass: &[f64],
+        damping: &[f64],
+        p_inf: f64,
+        nonlinear: bool,
+        y: &[f64],
+        acc: &mut [f64],
+    ) {
+        let n = omega2.len();
         if p_inf == 0.0 {
             // Free vibration: no aerodynamic force (skips the piston tensors).
             for i in 0..n {
                 acc[i] = -omega2[i] * y[i];
             }
         } else {
-            piston.contract(y, nonlinear, acc);
             for i in 0..n {
                 acc[i] = -omega2[i] * y[i] - p_inf * inv_mass[i] * acc[i];
             }

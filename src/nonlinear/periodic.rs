@@ -34,6 +34,22 @@ pub trait PeriodicSystem {
         self.vector_field(p, y, dy);
         self.vector_field_jacobian(p, y)
     }
+    /// `f`, `∂f/∂y` and, when asked, `∂f/∂p` at (y, p) in one call (the
+    /// harmonic balance's samples while p is free; a system that solves for
+    /// hidden coordinates reuses its solve for all three).
+    fn linearization(
+        &self,
+        p: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        dfdp: Option<&mut [f64]>,
+    ) -> Mat<f64> {
+        let j = self.vector_field_and_jacobian(p, y, dy);
+        if let Some(d) = dfdp {
+            self.parameter_derivative(p, y, dy, d);
+        }
+        j
+    }
     /// `∂f/∂p` at (y, p): the Newton matrices of the harmonic balance use it
     /// (the solution does not depend on it, only Newton's rate). By default
     /// a forward difference from `f = f(y, p)` with δp = 10⁻⁷ max(|p|, 10⁻³)

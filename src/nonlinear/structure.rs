@@ -401,6 +401,11 @@ pub struct StructureTensors {
     pub cubic: SparseRows<3>,
     /// The same rows as dense blocks (the form the integrators contract).
     pub blocks: BlockRows,
+    /// The Hessian `∂²(C + Q_eff)/∂q_i∂q_j` as dense blocks over the
+    /// variables `(q, 1)`: row `i·N + j`, linear terms as monomials `q_a · 1`
+    /// (`None` past 255 modes, where the rows' u16 indices end: the sparse
+    /// gradients of the rows serve).
+    pub hessian: Option<BlockRows>,
     /// In-plane modes condensed.
     pub condensed: usize,
 }
@@ -612,6 +617,7 @@ impl StructureTensors {
             cubic_potential,
             quartic_potential,
             blocks: BlockRows::new(&quadratic, &cubic, n),
+            hessian: hessian_blocks(n, &quadratic, &cubic),
             quadratic,
             cubic,
             condensed,
@@ -646,6 +652,20 @@ impl StructureTensors {
     /// Jacobian of [`Self::subtract_scaled`]; columns j < N of `j`).
     pub fn add_jacobian(&self, q: &[f64], rows: &[usize], scale: &[f64], j: &mut faer::Mat<f64>) {
         let n = self.modes;
+        if let Some(hessian) = &self.hessian {
+            let mut z = Vec::with_capacity(n + 1);
+            z.extend_from_slice(&q[..n]);
+            z.push(1.0);
+            let mut h = vec![0.0; n * n];
+            hessian.accumulate(&z, &mut h);
+            for &i in rows {
+                let s = -scale[i];
+                for (c, v) in h[i * n..(i + 1) * n].iter().enumerate() {
+                    j[(i, c)] += s * v;
+                }
+            }
+            return;
+        }
         let mut row = vec![0.0; n];
         for &i in rows {
             row.iter_mut().for_each(|v| *v = 0.0);
@@ -704,6 +724,7 @@ impl StructureTensors {
             model: self.model,
             modes: self.modes,
             blocks: BlockRows::new(&quadratic, &cubic, self.modes),
+            hessian: hessian_blocks(self.modes, &quadratic, &cubic),
             quadratic,
             cubic,
             cubic_potential,
@@ -718,6 +739,46 @@ fn v4_or<const K: usize>(map: &mut HashMap<[u16; K], f64>, key: [u16; K]) -> &mu
 }
 
 /// Rows of `∂V/∂q_i` for `V = Σ c Π q` over sorted multi-indices of degree K+1.
+/// The rows of the Hessian of a potential whose gradient rows are
+/// `quadratic` and `cubic` (module [`StructureTensors::hessian`]):
+/// `∂/∂q_k` of each entry `c Π q_idx`, the linear ones over `(q, 1)`.
+fn hessian_blocks(n: usize, quadratic: &SparseRows<2>, cubic: &SparseRows<3>) -> Option<BlockRows> {
+    if n * n > u16::MAX as usize || n >= u16::MAX as usize {
+        return None;
+    }
+    let one = n as u16;
+    let mut rows: Vec<Vec<([u16; 2], f64)>> = vec![Vec::new(); n * n];
+    for i in 0..n {
+        for e in quadratic.row_start[i]..quadratic.row_start[i + 1] {
+            let [a, b] = quadratic.idx[e];
+            let c = quadratic.coef[e];
+            rows[i * n + a as usize].push(([b, one], c));
+            rows[i * n + b as usize].push(([a, one], c));
+        }
+        for e in cubic.row_start[i]..cubic.row_start[i + 1] {
+            let [a, b, d] = cubic.idx[e];
+            let c = cubic.coef[e];
+            rows[i * n + a as usize].push(([b, d], c));
+            rows[i * n + b as usize].push(([a, d], c));
+            rows[i * n + d as usize].push(([a, b], c));
+        }
+    }
+    let mut linear = SparseRows::<2>::default();
+    for row in rows {
+        linear.row_start.push(linear.coef.len());
+        for (idx, c) in row {
+            linear.idx.push(idx);
+            linear.coef.push(c);
+        }
+    }
+    linear.row_start.push(linear.coef.len());
+    let none = SparseRows::<3> {
+        row_start: vec![0; n * n + 1],
+        ..Default::default()
+    };
+    Some(BlockRows::new(&linear, &none, n + 1))
+}
+
 fn derivative_rows<const K1: usize, const K: usize>(
     n: usize,
     potential: &[([u16; K1], f64)],
