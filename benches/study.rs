@@ -57,6 +57,7 @@ fn resume_scan_100k_lines(bencher: divan::Bencher) {
     let s = big();
     let plan = Plan::new(&s, "bench").unwrap();
     let out = scratch("scan.jsonl");
+    let short = shellflutter::study::provenance::plan_hash(&s).short();
     let mut file = Vec::new();
     for job in plan.jobs(Shard::ALL) {
         let r = Record {
@@ -65,16 +66,24 @@ fn resume_scan_100k_lines(bencher: divan::Bencher) {
             model: None,
             mesh: None,
             structure: None,
-            outcome: Outcome::Modes {
+            outcome: Outcome::Modes(shellflutter::study::record::Modes {
                 freqs_hz: (1..=10).map(|k| 123.456789 * k as f64).collect(),
                 unconverged: vec![],
-            },
+            }),
         };
-        file.extend(r.to_json());
+        file.extend(r.to_json_in_plan(&short));
         file.push(b'\n');
     }
     std::fs::write(&out, &file).unwrap();
-    bencher.bench_local(|| scan_existing(&out).unwrap().ids.len());
+    // What resume does with each line: parse it, check its job (unsealed lines).
+    bencher.bench_local(|| {
+        scan_existing(&out, |body| {
+            shellflutter::study::line::JobFields::parse(body, false)?.verify(&plan, &short)
+        })
+        .unwrap()
+        .ids
+        .len()
+    });
 }
 
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]

@@ -286,10 +286,10 @@ fn resuming_a_finished_100k_line_file_takes_under_a_second() {
             model: None,
             mesh: None,
             structure: None,
-            outcome: Outcome::Modes {
+            outcome: Outcome::Modes(shellflutter::study::record::Modes {
                 freqs_hz: (1..=10).map(|k| 100.0 * k as f64 + job.pm).collect(),
                 unconverged: vec![],
-            },
+            }),
         };
         file.extend(r.to_json());
         file.push(b'\n');

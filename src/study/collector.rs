@@ -670,10 +670,10 @@ mod tests {
             mesh: None,
             structure: None,
             outcome: if id.is_multiple_of(2) {
-                Outcome::Modes {
+                Outcome::Modes(crate::study::record::Modes {
                     freqs_hz: vec![1.0, 2.0],
                     unconverged: vec![],
-                }
+                })
             } else {
                 Outcome::Error("boom".into())
             },
@@ -762,10 +762,10 @@ mod tests {
         let mut text = Vec::new();
         for id in 0..100_000u64 {
             let mut r = record(id * 2);
-            r.outcome = Outcome::Modes {
+            r.outcome = Outcome::Modes(crate::study::record::Modes {
                 freqs_hz: (1..=10).map(|k| k as f64 * 123.456789).collect(),
                 unconverged: vec![],
-            };
+            });
             text.extend(r.to_json());
             text.push(b'\n');
         }

@@ -6,6 +6,7 @@
 //! sequentially (faer with `Par::Seq`).
 
 pub mod allocator;
+pub mod analysis;
 pub mod collector;
 pub mod error;
 pub mod interrupt;

@@ -4,156 +4,29 @@
 
 use serde::ser::{Serialize, SerializeMap, Serializer};
 
-use crate::nonlinear::{LimitCycle, UncoupledCoefficients};
+use crate::nonlinear::LimitCycle;
 use crate::study::plan::Job;
 use crate::study::spec::{Analysis, NonlinearModel};
 
-/// How many of the lowest frequencies a modes record keeps (SPEC: at least 6).
-pub const MODES_KEPT: usize = 10;
+pub use crate::study::analysis::MeshUsed;
+pub use crate::study::analysis::branch::{ContinuedBranch, OrbitPoint};
+pub use crate::study::analysis::flutter::{FlutterCheck, FlutterOnset};
+pub use crate::study::analysis::frequency::FrequencyPoint;
+pub use crate::study::analysis::modes::{MODES_KEPT, Modes};
 
-/// The result of one job.
+/// The result of one job: an analysis' result, or why there is none.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
     Error(String),
-    Modes {
-        /// Ascending, the [`MODES_KEPT`] lowest.
-        freqs_hz: Vec<f64>,
-        /// Why the mesh is not converged (`converged` is false); empty when it is.
-        unconverged: Vec<String>,
-    },
-    Flutter {
-        /// `None` (null) when no flutter in the searched range, with a note.
-        p_inf_crit: Option<f64>,
-        flutter_freq_hz: Option<f64>,
-        note: Option<String>,
-        /// In-vacuo modes (1-based) taking part in the unstable eigenvector.
-        participating_modes: Vec<usize>,
-        /// Modes in the search basis.
-        basis_size: usize,
-        /// The same search in the larger check basis (`check_modes`).
-        check: Option<FlutterCheck>,
-        /// False where the mesh error or the basis change exceeds its
-        /// tolerance, or the basis could not be checked.
-        converged: bool,
-        /// The tests that failed, for people (empty when converged).
-        unconverged: Vec<String>,
-    },
-    Nonlinear {
-        /// The p∞ used (the job's, or the linear flutter onset).
-        p_inf: f64,
-        omega_linear_hz: f64,
-        omega_ratio: f64,
-        omega_nl_hz: f64,
-        /// Spread of omega_ratio period by period over the measurement window
-        /// (`nonlinear::frequency::ratio_spread`; `None`: one period only).
-        omega_spread: Option<f64>,
-        basis_size: usize,
-        /// The nine coefficients of seed Eq. 23–24 (uncoupled model only).
-        coefficients: Option<UncoupledCoefficients>,
-    },
+    Modes(Modes),
+    Flutter(FlutterOnset),
+    /// A frequency–amplitude point.
+    Nonlinear(FrequencyPoint),
     /// A limit-cycle run (`[nonlinear] lco = true`).
     LimitCycle(LimitCycle),
     /// A branch of periodic orbits continued from the Hopf point
     /// (`[nonlinear] lco = "continuation"`).
     Branch(ContinuedBranch),
-}
-
-/// One continued branch: the Hopf point of the basis and its orbits in
-/// continuation order (`branch` in the record).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ContinuedBranch {
-    /// Lowest p∞ where a pair of the linearised modal system crosses (psi).
-    pub hopf_p_inf: f64,
-    pub hopf_freq_hz: f64,
-    pub basis_size: usize,
-    pub orbits: Vec<OrbitPoint>,
-    /// Indices into `orbits` where p∞ turns back along the branch.
-    pub folds: Vec<usize>,
-    /// The folds refined by `continuation::fold_point`, one per entry of
-    /// `folds` (the reason where the refinement failed: the sampled orbit is
-    /// written, with `refined: false` and `refine_error`); empty when not
-    /// refined.
-    pub fold_points: Vec<Result<OrbitPoint, String>>,
-}
-
-/// One periodic orbit of a branch.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OrbitPoint {
-    pub p_inf: f64,
-    /// max |q_lead| / h over the orbit.
-    pub amplitude: f64,
-    /// max q_lead / h and min q_lead / h.
-    pub q_max: f64,
-    pub q_min: f64,
-    pub lco_freq_hz: f64,
-    /// Largest |μ| of the Floquet multipliers other than the trivial one.
-    pub floquet_max: f64,
-    pub stable: bool,
-    /// Harmonics of the harmonic balance (`None`: shooting).
-    pub harmonics: Option<usize>,
-}
-
-impl From<&crate::nonlinear::continuation::PeriodicOrbit> for OrbitPoint {
-    fn from(o: &crate::nonlinear::continuation::PeriodicOrbit) -> Self {
-        Self {
-            p_inf: o.p_inf,
-            amplitude: o.amplitude,
-            q_max: o.q_max,
-            q_min: o.q_min,
-            lco_freq_hz: o.freq_hz(),
-            floquet_max: o.floquet_max,
-            stable: o.stable,
-            harmonics: (o.harmonics > 0).then_some(o.harmonics),
-        }
-    }
-}
-
-impl ContinuedBranch {
-    /// Where dp∞/ds changes sign between consecutive orbits (the kernel's fold).
-    pub fn find_folds(orbits: &[OrbitPoint]) -> Vec<usize> {
-        (1..orbits.len().saturating_sub(1))
-            .filter(|&k| {
-                let (a, b) = (
-                    orbits[k].p_inf - orbits[k - 1].p_inf,
-                    orbits[k + 1].p_inf - orbits[k].p_inf,
-                );
-                a * b < 0.0
-            })
-            .collect()
-    }
-
-    /// The small orbits near a Hopf point lie past a supercritical one
-    /// (p > p_c, stable) and before a subcritical one (p < p_c, unstable):
-    /// the side of the first orbit (normal form; Seydel §2.6), not its
-    /// stability, which other unstable modes of the basis can spoil.
-    pub fn hopf_type(&self) -> &'static str {
-        match self.orbits.first() {
-            Some(o) => {
-                crate::nonlinear::continuation::HopfType::from_first_orbit(self.hopf_p_inf, o.p_inf)
-                    .as_str()
-            }
-            None => "unknown",
-        }
-    }
-}
-
-/// The onset in the check basis of a flutter job.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FlutterCheck {
-    pub basis_size: usize,
-    pub p_inf_crit: Option<f64>,
-    /// `|p_check − p| / p`; `None` unless both bases flutter.
-    pub basis_change: Option<f64>,
-}
-
-/// The mesh a job ran on: `elements_used`, and under "auto" `mesh_error`
-/// (estimated relative error of the reported quantities).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MeshUsed {
-    pub elements: usize,
-    pub error: Option<f64>,
-    /// False when "auto" reached its finest mesh before the tolerance.
-    pub converged: bool,
 }
 
 /// One job's line.
@@ -210,7 +83,7 @@ impl Serialize for Record {
         m.serialize_entry("mach", &j.mach)?;
         if self.analysis == Analysis::Nonlinear {
             let p_inf = match &self.outcome {
-                Outcome::Nonlinear { p_inf, .. } => Some(*p_inf),
+                Outcome::Nonlinear(point) => Some(point.p_inf),
                 Outcome::LimitCycle(c) => Some(c.p_inf),
                 // The branch starts at the Hopf point; its orbits carry their own.
                 Outcome::Branch(b) => Some(b.hopf_p_inf),
@@ -239,10 +112,10 @@ impl Serialize for Record {
                 m.serialize_entry("status", "error")?;
                 m.serialize_entry("error", message)?;
             }
-            Outcome::Modes {
+            Outcome::Modes(Modes {
                 freqs_hz,
                 unconverged,
-            } => {
+            }) => {
                 m.serialize_entry("status", "ok")?;
                 m.serialize_entry("freqs_hz", freqs_hz)?;
                 m.serialize_entry("converged", &unconverged.is_empty())?;
@@ -250,7 +123,7 @@ impl Serialize for Record {
                     m.serialize_entry("unconverged", unconverged)?;
                 }
             }
-            Outcome::Flutter {
+            Outcome::Flutter(FlutterOnset {
                 p_inf_crit,
                 flutter_freq_hz,
                 note,
@@ -259,7 +132,7 @@ impl Serialize for Record {
                 check,
                 converged,
                 unconverged,
-            } => {
+            }) => {
                 m.serialize_entry("status", "ok")?;
                 m.serialize_entry("p_inf_crit", p_inf_crit)?;
                 m.serialize_entry("flutter_freq_hz", flutter_freq_hz)?;
@@ -278,7 +151,7 @@ impl Serialize for Record {
                     m.serialize_entry("note", note)?;
                 }
             }
-            Outcome::Nonlinear {
+            Outcome::Nonlinear(FrequencyPoint {
                 omega_linear_hz,
                 omega_ratio,
                 omega_nl_hz,
@@ -286,7 +159,7 @@ impl Serialize for Record {
                 basis_size,
                 coefficients,
                 ..
-            } => {
+            }) => {
                 m.serialize_entry("status", "ok")?;
                 m.serialize_entry("omega_linear_hz", omega_linear_hz)?;
                 m.serialize_entry("omega_ratio", omega_ratio)?;
@@ -392,7 +265,7 @@ mod tests {
             model: None,
             mesh: None,
             structure: None,
-            outcome: Outcome::Flutter {
+            outcome: Outcome::Flutter(FlutterOnset {
                 p_inf_crit: None,
                 flutter_freq_hz: None,
                 note: Some("no flutter for p_inf <= 20".into()),
@@ -401,7 +274,7 @@ mod tests {
                 check: None,
                 converged: true,
                 unconverged: vec![],
-            },
+            }),
         };
         let line = String::from_utf8(r.to_json()).unwrap();
         assert_eq!(
@@ -418,10 +291,10 @@ mod tests {
             model: None,
             mesh: None,
             structure: None,
-            outcome: Outcome::Modes {
+            outcome: Outcome::Modes(Modes {
                 freqs_hz: vec![1.5],
                 unconverged: vec![],
-            },
+            }),
         };
         let line = String::from_utf8(r.to_json_in_plan("1a2b3c4d")).unwrap();
         assert_eq!(
@@ -439,10 +312,10 @@ mod tests {
             model: None,
             mesh: None,
             structure: None,
-            outcome: Outcome::Modes {
+            outcome: Outcome::Modes(Modes {
                 freqs_hz: f.clone(),
                 unconverged: vec![],
-            },
+            }),
         };
         let v: serde_json::Value = serde_json::from_slice(&r.to_json()).unwrap();
         let back: Vec<f64> = serde_json::from_value(v["freqs_hz"].clone()).unwrap();

@@ -19,11 +19,12 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::nonlinear::NonlinearModalSystem;
-use crate::shell::{Mesh, Prestress, StructuralSystem};
-use crate::solve::flutter::AeroelasticSystem;
-use crate::solve::mesh::{MeshRefinement, refine_mesh};
 use crate::study::MAX_JOBS_WITHOUT_FORCE;
+use crate::study::analysis::branch::BranchOptions;
+use crate::study::analysis::nonlinear::{NonlinearKind, NonlinearSettings, PreparedNonlinear};
+use crate::study::analysis::{
+    self, AnalysisError, Conditions, MeshUsed, OnMesh, ShellModel, WaveContext,
+};
 use crate::study::collector::{
     Collector, Existing, OutputLock, RejectedLine, check_ours, move_aside, scan_existing,
 };
@@ -34,8 +35,8 @@ use crate::study::plan::{Job, JobId, Plan, Shard};
 use crate::study::provenance::{
     self, Meta, MetaFile, RunInfo, meta_path, plan_changes, read_meta, write_meta,
 };
-use crate::study::record::{FlutterCheck, MODES_KEPT, MeshUsed, Outcome, Record};
-use crate::study::spec::{Analysis, MeshChoice, Study};
+use crate::study::record::{Outcome, Record};
+use crate::study::spec::{Analysis, Flow, Study};
 
 /// How a study is run.
 #[derive(Debug, Clone)]
@@ -517,134 +518,68 @@ fn progress_bar(wanted: bool) -> ProgressBar {
 /// What every job of a study shares.
 pub struct JobContext<'a> {
     pub study: &'a Study,
+    model: ShellModel,
     job_delay: Option<Duration>,
 }
 
 impl<'a> JobContext<'a> {
     pub fn new(study: &'a Study, job_delay: Option<Duration>) -> Self {
-        Self { study, job_delay }
+        Self {
+            study,
+            model: ShellModel::of(study),
+            job_delay,
+        }
     }
 
     /// What the jobs of wave number n share: the structural system of each
     /// mesh they use (the study's fixed mesh, built here, or those that
     /// `elements = "auto"` refines through, built on first use).
     pub fn group(&self, n: usize) -> GroupContext<'_> {
-        let g = GroupContext {
+        GroupContext {
             ctx: self,
-            n,
-            systems: Mutex::new(HashMap::new()),
+            wave: WaveContext::new(&self.model, n),
             nonlinear: Mutex::new(HashMap::new()),
-        };
-        if let Some(e) = self.study.elements.fixed() {
-            // Built now: a failure becomes every job's error message.
-            let _ = g.system_at(e);
         }
-        g
     }
 }
 
-type SharedSystem = Result<Arc<StructuralSystem>, String>;
+type SharedNonlinear = analysis::Result<Arc<PreparedNonlinear>>;
 
 /// The shared work of the jobs of one n.
 pub struct GroupContext<'a> {
     pub ctx: &'a JobContext<'a>,
-    pub n: usize,
-    /// Structural systems by element count, each built once (a failure, or a
-    /// panic, becomes the message of every job that needs it).
-    systems: Mutex<HashMap<usize, Arc<OnceLock<SharedSystem>>>>,
+    pub wave: WaveContext<'a>,
     /// Nonlinear modal systems (modes, tensors, onset) per (pm, px, mach), built
     /// by the first job that needs one and reused by every amplitude and p∞.
     nonlinear: Mutex<HashMap<[u64; 3], Arc<OnceLock<SharedNonlinear>>>>,
 }
 
 impl GroupContext<'_> {
-    /// The structural system of n on `elements` equal elements.
-    pub fn system_at(&self, elements: usize) -> SharedSystem {
-        let cell = {
-            let mut map = self.systems.lock().unwrap_or_else(|e| e.into_inner());
-            map.entry(elements).or_default().clone()
-        };
-        cell.get_or_init(|| {
-            let study = self.ctx.study;
-            let build = || {
-                let mesh =
-                    Mesh::uniform(study.shell.length, elements).map_err(|e| e.to_string())?;
-                StructuralSystem::new(&study.shell, study.ends, &mesh, self.n)
-                    .map(Arc::new)
-                    .map_err(|e| e.to_string())
-            };
-            let built = catch_unwind(AssertUnwindSafe(build))
-                .unwrap_or_else(|payload| Err(panic_message(payload.as_ref())));
-            match (built, study.elements.fixed()) {
-                (Err(e), None) => Err(format!("{elements} elements: {e}")),
-                (other, _) => other,
-            }
-        })
-        .clone()
-    }
-
-    /// Runs `eval` on the study's mesh: the fixed one, or under "auto" the
-    /// meshes doubled from 20 until the quantities it returns beside its value
-    /// have converged (see [`crate::solve::mesh`]). Returns the value of the
-    /// mesh used and what to record of it.
-    fn on_mesh<T>(
-        &self,
-        mut eval: impl FnMut(&StructuralSystem) -> Result<(T, Vec<f64>), String>,
-    ) -> Result<(T, MeshUsed, Arc<StructuralSystem>), String> {
-        match self.study().elements {
-            MeshChoice::Elements(e) => {
-                let sys = self.system_at(e)?;
-                let (value, _) = eval(&sys)?;
-                Ok((
-                    value,
-                    MeshUsed {
-                        elements: e,
-                        error: None,
-                        converged: true,
-                    },
-                    sys,
-                ))
-            }
-            MeshChoice::Auto { tolerance } => {
-                let r = refine_mesh(&MeshRefinement::new(tolerance), |e| {
-                    let sys = self.system_at(e)?;
-                    eval(&sys)
-                })?;
-                let sys = self.system_at(r.elements)?;
-                let used = MeshUsed {
-                    elements: r.elements,
-                    error: Some(r.error).filter(|e| e.is_finite()),
-                    converged: r.converged,
-                };
-                Ok((r.value, used, sys))
-            }
-        }
-    }
-}
-
-type SharedNonlinear = Result<Arc<NonlinearShared>, String>;
-
-/// What the nonlinear jobs of one (n, pm, px, mach) share.
-pub struct NonlinearShared {
-    pub system: NonlinearModalSystem,
-    /// Linear flutter onset of the basis, for jobs without their own p∞.
-    pub onset: Option<Result<f64, String>>,
-    pub mesh: MeshUsed,
-}
-
-impl GroupContext<'_> {
     pub fn study(&self) -> &Study {
         self.ctx.study
     }
-}
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    let msg = payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic payload".to_string());
-    format!("internal error (panic): {msg}")
+    /// The nonlinear modal system of the job's (pm, px, mach), built once.
+    fn nonlinear(
+        &self,
+        flow: &Flow,
+        c: &Conditions,
+        settings: &NonlinearSettings,
+    ) -> SharedNonlinear {
+        let key = [
+            c.pm.to_bits(),
+            c.px.to_bits(),
+            c.mach.unwrap_or(0.0).to_bits(),
+        ];
+        let cell = {
+            let mut map = self.nonlinear.lock().unwrap_or_else(|e| e.into_inner());
+            map.entry(key).or_default().clone()
+        };
+        cell.get_or_init(|| {
+            analysis::nonlinear::prepare(&self.wave, flow, c, settings).map(Arc::new)
+        })
+        .clone()
+    }
 }
 
 /// [`evaluate`], with a panic turned into an error record: one bad job
@@ -653,24 +588,59 @@ pub fn evaluate_guarded(g: &GroupContext, job: &Job) -> Record {
     if let Some(d) = g.ctx.job_delay {
         std::thread::sleep(d);
     }
-    catch_unwind(AssertUnwindSafe(|| evaluate(g, job)))
-        .unwrap_or_else(|payload| record(g, job, Outcome::Error(panic_message(payload.as_ref()))))
+    catch_unwind(AssertUnwindSafe(|| evaluate(g, job))).unwrap_or_else(|payload| {
+        let e = AnalysisError::from_panic(payload.as_ref());
+        record(g, job, Outcome::Error(e.to_string()))
+    })
 }
 
-/// Evaluates one job: the dispatch on the study's analysis.
+/// Evaluates one job: the study's analysis at the job's conditions.
 pub fn evaluate(g: &GroupContext, job: &Job) -> Record {
-    let result = match g.study().analysis {
-        Analysis::Modes => evaluate_modes(g, job),
-        Analysis::Flutter => evaluate_flutter(g, job),
-        Analysis::Nonlinear => evaluate_nonlinear(g, job),
-    };
-    match result {
+    match outcome(g, job) {
         Ok((outcome, mesh)) => Record {
             mesh: Some(mesh),
             ..record(g, job, outcome)
         },
-        Err(e) => record(g, job, Outcome::Error(e)),
+        Err(e) => record(g, job, Outcome::Error(e.to_string())),
     }
+}
+
+/// The job mapped to its analysis' entry point.
+fn outcome(g: &GroupContext, job: &Job) -> analysis::Result<(Outcome, MeshUsed)> {
+    fn done<T>(r: OnMesh<T>, wrap: impl FnOnce(T) -> Outcome) -> (Outcome, MeshUsed) {
+        (wrap(r.result), r.mesh)
+    }
+    let study = g.study();
+    let c = Conditions::from(job);
+    let flow = || study.flow.ok_or(AnalysisError::NoFlow);
+    Ok(match study.analysis {
+        Analysis::Modes => done(analysis::modes::modes(&g.wave, &c)?, Outcome::Modes),
+        Analysis::Flutter => done(
+            analysis::flutter::flutter(&g.wave, &flow()?, &c, &study.flutter)?,
+            Outcome::Flutter,
+        ),
+        Analysis::Nonlinear => {
+            let settings = NonlinearSettings {
+                nonlinear: study.nonlinear,
+                flutter: study.flutter,
+            };
+            let prepared = g.nonlinear(&flow()?, &c, &settings)?;
+            match settings.kind() {
+                NonlinearKind::Branch => {
+                    let opts = BranchOptions::of(&settings).expect("a branch has a continuation");
+                    done(analysis::branch::branch(&prepared, &opts)?, Outcome::Branch)
+                }
+                NonlinearKind::LimitCycle => done(
+                    analysis::lco::limit_cycle(&prepared, &c)?,
+                    Outcome::LimitCycle,
+                ),
+                NonlinearKind::FrequencyPoint => done(
+                    analysis::frequency::frequency_point(&prepared, &c)?,
+                    Outcome::Nonlinear,
+                ),
+            }
+        }
+    })
 }
 
 fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
@@ -685,385 +655,6 @@ fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
             .then_some(study.nonlinear.structure),
         outcome,
     }
-}
-
-/// Natural frequencies of the prestressed shell for the job's n: the
-/// [`MODES_KEPT`] lowest, which are also what "auto" converges.
-fn evaluate_modes(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), String> {
-    let p = Prestress::new(job.pm, job.px);
-    let (freqs_hz, mesh, _) = g.on_mesh(|sys| {
-        let f = sys
-            .lowest_frequencies_hz(p, MODES_KEPT)
-            .map_err(|e| e.to_string())?;
-        Ok((f.clone(), f))
-    })?;
-    let unconverged = mesh_unconverged(&mesh, g.study().elements.tolerance());
-    Ok((
-        Outcome::Modes {
-            freqs_hz,
-            unconverged,
-        },
-        mesh,
-    ))
-}
-
-/// The kernel's flow for a job: the study's [flow] at the job's Mach number.
-fn kernel_flow(study: &Study, job: &Job) -> Result<crate::aero::Flow, String> {
-    let flow = study.flow.ok_or("a flow section is required")?;
-    let mach = job.mach.ok_or("the job has no Mach number")?;
-    Ok(crate::aero::Flow {
-        mach,
-        a_inf: flow.a_inf,
-        gamma: flow.gamma,
-        model: flow.piston_model,
-    })
-}
-
-/// Linear flutter onset of the job's (n, pm, px, M) in the basis of the lowest
-/// `flutter_modes` in-vacuo modes, checked against a basis of `check_modes`.
-///
-/// Under "auto" the mesh converges the onset and its frequency (or, without
-/// flutter in range, the lowest in-vacuo frequency); the basis check runs on
-/// the mesh chosen.
-fn evaluate_flutter(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), String> {
-    let study = g.study();
-    let flow = kernel_flow(study, job)?;
-    let prestress = Prestress::new(job.pm, job.px);
-    let f = &study.flutter;
-    let opts = |modes| crate::solve::flutter::FlutterOptions {
-        modes,
-        p_inf_max: f.p_inf_max,
-        ..Default::default()
-    };
-    let system = |sys: &StructuralSystem, eig: &crate::linalg::SymmetricEigen, modes: usize| {
-        AeroelasticSystem::from_eigen(sys, eig, modes, &flow)
-            .map(|a| a.with_damping(|i| study.damping_ratio(i)))
-            .map_err(|e| e.to_string())
-    };
-    let onset = |a: &AeroelasticSystem, modes: usize| {
-        a.critical_p_inf(&opts(modes)).map_err(|e| e.to_string())
-    };
-    let wanted = f.flutter_modes.max(f.check_modes);
-    let basis = |sys: &StructuralSystem, modes: usize| {
-        AeroelasticSystem::in_vacuo_basis(sys, prestress, modes).map_err(|e| e.to_string())
-    };
-    let ((r, full), mesh, sys) = g.on_mesh(|sys| {
-        // Under "auto" only the search basis on the coarser meshes.
-        let modes = if study.elements.fixed().is_some() {
-            wanted
-        } else {
-            f.flutter_modes
-        };
-        let eig = basis(sys, if f.flutter_modes == 0 { 0 } else { modes })?;
-        // One projection on every mode solved: the search basis (and the
-        // check's, below) are its leading blocks.
-        let full = system(sys, &eig, 0)?;
-        let r = onset(&full.leading(f.flutter_modes), f.flutter_modes)?;
-        let q = match (r.p_inf_crit, r.flutter_freq_hz) {
-            (Some(p), Some(fr)) => vec![p, fr],
-            _ => vec![eig.values[0].max(0.0).sqrt()],
-        };
-        Ok(((r, full), q))
-    })?;
-    let tolerance = study.elements.tolerance();
-    let check = if f.check_modes == 0 {
-        None
-    } else {
-        let a = if full.basis_size() >= f.check_modes {
-            full.leading(f.check_modes)
-        } else {
-            system(&sys, &basis(&sys, f.check_modes)?, f.check_modes)?
-        };
-        Some(onset(&a, f.check_modes)?)
-    };
-    let basis_change = match (&check, r.p_inf_crit) {
-        (Some(c), Some(p)) => c.p_inf_crit.map(|pc| (pc - p).abs() / p),
-        _ => None,
-    };
-    let mut unconverged = mesh_unconverged(&mesh, tolerance);
-    let basis_tolerance = f.basis_tolerance;
-    match &check {
-        // The full FE system has no truncation to check.
-        None if f.flutter_modes == 0 => {}
-        None => unconverged.push("basis not checked (check_modes = 0)".to_string()),
-        Some(c) if c.basis_size <= r.basis_size => unconverged.push(format!(
-            "basis not checked: the mesh gives no more than the {} modes of the search basis \
-             (check_modes = {})",
-            r.basis_size, f.check_modes
-        )),
-        Some(c) => match (r.p_inf_crit, c.p_inf_crit) {
-            (None, None) => {}
-            (Some(_), Some(_)) => {
-                if let Some(b) = basis_change.filter(|&b| !(b <= basis_tolerance)) {
-                    unconverged.push(format!(
-                        "basis change {b:.1e} > basis_tolerance {basis_tolerance:e}"
-                    ));
-                }
-            }
-            (Some(_), None) => unconverged.push(format!(
-                "flutter in the search basis only (none in the {} modes of the check basis)",
-                c.basis_size
-            )),
-            (None, Some(_)) => unconverged.push(format!(
-                "flutter in the check basis only (its {} modes; none in the search basis)",
-                c.basis_size
-            )),
-        },
-    }
-    let converged = unconverged.is_empty();
-    Ok((
-        Outcome::Flutter {
-            p_inf_crit: r.p_inf_crit,
-            flutter_freq_hz: r.flutter_freq_hz,
-            note: r.note,
-            participating_modes: r.participating_modes,
-            basis_size: r.basis_size,
-            check: check.map(|c| FlutterCheck {
-                basis_size: c.basis_size,
-                p_inf_crit: c.p_inf_crit,
-                basis_change,
-            }),
-            converged,
-            unconverged,
-        },
-        mesh,
-    ))
-}
-
-/// Why a job's mesh is not converged: "auto" reached its finest mesh with
-/// the error above the tolerance.
-fn mesh_unconverged(mesh: &MeshUsed, tolerance: f64) -> Vec<String> {
-    match mesh.error {
-        Some(e) if !mesh.converged || !(e <= tolerance) => vec![format!(
-            "mesh error {e:.1e} > mesh_tolerance {tolerance:e} at the finest mesh ({} elements)",
-            mesh.elements
-        )],
-        _ => Vec::new(),
-    }
-}
-
-/// The kernel's options for the study's `[nonlinear]` and `[flutter]` sections.
-fn kernel_nonlinear_options(study: &Study) -> crate::nonlinear::NonlinearOptions {
-    let d = crate::nonlinear::NonlinearOptions::default();
-    let nl = &study.nonlinear;
-    let basis = crate::nonlinear::BasisSpec {
-        axial_modes: nl.axial_modes,
-        axisymmetric_modes: nl.axisymmetric_modes,
-        double_modes: nl.double_modes,
-        // A continued branch is the standing-wave orbit of cos nθ: with the
-        // companion sin nθ the rotations of an orbit (the shell's O(2)
-        // symmetry) are orbits too, a second unit multiplier that makes the
-        // shooting singular.
-        companion: nl.continuation.is_none() && d.basis.companion,
-        ..d.basis
-    };
-    // A limit cycle's onset must come from the same basis as its dynamics
-    // (a smaller basis can flutter below the 10-mode onset).
-    let modes = if nl.lco || nl.continuation.is_some() {
-        basis.axial_modes
-    } else {
-        study.flutter.flutter_modes
-    };
-    crate::nonlinear::NonlinearOptions {
-        basis,
-        steps_per_period: Some(nl.steps_per_period),
-        structure: crate::nonlinear::StructureOptions {
-            model: nl.structure,
-            ..Default::default()
-        },
-        start: Some(nl.start),
-        // Validated: a nonlinear study gives one ζ for every mode of its basis.
-        damping_ratio: study.damping_ratio(0),
-        flutter: crate::solve::flutter::FlutterOptions {
-            modes,
-            p_inf_max: study.flutter.p_inf_max,
-            ..Default::default()
-        },
-        ..d
-    }
-}
-
-impl GroupContext<'_> {
-    /// The nonlinear modal system of the job's (pm, px, mach), built once.
-    fn nonlinear_shared(&self, job: &Job) -> SharedNonlinear {
-        let key = [
-            job.pm.to_bits(),
-            job.px.to_bits(),
-            job.mach.unwrap_or(0.0).to_bits(),
-        ];
-        let cell = {
-            let mut map = self.nonlinear.lock().unwrap_or_else(|e| e.into_inner());
-            map.entry(key).or_default().clone()
-        };
-        cell.get_or_init(|| {
-            let study = self.study();
-            let sys = self.nonlinear_system(job)?;
-            let flow = kernel_flow(study, job)?;
-            let prestress = Prestress::new(job.pm, job.px);
-            let opts = kernel_nonlinear_options(study);
-            let system =
-                NonlinearModalSystem::new(&sys, prestress, &flow, study.nonlinear.model, &opts)
-                    .map_err(|e| e.to_string())?;
-            // A continued branch finds its own Hopf point.
-            let onset = (study.grid.p_inf.is_none() && study.nonlinear.continuation.is_none())
-                .then(|| {
-                    crate::nonlinear::linear_onset_damped(
-                        &sys,
-                        prestress,
-                        &flow,
-                        &opts.flutter,
-                        opts.damping_ratio,
-                    )
-                    .map_err(|e| e.to_string())
-                });
-            let mesh = self.nonlinear_mesh(&sys);
-            Ok(Arc::new(NonlinearShared {
-                system,
-                onset,
-                mesh,
-            }))
-        })
-        .clone()
-    }
-}
-
-impl GroupContext<'_> {
-    /// The system of a nonlinear job: the fixed mesh, or under "auto" the mesh
-    /// that converges the lowest in-vacuo frequencies of n at the job's
-    /// prestress (the basis' own; its modal tensors are not refined).
-    fn nonlinear_system(&self, job: &Job) -> SharedSystem {
-        let p = Prestress::new(job.pm, job.px);
-        let (_, _, sys) = self.on_mesh(|sys| {
-            let f = sys
-                .lowest_frequencies_hz(p, MODES_KEPT)
-                .map_err(|e| e.to_string())?;
-            Ok(((), f))
-        })?;
-        Ok(sys)
-    }
-
-    /// What a nonlinear job records of its mesh.
-    fn nonlinear_mesh(&self, sys: &StructuralSystem) -> MeshUsed {
-        MeshUsed {
-            elements: sys.mesh.elements(),
-            error: None,
-            converged: true,
-        }
-    }
-}
-
-/// A frequency–amplitude point (omega_NL/omega at A/h), or with `lco = true`
-/// a limit-cycle run, at the job's p∞ or at its own linear onset.
-fn evaluate_nonlinear(g: &GroupContext, job: &Job) -> Result<(Outcome, MeshUsed), String> {
-    let shared = g.nonlinear_shared(job)?;
-    let mesh = shared.mesh;
-    if let Some(c) = g.study().nonlinear.continuation {
-        return Ok((
-            evaluate_branch(
-                &shared.system,
-                g.study().flutter.p_inf_max,
-                g.study().nonlinear.steps_per_period,
-                c,
-            )?,
-            mesh,
-        ));
-    }
-    let p_inf = match (job.p_inf, &shared.onset) {
-        (Some(p), _) => p,
-        (None, Some(onset)) => onset.clone()?,
-        (None, None) => return Err("no p_inf and no onset".to_string()),
-    };
-    if g.study().nonlinear.lco {
-        let opts = crate::nonlinear::LcoOptions {
-            disturbance_over_h: job
-                .amplitude
-                .unwrap_or(crate::nonlinear::LcoOptions::default().disturbance_over_h),
-            ..Default::default()
-        };
-        let cycle = shared
-            .system
-            .limit_cycle(p_inf, &opts)
-            .map_err(|e| e.to_string())?;
-        return Ok((Outcome::LimitCycle(cycle), mesh));
-    }
-    let amplitude = job.amplitude.ok_or("the job has no amplitude")?;
-    let point = shared
-        .system
-        .frequency_point(p_inf, amplitude)
-        .map_err(|e| e.to_string())?;
-    Ok((
-        Outcome::Nonlinear {
-            p_inf: point.p_inf,
-            omega_linear_hz: point.omega_linear_hz,
-            omega_ratio: point.omega_ratio,
-            omega_nl_hz: point.omega_nl_hz,
-            omega_spread: point.omega_spread,
-            basis_size: point.basis_size,
-            coefficients: point.coefficients,
-        },
-        mesh,
-    ))
-}
-
-/// A continued branch (`lco = "continuation"`): the Hopf point of the
-/// modal system in (0, `p_inf_max`], then `c.orbits` periodic orbits by
-/// pseudo-arclength continuation in p∞ (`nonlinear::continuation`). A
-/// missing Hopf point or a failed corrector is the job's error.
-/// With `continuation_axisymmetric = "quasi-static"` the branch is that of
-/// [`crate::nonlinear::condensed::QuasiStaticAxisymmetric`] (its step:
-/// `steps_per_period` per period of the fastest non-axisymmetric mode).
-fn evaluate_branch(
-    system: &NonlinearModalSystem,
-    p_inf_max: f64,
-    steps_per_period: usize,
-    c: crate::study::spec::ContinuationSpec,
-) -> Result<Outcome, String> {
-    use crate::nonlinear::continuation::{ContinuationOptions, PeriodicSystem};
-    let condensed = if c.quasi_static_axisymmetric {
-        Some(
-            crate::nonlinear::condensed::QuasiStaticAxisymmetric::new(system, steps_per_period)
-                .map_err(|e| format!("continuation_axisymmetric = \"quasi-static\": {e}"))?,
-        )
-    } else {
-        None
-    };
-    let periodic: &dyn PeriodicSystem = match &condensed {
-        Some(q) => q,
-        None => system,
-    };
-    let (p_c, omega) = crate::nonlinear::continuation::hopf_point(periodic, p_inf_max, 1e-10)
-        .map_err(|e| format!("continuation: no Hopf point of the basis: {e}"))?;
-    let mut opts = ContinuationOptions {
-        orbits: c.orbits,
-        step: c.step,
-        ..Default::default()
-    };
-    if c.shooting {
-        opts.solver = crate::nonlinear::continuation::PeriodicSolver::Shooting;
-    }
-    let branch = crate::nonlinear::continuation::continue_branch(periodic, p_c, omega, &opts)
-        .map_err(|e| format!("continuation from the Hopf point p_inf = {p_c}: {e}"))?;
-    let orbits: Vec<crate::study::record::OrbitPoint> = branch.iter().map(Into::into).collect();
-    let folds = crate::study::record::ContinuedBranch::find_folds(&orbits);
-    // Each sampled fold refined to the extremum of p along the branch; one
-    // that does not settle keeps its sampled orbit (`refined: false`) and
-    // says why (`refine_error`).
-    let fold_points = folds
-        .iter()
-        .map(|&k| {
-            crate::nonlinear::continuation::fold_point(periodic, &branch, k, p_c, omega, &opts)
-                .map(|o| (&o).into())
-                .map_err(|e| e.to_string())
-        })
-        .collect();
-    Ok(Outcome::Branch(crate::study::record::ContinuedBranch {
-        hopf_p_inf: p_c,
-        hopf_freq_hz: omega / (2.0 * std::f64::consts::PI),
-        basis_size: system.basis_size(),
-        folds,
-        fold_points,
-        orbits,
-    }))
 }
 
 /// Estimated cost of a plan, for `shellflutter plan`: a rough model, good
@@ -1184,13 +775,16 @@ mod tests {
 
     #[test]
     fn panics_become_messages() {
+        let message = |caught: Box<dyn std::any::Any + Send>| {
+            AnalysisError::from_panic(caught.as_ref()).to_string()
+        };
         let caught = catch_unwind(|| panic!("index {} out of range", 7)).unwrap_err();
         assert_eq!(
-            panic_message(caught.as_ref()),
+            message(caught),
             "internal error (panic): index 7 out of range"
         );
         let caught = catch_unwind(|| std::panic::panic_any(42u8)).unwrap_err();
-        assert!(panic_message(caught.as_ref()).contains("unknown panic payload"));
+        assert!(message(caught).contains("unknown panic payload"));
     }
 
     #[test]
