@@ -201,7 +201,10 @@ pub fn seed_continuation_basis(
     seed_donnell_system(n, pm, 160, basis, 0.0, Some(100))
 }
 
-fn seed_donnell_system(
+/// The seed shell's Donnell modal system on any basis: simply supported,
+/// `elements` uniform elements, wave number `n`, internal pressure `pm`,
+/// Mach 3, modal damping ζ = `zeta`, RK4 at `steps_per_period`.
+pub fn seed_donnell_system(
     n: usize,
     pm: f64,
     elements: usize,

@@ -148,7 +148,7 @@ fn small_basis_branch_matches_shooting() {
 }
 
 /// One shipped basis: its branch (26 orbits at step 0.1, as the study) by
-/// both solvers, and the refined folds' p∞ (within 1e-6 relative).
+/// harmonic balance, every fifth orbit and the last against shooting.
 fn shipped(n: usize, pm: f64) {
     let m = shellflutter::samples::seed_continuation_basis(n, pm, 20).unwrap();
     let c100 = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
@@ -163,31 +163,72 @@ fn shipped(n: usize, pm: f64) {
         "n = {n}, pm = {pm}: worst f {:.1e}, p {:.1e}, floquet_max {:.1e}",
         worst[0], worst[1], worst[2]
     );
+}
+
+/// The refined fold of a branch by harmonic balance against the same
+/// refinement by shooting at 100 and 200 RK4 steps per shortest period,
+/// extrapolated: p∞ within 1e-6 relative (the tolerance).
+fn fold_matches_shooting<S: PeriodicSystem + ?Sized>(
+    systems: [&S; 2],
+    pc: f64,
+    w: f64,
+    orbits: usize,
+    step: f64,
+) {
+    let hb = branch(systems[0], pc, w, orbits, step, ContinuationOptions::default().solver);
     let k = (1..hb.len() - 1)
         .find(|&k| hb[k].p_inf < hb[k - 1].p_inf && hb[k].p_inf <= hb[k + 1].p_inf)
         .expect("a fold");
-    let fold = |s: &QuasiStaticAxisymmetric, b: &[PeriodicOrbit], solver| {
+    let fold = |s: &S, solver| {
         let opts = ContinuationOptions {
             solver,
             ..Default::default()
         };
-        fold_point(s, b, k, pc, w, &opts).unwrap().p_inf
+        let t = std::time::Instant::now();
+        let f = fold_point(s, &hb, k, pc, w, &opts).unwrap();
+        println!(
+            "  {} fold: p/p_c {:.10}, A/h {:.6} ({:.1} s)",
+            solver.as_str(),
+            f.p_inf / pc,
+            f.amplitude,
+            t.elapsed().as_secs_f64()
+        );
+        f.p_inf
     };
-    let (fh, f1, f2) = (
-        fold(&c100, &hb, ContinuationOptions::default().solver),
-        fold(&c100, &hb, PeriodicSolver::Shooting),
-        fold(&c200, &hb, PeriodicSolver::Shooting),
-    );
+    let fh = fold(systems[0], ContinuationOptions::default().solver);
+    let f1 = fold(systems[0], PeriodicSolver::Shooting);
+    let f2 = fold(systems[1], PeriodicSolver::Shooting);
     let fe = f2 + (f2 - f1) / 15.0;
     println!(
-        "fold p/p_c: HB {:.9}, shooting {:.9} / {:.9}, extrapolated {:.9} ({:+.1e})",
+        "fold p/p_c: harmonic balance {:.10}, shooting {:.10} / {:.10}, extrapolated {:.10} ({:+.1e})",
         fh / pc,
         f1 / pc,
         f2 / pc,
         fe / pc,
         fh / fe - 1.0
     );
-    assert!((fh / fe - 1.0).abs() < 1e-6);
+    assert!((fh / fe - 1.0).abs() < 1e-6, "{:e}", fh / fe - 1.0);
+}
+
+/// A small subcritical basis (seed shell, 40 elements, n = 26, pm = 0.5, 6
+/// radial modes of cos nθ, 2 of cos 2nθ, 10 axisymmetric modes condensed, no
+/// damping: the shipped study's case on a smaller basis, whose branch turns
+/// back below p_c and folds at p/p_c ≈ 0.8175, A/h ≈ 0.83): its fold by both
+/// solvers (measured: 2.2e-10 from the extrapolated shooting fold).
+#[test]
+fn small_subcritical_fold_matches_shooting() {
+    let basis = shellflutter::nonlinear::BasisSpec {
+        axial_modes: 6,
+        companion: false,
+        double_modes: Some(2),
+        axisymmetric_modes: Some(10),
+        ..Default::default()
+    };
+    let m = shellflutter::samples::seed_donnell_system(26, 0.5, 40, basis, 0.0, Some(100)).unwrap();
+    let c100 = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+    let c200 = QuasiStaticAxisymmetric::new(&m, 200).unwrap();
+    let (pc, w) = hopf_point(&c100, 4.0, 1e-10).unwrap();
+    fold_matches_shooting([&c100, &c200], pc, w, 30, 0.05);
 }
 
 #[test]
@@ -200,6 +241,18 @@ fn shipped_basis_n26_pm05_matches_shooting() {
 #[ignore]
 fn shipped_basis_n24_pm0_matches_shooting() {
     shipped(24, 0.0);
+}
+
+/// The shipped basis' fold (n = 26, pm = 0.5) by both solvers: ignored, the
+/// shooting's refinement at two steps is long (hours on a loaded machine).
+#[test]
+#[ignore]
+fn shipped_basis_n26_pm05_fold_matches_shooting() {
+    let m = shellflutter::samples::seed_continuation_basis(26, 0.5, 20).unwrap();
+    let c100 = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+    let c200 = QuasiStaticAxisymmetric::new(&m, 200).unwrap();
+    let (pc, w) = hopf_point(&c100, 4.0, 1e-10).unwrap();
+    fold_matches_shooting([&c100, &c200], pc, w, 26, 0.1);
 }
 
 /// The convergence in H (a table for the docs): the shipped basis at n = 26,
