@@ -273,6 +273,23 @@ impl<S: PeriodicSystem + ?Sized> PeriodicSystem for FixedSubspace<'_, S> {
         self.extract(&df, dy);
         self.restrict(&j)
     }
+    fn linearization(
+        &self,
+        p: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        dfdp: Option<&mut [f64]>,
+    ) -> Mat<f64> {
+        let full = self.embed(y);
+        let mut df = vec![0.0; full.len()];
+        let mut dp = dfdp.as_ref().map(|_| vec![0.0; full.len()]);
+        let j = self.system.linearization(p, &full, &mut df, dp.as_deref_mut());
+        self.extract(&df, dy);
+        if let (Some(out), Some(d)) = (dfdp, dp) {
+            self.extract(&d, out);
+        }
+        self.restrict(&j)
+    }
     fn parameter_derivative(&self, p: f64, y: &[f64], f: &[f64], dfdp: &mut [f64]) {
         let full = self.embed(y);
         let mut ff = vec![0.0; full.len()];

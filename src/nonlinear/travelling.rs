@@ -208,9 +208,8 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
         let mut y = q0.to_vec();
         y.extend(gq.iter().map(|v| c * v));
         let mut dy = vec![0.0; 2 * n];
-        let jm = self.system.vector_field_and_jacobian(p, &y, &mut dy);
         let mut dfdp = vec![0.0; 2 * n];
-        self.system.parameter_derivative(p, &y, &dy, &mut dfdp);
+        let jm = self.system.linearization(p, &y, &mut dy, Some(&mut dfdp));
         let g = a.generator();
         // J_q̇ G (n × n)
         let jvg = Mat::from_fn(n, n, |r, col| {
