@@ -36,6 +36,7 @@ axial_modes = 2
 axisymmetric_modes = 3
 lco = "continuation"
 continuation_orbits = 5
+companions = false
 "#
     )
 }

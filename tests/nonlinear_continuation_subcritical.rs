@@ -205,6 +205,7 @@ fn subcritical_case(s: Bautin, check_all: bool) -> (f64, f64) {
         folds: ContinuedBranch::find_folds(&orbits),
         fold_points: Vec::new(),
         orbits,
+        waves: None,
     };
     assert_eq!(record.folds, f);
     assert_eq!(record.hopf_type(), "subcritical");

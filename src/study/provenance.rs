@@ -188,6 +188,11 @@ pub fn canonical_study(study: &Study) -> Value {
             if !c.shooting {
                 doc["nonlinear"]["periodic_solver"] = json!("harmonic-balance");
             }
+            // Without companions the plan is the one before them.
+            if c.companions {
+                doc["nonlinear"]["companions"] = json!(true);
+                doc["nonlinear"]["waves"] = json!(c.waves.names());
+            }
         }
     }
     doc

@@ -9,7 +9,7 @@ use crate::study::plan::Job;
 use crate::study::spec::{Analysis, NonlinearModel};
 
 pub use crate::study::analysis::MeshUsed;
-pub use crate::study::analysis::branch::{ContinuedBranch, OrbitPoint};
+pub use crate::study::analysis::branch::{ContinuedBranch, OrbitPoint, Waves};
 pub use crate::study::analysis::flutter::{FlutterCheck, FlutterOnset};
 pub use crate::study::analysis::frequency::FrequencyPoint;
 pub use crate::study::analysis::modes::{MODES_KEPT, Modes};
@@ -195,40 +195,26 @@ impl Serialize for Record {
                 m.serialize_entry("hopf_freq_hz", &b.hopf_freq_hz)?;
                 m.serialize_entry("hopf_type", b.hopf_type())?;
                 m.serialize_entry("basis_size", &b.basis_size)?;
-                let orbits: Vec<serde_json::Value> = b
-                    .orbits
-                    .iter()
-                    .map(|o| {
-                        serde_json::json!({
-                            "p_inf": o.p_inf, "amplitude": o.amplitude, "q_max": o.q_max,
-                            "q_min": o.q_min, "lco_freq_hz": o.lco_freq_hz,
-                            "stable": o.stable, "floquet_max": o.floquet_max,
-                            "harmonics": o.harmonics,
-                        })
-                    })
-                    .collect();
+                let orbits: Vec<serde_json::Value> = b.orbits.iter().map(orbit_json).collect();
                 m.serialize_entry("branch", &orbits)?;
-                let folds: Vec<serde_json::Value> = b
-                    .folds
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &k)| {
-                        let refined = b.fold_points.get(i);
-                        let o = match refined {
-                            Some(Ok(o)) => o,
-                            _ => &b.orbits[k],
-                        };
-                        let mut fold = serde_json::json!({
-                            "orbit": k, "p_inf": o.p_inf, "amplitude": o.amplitude,
-                            "refined": matches!(refined, Some(Ok(_))),
-                        });
-                        if let Some(Err(e)) = refined {
-                            fold["refine_error"] = e.as_str().into();
+                m.serialize_entry("fold", &folds_json(&b.folds, &b.fold_points, &b.orbits))?;
+                if let Some(w) = &b.waves {
+                    m.serialize_entry("branches", &waves_json(b, w))?;
+                    match &w.lowest_stable {
+                        Ok(s) => m.serialize_entry(
+                            "lowest_stable_lco",
+                            &serde_json::json!({
+                                "p_inf": s.p_inf, "p_over_pc": s.p_inf / b.hopf_p_inf,
+                                "wave": s.wave.as_str(), "amplitude": s.amplitude,
+                                "lco_freq_hz": s.freq_hz,
+                            }),
+                        )?,
+                        Err(note) => {
+                            m.serialize_entry("lowest_stable_lco", &None::<f64>)?;
+                            m.serialize_entry("note", note)?;
                         }
-                        fold
-                    })
-                    .collect();
-                m.serialize_entry("fold", &folds)?;
+                    }
+                }
             }
         }
         if let (Some(mesh), true) = (&self.mesh, self.is_ok()) {
@@ -237,6 +223,92 @@ impl Serialize for Record {
         }
         m.end()
     }
+}
+
+fn orbit_json(o: &OrbitPoint) -> serde_json::Value {
+    serde_json::json!({
+        "p_inf": o.p_inf, "amplitude": o.amplitude, "q_max": o.q_max,
+        "q_min": o.q_min, "lco_freq_hz": o.lco_freq_hz,
+        "stable": o.stable, "floquet_max": o.floquet_max,
+        "harmonics": o.harmonics,
+    })
+}
+
+/// A branch's folds: each sampled one, the refined orbit in its place when
+/// the refinement settled.
+fn folds_json(
+    folds: &[usize],
+    fold_points: &[Result<OrbitPoint, String>],
+    orbits: &[OrbitPoint],
+) -> Vec<serde_json::Value> {
+    folds
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let refined = fold_points.get(i);
+            let o = match refined {
+                Some(Ok(o)) => o,
+                _ => &orbits[k],
+            };
+            let mut fold = serde_json::json!({
+                "orbit": k, "p_inf": o.p_inf, "amplitude": o.amplitude,
+                "refined": matches!(refined, Some(Ok(_))),
+            });
+            if let Some(Err(e)) = refined {
+                fold["refine_error"] = e.as_str().into();
+            }
+            fold
+        })
+        .collect()
+}
+
+/// `branches`: one entry per wave, `{wave, hopf_p_inf, hopf_freq_hz,
+/// hopf_type, branch, fold, bifurcations}`, or `{wave, hopf_p_inf,
+/// hopf_freq_hz, error}` for a branch that failed.
+fn waves_json(b: &ContinuedBranch, w: &Waves) -> Vec<serde_json::Value> {
+    w.branches
+        .iter()
+        .map(|wb| {
+            let mut v = serde_json::json!({
+                "wave": wb.wave.as_str(), "hopf_p_inf": b.hopf_p_inf,
+                "hopf_freq_hz": b.hopf_freq_hz,
+            });
+            match &wb.result {
+                Err(e) => v["error"] = e.as_str().into(),
+                Ok(r) => {
+                    let points: Vec<OrbitPoint> = r.orbits.iter().map(|o| o.point).collect();
+                    v["hopf_type"] = r.hopf_type.as_str().into();
+                    v["branch"] = r
+                        .orbits
+                        .iter()
+                        .map(|o| {
+                            let mut j = orbit_json(&o.point);
+                            if let Some(c) = o.wave_speed {
+                                j["wave_speed"] = c.into();
+                            }
+                            if let Some(f) = o.subspace_floquet_max {
+                                j["floquet_max_subspace"] = f.into();
+                            }
+                            j
+                        })
+                        .collect();
+                    v["fold"] = folds_json(&r.folds, &r.fold_points, &points).into();
+                    v["bifurcations"] = r
+                        .bifurcations
+                        .iter()
+                        .map(|f| {
+                            serde_json::json!({
+                                "kind": f.kind.as_str(), "orbit": f.orbit, "p_inf": f.p_inf,
+                                "amplitude": f.amplitude, "lco_freq_hz": f.freq_hz,
+                                "multiplier": [f.multiplier.re, f.multiplier.im],
+                            })
+                        })
+                        .collect();
+                }
+            }
+            v
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -356,6 +428,7 @@ mod tests {
             // The refined fold is written in place of the sampled orbit 1.
             fold_points: vec![Ok(o(1.52, 0.21, false))],
             orbits: orbits[..3].to_vec(),
+            waves: None,
         };
         // The type is the first orbit's side of the Hopf point (p = 1 > 0.75).
         assert_eq!(b.hopf_type(), "supercritical");

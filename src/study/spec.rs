@@ -124,6 +124,9 @@ struct NonlinearSection {
     continuation_step: Option<f64>,
     continuation_axisymmetric: Option<String>,
     periodic_solver: Option<String>,
+    /// A list of `"standing"`, `"travelling"` (checked in [`Validator::nonlinear`]).
+    waves: Option<toml::Value>,
+    companions: Option<bool>,
     axial_modes: Option<i64>,
     steps_per_period: Option<i64>,
     structure: Option<String>,
@@ -443,6 +446,40 @@ pub struct ContinuationSpec {
     pub quasi_static_axisymmetric: bool,
     /// `periodic_solver = "harmonic-balance"` (default) or `"shooting"`.
     pub shooting: bool,
+    /// `companions` (default true): the sin nθ and sin 2nθ families beside
+    /// the cos ones, the shell's O(2) symmetry, the standing wave's
+    /// multipliers in the full basis and the nonlinear flutter boundary;
+    /// false: the standing wave of the cos families alone (the records
+    /// before companions, exactly).
+    pub companions: bool,
+    /// `waves` (default both; `["standing"]` without companions).
+    pub waves: WaveSet,
+}
+
+/// The wave branches of a continuation (`[nonlinear] waves`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WaveSet {
+    pub standing: bool,
+    pub travelling: bool,
+}
+
+impl WaveSet {
+    pub const BOTH: Self = Self {
+        standing: true,
+        travelling: true,
+    };
+    pub const STANDING: Self = Self {
+        standing: true,
+        travelling: false,
+    };
+
+    /// The waves in record order (standing first).
+    pub fn names(&self) -> Vec<&'static str> {
+        [(self.standing, "standing"), (self.travelling, "travelling")]
+            .into_iter()
+            .filter_map(|(on, name)| on.then_some(name))
+            .collect()
+    }
 }
 
 impl Default for ContinuationSpec {
@@ -452,6 +489,8 @@ impl Default for ContinuationSpec {
             step: crate::nonlinear::continuation::ContinuationOptions::default().step,
             quasi_static_axisymmetric: false,
             shooting: false,
+            companions: true,
+            waves: WaveSet::BOTH,
         }
     }
 }
@@ -701,6 +740,10 @@ impl Study {
                 // from them by the solvers' tolerances, so their jobs are new.
                 if !c.shooting {
                     k.push_str(";periodic_solver=harmonic-balance");
+                }
+                // Without companions a job is what it was before them.
+                if c.companions {
+                    k.push_str(&format!(";companions=true;waves={}", c.waves.names().join(",")));
                 }
             }
         }
@@ -1097,6 +1140,29 @@ impl Validator<'_> {
         })
     }
 
+    /// `[nonlinear] waves`: a non-empty list of distinct `"standing"`, `"travelling"`.
+    fn waves(&self, v: &toml::Value) -> Result<WaveSet, StudyError> {
+        let expected = "expected a non-empty list of distinct \"standing\", \"travelling\"";
+        let bad = || self.invalid("nonlinear.waves", v, expected);
+        let items = v.as_array().filter(|a| !a.is_empty()).ok_or_else(bad)?;
+        let mut set = WaveSet {
+            standing: false,
+            travelling: false,
+        };
+        for item in items {
+            let slot = match item.as_str() {
+                Some("standing") => &mut set.standing,
+                Some("travelling") => &mut set.travelling,
+                _ => return Err(bad()),
+            };
+            if *slot {
+                return Err(bad());
+            }
+            *slot = true;
+        }
+        Ok(set)
+    }
+
     fn nonlinear(&self, n: &NonlinearSection) -> Result<NonlinearOptions, StudyError> {
         let d = NonlinearOptions::default();
         let axial_modes = n.axial_modes.unwrap_or(d.axial_modes as i64);
@@ -1167,11 +1233,34 @@ impl Validator<'_> {
                     ));
                 }
             };
+            let companions = n.companions.unwrap_or(c.companions);
+            let waves = match &n.waves {
+                None if companions => WaveSet::BOTH,
+                None => WaveSet::STANDING,
+                Some(v) => self.waves(v)?,
+            };
+            if waves.travelling && !companions {
+                return Err(self.invalid(
+                    "nonlinear.waves",
+                    n.waves.as_ref().map_or("[\"travelling\"]".into(), |v| v.to_string()),
+                    "travelling waves need the companions sin nθ (companions = true)",
+                ));
+            }
+            if companions && shooting {
+                return Err(self.invalid(
+                    "nonlinear.periodic_solver",
+                    "\"shooting\"",
+                    "the companions' multipliers of a standing wave are taken on its Fourier \
+                     series: use \"harmonic-balance\", or companions = false",
+                ));
+            }
             Some(ContinuationSpec {
                 orbits: orbits as usize,
                 step,
                 quasi_static_axisymmetric,
                 shooting,
+                companions,
+                waves,
             })
         } else {
             for (key, given) in [
@@ -1193,6 +1282,8 @@ impl Validator<'_> {
                     "nonlinear.periodic_solver",
                     n.periodic_solver.as_ref().map(|v| format!("{v:?}")),
                 ),
+                ("nonlinear.waves", n.waves.as_ref().map(|v| v.to_string())),
+                ("nonlinear.companions", n.companions.map(|v| v.to_string())),
             ] {
                 if let Some(v) = given {
                     return Err(self.invalid(key, v, "only with lco = \"continuation\""));

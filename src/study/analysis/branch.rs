@@ -2,12 +2,34 @@
 //! point of the modal system in (0, `p_inf_max`], then periodic orbits by
 //! pseudo-arclength continuation in p∞ (`nonlinear::continuation`), its
 //! folds refined to the extremum of p∞ along the branch.
+//!
+//! With `companions` (the default) the basis holds sin nθ and sin 2nθ beside
+//! the cos families and is O(2)-symmetric; `waves` asks for (`nonlinear::waves`):
+//!
+//! ```text
+//! standing    the branch of the reflection-fixed subspace (the cos families: the branch
+//!             above, on operators with the sin rows dropped), each orbit's Floquet
+//!             multipliers in the whole basis (companion perturbations included), its
+//!             folds, branch points, period doublings and tori
+//! travelling  relative equilibria f(y₀) = c G y₀ continued from the same Hopf point,
+//!             stability from the rotating frame's eigenvalues, folds, branch points, tori
+//! boundary    the lowest p∞ at which an orbit stable in the whole basis exists
+//! ```
+//!
+//! Without companions the branch is the standing wave of the cos families
+//! alone and its verdicts hold inside that subspace only.
 
 use super::nonlinear::{NonlinearKind, NonlinearSettings, PreparedNonlinear, prepare};
 use super::{AnalysisError, Conditions, OnMesh, Result, ShellModel, WaveContext};
+use crate::nonlinear::bifurcation::{Bifurcation, BifurcationKind};
 use crate::nonlinear::condensed::QuasiStaticAxisymmetric;
 use crate::nonlinear::continuation::{
-    ContinuationOptions, PeriodicSolver, PeriodicSystem, continue_branch, fold_point, hopf_point,
+    ContinuationOptions, HopfType, PeriodicSolver, PeriodicSystem, continue_branch, fold_point,
+    hopf_point,
+};
+use crate::nonlinear::symmetry::{FixedSubspace, O2Action, reflection_fixed_operators};
+use crate::nonlinear::waves::{
+    BranchStability, StablePoint, Wave, lowest_stable, standing_in_full_basis, travelling_branch,
 };
 use crate::study::spec::{ContinuationSpec, Flow};
 
@@ -50,6 +72,52 @@ pub struct ContinuedBranch {
     /// written, with `refined: false` and `refine_error`); empty when not
     /// refined.
     pub fold_points: Vec<std::result::Result<OrbitPoint, String>>,
+    /// With companions: every wave's branch and the boundary (the fields
+    /// above are then the standing wave's, or the travelling wave's when it
+    /// is the only one asked for).
+    pub waves: Option<Waves>,
+}
+
+/// The wave branches of a basis with companions and the nonlinear flutter
+/// boundary (`branches`, `lowest_stable_lco` in the record).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waves {
+    pub branches: Vec<WaveBranch>,
+    /// The lowest p∞ of a limit cycle stable in the whole basis, or why
+    /// there is none (the record's `note`).
+    pub lowest_stable: std::result::Result<StablePoint, String>,
+}
+
+/// One wave's branch, or why it failed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveBranch {
+    pub wave: Wave,
+    pub result: std::result::Result<WaveOrbits, String>,
+}
+
+/// The orbits of one wave from the Hopf point of the basis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveOrbits {
+    pub hopf_type: HopfType,
+    /// Stability in the whole basis.
+    pub orbits: Vec<WaveOrbit>,
+    /// Sampled folds (index into `orbits`) and their refined orbits.
+    pub folds: Vec<usize>,
+    pub fold_points: Vec<std::result::Result<OrbitPoint, String>>,
+    /// Located folds, branch points, period doublings and tori.
+    pub bifurcations: Vec<Bifurcation>,
+}
+
+/// One orbit of a wave branch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaveOrbit {
+    /// Its Floquet maximum and verdict are the whole basis'.
+    pub point: OrbitPoint,
+    /// Travelling wave: the pattern's angular speed dθ/dt (rad/s).
+    pub wave_speed: Option<f64>,
+    /// Standing wave: the largest |μ| within the reflection-fixed subspace
+    /// (the verdict of a basis without companions).
+    pub subspace_floquet_max: Option<f64>,
 }
 
 /// One periodic orbit of a branch.
@@ -124,6 +192,9 @@ pub fn branch(
 ) -> Result<OnMesh<ContinuedBranch>> {
     let system = &prepared.system;
     let c = &opts.continuation;
+    if c.companions {
+        return waves(prepared, opts);
+    }
     let condensed = if c.quasi_static_axisymmetric {
         Some(
             QuasiStaticAxisymmetric::new(system, opts.steps_per_period)
@@ -169,8 +240,224 @@ pub fn branch(
             folds,
             fold_points,
             orbits,
+            waves: None,
         },
         mesh: prepared.mesh,
+    })
+}
+
+/// The continuation options of a branch.
+fn continuation_options(c: &ContinuationSpec) -> ContinuationOptions {
+    let mut copts = ContinuationOptions {
+        orbits: c.orbits,
+        step: c.step,
+        ..Default::default()
+    };
+    if c.shooting {
+        copts.solver = PeriodicSolver::Shooting;
+    }
+    copts
+}
+
+/// [`branch`] with companions: the waves of `opts.continuation.waves` from
+/// the Hopf point of the reflection-fixed subspace (that of the whole basis:
+/// its linear part is two copies of the cos families'), and the boundary.
+fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<ContinuedBranch>> {
+    let system = &prepared.system;
+    let c = &opts.continuation;
+    let copts = continuation_options(c);
+    // The standing wave's orbits on operators without the sin rows (exact on
+    // the subspace, at the cost of the cos basis); the whole basis for its
+    // multipliers and for the travelling wave.
+    let even_ops = reflection_fixed_operators(system);
+    let (full_q, even_q) = if c.quasi_static_axisymmetric {
+        let q = |s| QuasiStaticAxisymmetric::new(s, opts.steps_per_period);
+        (
+            Some(q(system).map_err(AnalysisError::QuasiStatic)?),
+            Some(q(&even_ops).map_err(AnalysisError::QuasiStatic)?),
+        )
+    } else {
+        (None, None)
+    };
+    let (full, even, action): (&dyn PeriodicSystem, &dyn PeriodicSystem, O2Action) =
+        match (&full_q, &even_q) {
+            (Some(f), Some(e)) => (f, e, O2Action::of_condensed(f)),
+            _ => (system, &even_ops, O2Action::of_system(system)),
+        };
+    let sub = FixedSubspace::reflection_fixed(even, &action)?;
+    let full_sub = FixedSubspace::reflection_fixed(full, &action)?;
+    let (p_c, omega) =
+        hopf_point(&sub, opts.p_inf_max, 1e-10).map_err(AnalysisError::NoHopfPoint)?;
+    let hopf_hz = omega / (2.0 * std::f64::consts::PI);
+    let mut branches = Vec::new();
+    if c.waves.standing {
+        let orbits = continue_branch(&sub, p_c, omega, &copts)
+            .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
+        let points: Vec<OrbitPoint> = orbits.iter().map(Into::into).collect();
+        let folds = ContinuedBranch::find_folds(&points);
+        let refined: Vec<_> = folds
+            .iter()
+            .map(|&k| fold_point(&sub, &orbits, k, p_c, omega, &copts))
+            .collect();
+        let at_folds: Vec<_> = folds
+            .iter()
+            .zip(&refined)
+            .filter_map(|(&k, r)| r.as_ref().ok().map(|o| (k, o.clone())))
+            .collect();
+        let (stability, bifurcations) =
+            standing_in_full_basis(full, &full_sub, &orbits, &at_folds, p_c, omega, &copts)
+                .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
+        let orbits = points
+            .iter()
+            .zip(&stability)
+            .map(|(o, st)| WaveOrbit {
+                point: OrbitPoint {
+                    floquet_max: st.floquet_max,
+                    stable: st.stable,
+                    ..*o
+                },
+                wave_speed: None,
+                subspace_floquet_max: Some(o.floquet_max),
+            })
+            .collect();
+        branches.push(WaveBranch {
+            wave: Wave::Standing,
+            result: Ok(WaveOrbits {
+                hopf_type: HopfType::from_first_orbit(p_c, points[0].p_inf),
+                orbits,
+                folds,
+                fold_points: refined
+                    .into_iter()
+                    .map(|r| r.map(|o| (&o).into()).map_err(|e| e.to_string()))
+                    .collect(),
+                bifurcations,
+            }),
+        });
+    }
+    if c.waves.travelling {
+        let result = travelling_branch(full, &action, p_c, omega, &copts)
+            .map(|(waves, side, bifurcations)| {
+                let orbits: Vec<WaveOrbit> = waves
+                    .iter()
+                    .map(|w| WaveOrbit {
+                        point: OrbitPoint {
+                            p_inf: w.p_inf,
+                            amplitude: w.amplitude,
+                            q_max: w.amplitude,
+                            q_min: -w.amplitude,
+                            lco_freq_hz: w.freq_hz(),
+                            floquet_max: w.floquet_max,
+                            stable: w.stable,
+                            harmonics: None,
+                        },
+                        wave_speed: Some(w.wave_speed),
+                        subspace_floquet_max: None,
+                    })
+                    .collect();
+                let located: Vec<&Bifurcation> = bifurcations
+                    .iter()
+                    .filter(|b| b.kind == BifurcationKind::Fold)
+                    .collect();
+                WaveOrbits {
+                    hopf_type: side,
+                    folds: located.iter().map(|b| b.orbit).collect(),
+                    fold_points: located
+                        .iter()
+                        .map(|b| {
+                            Ok(OrbitPoint {
+                                p_inf: b.p_inf,
+                                amplitude: b.amplitude,
+                                q_max: b.amplitude,
+                                q_min: -b.amplitude,
+                                lco_freq_hz: b.freq_hz,
+                                floquet_max: b.multiplier.norm(),
+                                stable: false,
+                                harmonics: None,
+                            })
+                        })
+                        .collect(),
+                    orbits,
+                    bifurcations,
+                }
+            })
+            .map_err(|e| e.to_string());
+        branches.push(WaveBranch {
+            wave: Wave::Travelling,
+            result,
+        });
+    }
+    let lowest_stable = boundary(&branches, p_c, hopf_hz);
+    // The top-level fields: the first wave's (the standing wave's when asked).
+    let first = match &branches[0].result {
+        Ok(b) => b,
+        Err(e) => {
+            return Err(AnalysisError::Continuation {
+                p_inf: p_c,
+                source: crate::Error::Other(format!("{} wave: {e}", branches[0].wave.as_str())),
+            });
+        }
+    };
+    let result = ContinuedBranch {
+        hopf_p_inf: p_c,
+        hopf_freq_hz: hopf_hz,
+        basis_size: system.basis_size(),
+        orbits: first.orbits.iter().map(|o| o.point).collect(),
+        folds: first.folds.clone(),
+        fold_points: first.fold_points.clone(),
+        waves: Some(Waves {
+            lowest_stable,
+            branches,
+        }),
+    };
+    Ok(OnMesh {
+        result,
+        mesh: prepared.mesh,
+    })
+}
+
+/// The lowest stable limit cycle over the branches computed, or why there
+/// is none.
+fn boundary(
+    branches: &[WaveBranch],
+    p_c: f64,
+    hopf_hz: f64,
+) -> std::result::Result<StablePoint, String> {
+    let ok: Vec<(Wave, &WaveOrbits)> = branches
+        .iter()
+        .filter_map(|b| b.result.as_ref().ok().map(|r| (b.wave, r)))
+        .collect();
+    let stability: Vec<BranchStability<'_>> = ok
+        .iter()
+        .map(|(wave, r)| BranchStability {
+            wave: *wave,
+            hopf: (p_c, hopf_hz, r.hopf_type),
+            orbits: r
+                .orbits
+                .iter()
+                .map(|o| (o.point.p_inf, o.point.amplitude, o.point.lco_freq_hz, o.point.stable))
+                .collect(),
+            bifurcations: &r.bifurcations,
+        })
+        .collect();
+    lowest_stable(&stability).ok_or_else(|| {
+        let mut why: Vec<String> = ok
+            .iter()
+            .map(|(wave, r)| {
+                let last = r.orbits.iter().map(|o| o.point.p_inf).fold(p_c, f64::max);
+                format!(
+                    "no {} orbit stable in the whole basis ({} orbits, p/p_c up to {:.4})",
+                    wave.as_str(),
+                    r.orbits.len(),
+                    last / p_c
+                )
+            })
+            .collect();
+        why.extend(
+            branches
+                .iter()
+                .filter_map(|b| b.result.as_ref().err().map(|e| format!("{} wave failed: {e}", b.wave.as_str()))),
+        );
+        why.join("; ")
     })
 }
 

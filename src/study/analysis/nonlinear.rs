@@ -60,15 +60,18 @@ impl NonlinearSettings {
     pub fn kernel_options(&self, damping_ratio: f64) -> crate::nonlinear::NonlinearOptions {
         let d = crate::nonlinear::NonlinearOptions::default();
         let nl = &self.nonlinear;
+        // A continued branch without companions is the standing wave of the
+        // cos families alone. With them (sin nθ and sin 2nθ) the basis is
+        // O(2)-symmetric: the rotations of an orbit are orbits too, so the
+        // standing wave is solved on the reflection-fixed subspace and the
+        // travelling wave as a relative equilibrium (`branch`).
+        let companions = nl.continuation.is_none_or(|c| c.companions);
         let basis = crate::nonlinear::BasisSpec {
             axial_modes: nl.axial_modes,
             axisymmetric_modes: nl.axisymmetric_modes,
             double_modes: nl.double_modes,
-            // A continued branch is the standing-wave orbit of cos nθ: with the
-            // companion sin nθ the rotations of an orbit (the shell's O(2)
-            // symmetry) are orbits too, a second unit multiplier that makes the
-            // shooting singular.
-            companion: nl.continuation.is_none() && d.basis.companion,
+            companion: companions && d.basis.companion,
+            double_companion: nl.continuation.is_some() && companions,
             ..d.basis
         };
         // A limit cycle's onset must come from the same basis as its dynamics

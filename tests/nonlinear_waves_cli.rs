@@ -1,0 +1,172 @@
+//! `[nonlinear] waves` and `companions` of a continuation study through the
+//! binary: the record's `branches` (one entry per wave), the top-level
+//! branch staying the standing wave's, `lowest_stable_lco`, and the keys'
+//! validation.
+//!
+//! Study: the seed shell, 40 elements, n = 23, pm = 0.5, Donnell, 2 radial
+//! modes per family, 3 axisymmetric condensed quasi-statically, 5 orbits of
+//! step 0.1 (the basis of `tests/nonlinear_waves_seed.rs`: the standing wave
+//! unstable to its companions, the travelling wave supercritical and stable).
+//! Checks and tolerances:
+//! - both branches start at the linear onset of the basis: the Hopf point of
+//!   the cos basis without companions, to 1e-6 (the issue's; measured
+//!   round-off: the linear part decouples by family);
+//! - the standing wave with companions is the branch without them, orbit by
+//!   orbit, to 1e-9 in p∞ and A/h (the sin rows dropped from the operators
+//!   change summation orders only), its subspace Floquet maximum that
+//!   branch's, to 1e-9;
+//! - every travelling-wave orbit has its wave speed, and the boundary is
+//!   the travelling wave from p_c (p_over_pc = 1, amplitude 0);
+//! - bad values of the keys exit 2 naming the key.
+
+mod study_support;
+
+use shellflutter::samples::seed_shell_section;
+use study_support::*;
+
+fn study(extra: &str) -> String {
+    format!(
+        "name = \"waves\"\nanalysis = \"nonlinear\"\n\n{}{}{extra}\n",
+        seed_shell_section(["simply-supported", "simply-supported"], 40),
+        r#"
+[flow]
+a_inf = 8400.0
+
+[grid]
+n = [23]
+pm = [0.5]
+mach = [3.0]
+
+[nonlinear]
+model = "coupled"
+structure = "donnell"
+axial_modes = 2
+axisymmetric_modes = 3
+continuation_axisymmetric = "quasi-static"
+lco = "continuation"
+continuation_orbits = 5
+continuation_step = 0.1
+steps_per_period = 100
+"#
+    )
+}
+
+fn run_study(dir: &std::path::Path, name: &str, text: &str) -> serde_json::Value {
+    let s = write(dir, &format!("{name}.toml"), text);
+    let out = dir.join(format!("{name}.jsonl"));
+    run_ok(&["run", s.to_str().unwrap(), "--out", out.to_str().unwrap(), "--fresh"]);
+    let r = records(&[&out]).into_values().next().unwrap();
+    assert_eq!(r["status"], "ok", "{r}");
+    r
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn both_waves_and_the_boundary_in_the_record() {
+    let dir = tmpdir("waves-cli");
+    let both = run_study(&dir, "both", &study(""));
+    let cos = run_study(&dir, "cos", &study("companions = false\nwaves = [\"standing\"]"));
+    assert_ne!(both["id"], cos["id"], "companions are part of the physics");
+    assert!(cos.get("branches").is_none() && cos.get("lowest_stable_lco").is_none());
+    assert_eq!(both["basis_size"], 11, "2 + 2 of n, 2 + 2 of 2n, 3 axisymmetric");
+    assert_eq!(cos["basis_size"], 7);
+
+    let branches = both["branches"].as_array().unwrap();
+    assert_eq!(branches.len(), 2);
+    let (sw, tw) = (&branches[0], &branches[1]);
+    assert_eq!((sw["wave"].as_str(), tw["wave"].as_str()), (Some("standing"), Some("travelling")));
+    let pc = f(&cos["hopf_p_inf"]);
+    for b in branches {
+        assert!((f(&b["hopf_p_inf"]) / pc - 1.0).abs() < 1e-6, "{}", b["hopf_p_inf"]);
+        assert!(b["bifurcations"].is_array() && b["fold"].is_array());
+    }
+    // Top level: the standing wave's.
+    assert_eq!(both["branch"], sw["branch"].as_array().unwrap().iter().map(|o| {
+        let mut o = o.clone();
+        o.as_object_mut().unwrap().remove("floquet_max_subspace");
+        o
+    }).collect::<serde_json::Value>());
+    assert_eq!(both["hopf_type"], sw["hopf_type"]);
+    assert_eq!(both["fold"], sw["fold"]);
+
+    // The standing wave is the branch without companions; stable there,
+    // unstable to the companions.
+    let (a, b) = (sw["branch"].as_array().unwrap(), cos["branch"].as_array().unwrap());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        for key in ["p_inf", "amplitude"] {
+            assert!((f(&x[key]) / f(&y[key]) - 1.0).abs() < 1e-9, "{key}: {x} vs {y}");
+        }
+        assert!((f(&x["floquet_max_subspace"]) - f(&y["floquet_max"])).abs() < 1e-9);
+        assert_eq!(y["stable"], true, "{y}");
+        assert_eq!(x["stable"], false, "{x}");
+        assert!(f(&x["floquet_max"]) > 1.0);
+    }
+    // The travelling wave: supercritical, stable, with its speed.
+    assert_eq!(tw["hopf_type"], "supercritical");
+    for o in tw["branch"].as_array().unwrap() {
+        assert!(f(&o["wave_speed"]).abs() > 0.0, "{o}");
+        assert_eq!(o["stable"], true, "{o}");
+        assert!(f(&o["p_inf"]) > pc);
+    }
+    let low = &both["lowest_stable_lco"];
+    assert_eq!(low["wave"], "travelling", "{low}");
+    assert_eq!(f(&low["p_over_pc"]), 1.0);
+    assert_eq!(f(&low["amplitude"]), 0.0);
+    assert!(both.get("note").is_none());
+    let meta = std::fs::read_to_string(dir.join("both.jsonl.meta.json")).unwrap();
+    assert!(meta.contains("\"companions\": true"), "{meta}");
+
+    // The standing wave alone with companions: no stable orbit, the note says why.
+    let sw_only = run_study(&dir, "sw", &study("waves = [\"standing\"]"));
+    assert_eq!(sw_only["branches"].as_array().unwrap().len(), 1);
+    assert!(sw_only["lowest_stable_lco"].is_null());
+    let note = sw_only["note"].as_str().unwrap();
+    assert!(note.contains("no standing orbit stable in the whole basis"), "{note}");
+    // The travelling wave alone: the top level is its branch (the same
+    // waves to round-off: the condensed solve starts from the last state it
+    // solved, which the standing wave's orbits moved).
+    let tw_only = run_study(&dir, "tw", &study("waves = [\"travelling\"]"));
+    assert_eq!(tw_only["branches"][0]["wave"], "travelling");
+    assert!((f(&tw_only["branch"][0]["p_inf"]) / f(&tw["branch"][0]["p_inf"]) - 1.0).abs() < 1e-10);
+}
+
+#[test]
+fn bad_wave_keys_exit_2_naming_the_key() {
+    let dir = tmpdir("waves-cli-bad");
+    for (extra, key, what) in [
+        ("waves = []", "nonlinear.waves", "non-empty list"),
+        ("waves = [\"rotating\"]", "nonlinear.waves", "\"rotating\""),
+        ("waves = [\"standing\", \"standing\"]", "nonlinear.waves", "distinct"),
+        ("waves = \"standing\"", "nonlinear.waves", "list"),
+        (
+            "companions = false\nwaves = [\"travelling\"]",
+            "nonlinear.waves",
+            "need the companions",
+        ),
+        ("companions = false\nwaves = [\"standing\", \"travelling\"]", "nonlinear.waves", "companions = true"),
+        ("periodic_solver = \"shooting\"", "nonlinear.periodic_solver", "companions = false"),
+        ("companions = \"yes\"", "companions", "bool"),
+    ] {
+        let p = write(&dir, "bad.toml", &study(extra));
+        let o = run(&["plan", p.to_str().unwrap()]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra}: {err}");
+        assert!(err.contains(key) && err.contains(what), "{extra}: {err}");
+    }
+    // The keys belong to a continuation.
+    for (extra, key) in [("waves = [\"standing\"]", "nonlinear.waves"), ("companions = true", "nonlinear.companions")] {
+        let text = study(extra)
+            .replace("lco = \"continuation\"", "lco = true")
+            .replace("continuation_orbits = 5\ncontinuation_step = 0.1\n", "")
+            .replace("continuation_axisymmetric = \"quasi-static\"\n", "");
+        let p = write(&dir, "bad.toml", &text);
+        let o = run(&["plan", p.to_str().unwrap()]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra}: {err}");
+        assert!(err.contains(key) && err.contains("only with lco"), "{extra}: {err}");
+    }
+}
