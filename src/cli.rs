@@ -78,6 +78,8 @@ pub enum Command {
         require_complete: bool,
         /// `seed`: frequency-amplitude records in the axes of seed Fig. 3-4
         /// (omega_NL/omega across, A/h up) instead of omega_NL/omega - 1 against A/h.
+        /// `branches`: the bifurcation diagram of continued branches (records
+        /// with companions draw the nonlinear flutter boundary against n by default).
         #[arg(long, value_enum, default_value_t = PlotAxes::Default)]
         axes: PlotAxes,
     },
@@ -87,6 +89,7 @@ pub enum Command {
 pub enum PlotAxes {
     Default,
     Seed,
+    Branches,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -224,6 +227,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             let fig = match axes {
                 PlotAxes::Default => plot::figure(&res),
                 PlotAxes::Seed => plot::seed_axes(&res),
+                PlotAxes::Branches => plot::branch_diagram(&res),
             }
             .with_context(|| list(&results))?;
             plot::write_svg(&fig, &out)?;

@@ -170,3 +170,82 @@ fn bad_wave_keys_exit_2_naming_the_key() {
         assert!(err.contains(key) && err.contains("only with lco"), "{extra}: {err}");
     }
 }
+
+/// The boundary across n (hand-made records of two pm, one without a stable
+/// orbit): `table` prints one row per record in (pm, n) order, Markdown and
+/// CSV, the note where there is none; `plot` draws the onset and the lowest
+/// stable limit cycle against n (two curves per pm, the null left out);
+/// `--axes branches` still gives the bifurcation diagram.
+#[test]
+fn boundary_table_and_plot_across_n() {
+    use shellflutter::study::plot::{branch_diagram, figure};
+    use shellflutter::study::table::{Format, render};
+    let dir = tmpdir("waves-boundary");
+    let orbit = |p: f64, a: f64, stable: bool| serde_json::json!({"p_inf": p, "amplitude": a, "lco_freq_hz": 600.0, "stable": stable, "floquet_max": if stable {0.9} else {1.1}});
+    let line = |id: &str, n: usize, pm: f64, pc: f64, low: serde_json::Value| {
+        let mut l = serde_json::json!({
+            "id": id, "analysis": "nonlinear", "n": n, "pm": pm, "px": 0.0, "mach": 3.0,
+            "p_inf": pc, "amplitude": null, "status": "ok", "lco": "continuation", "hopf_p_inf": pc,
+            "hopf_freq_hz": 600.0, "hopf_type": "subcritical",
+            "branch": [orbit(0.99 * pc, 0.1, false), orbit(0.9 * pc, 0.5, true)],
+            "fold": [],
+            "branches": [
+                {"wave": "standing", "hopf_p_inf": pc, "hopf_type": "subcritical"},
+                {"wave": "travelling", "hopf_p_inf": pc, "hopf_type": "supercritical"},
+            ],
+            "lowest_stable_lco": low,
+        });
+        if l["lowest_stable_lco"].is_null() {
+            l["note"] = "no standing orbit stable in the whole basis".into();
+        }
+        l
+    };
+    let low = |p: f64, pc: f64| serde_json::json!({"p_inf": p, "p_over_pc": p / pc, "wave": "travelling", "amplitude": 0.0, "lco_freq_hz": 600.0});
+    let text = [
+        line("00000000000000a1", 21, 0.0, 0.6, low(0.6, 0.6)),
+        line("00000000000000a2", 20, 0.0, 0.7, low(0.63, 0.7)),
+        line("00000000000000a3", 20, 0.5, 1.2, serde_json::Value::Null),
+        line("00000000000000a4", 21, 0.5, 1.1, low(1.0, 1.1)),
+    ]
+    .iter()
+    .map(|l| format!("{l}\n"))
+    .collect::<String>();
+    let path = write(&dir, "b.jsonl", &text);
+    let res = shellflutter::study::results::read_results(&[path]).unwrap();
+    let md = render(&res, Format::Markdown);
+    let rows: Vec<&str> = md
+        .lines()
+        .skip_while(|l| !l.starts_with("# Nonlinear flutter boundary"))
+        .filter(|l| l.starts_with("| 2"))
+        .collect();
+    assert_eq!(rows.len(), 4, "{md}");
+    assert!(rows[0].starts_with("| 20 | 0 |") && rows[0].contains("| 0.9000 | travelling |"), "{md}");
+    assert!(rows[1].starts_with("| 21 | 0 |"), "{md}");
+    assert!(rows[2].starts_with("| 20 | 0.5 |") && rows[2].contains("none") && rows[2].contains("no standing orbit"), "{md}");
+    let csv = render(&res, Format::Csv);
+    let block: Vec<&str> = csv.lines().skip_while(|l| !l.contains("lowest_stable_p_inf")).collect();
+    assert_eq!(block.len(), 5, "{csv}");
+    assert!(block[1].starts_with("20,0,0,3,0.7,subcritical,supercritical,0.63,0.9,travelling,0,600,"), "{csv}");
+    assert!(block[3].starts_with("20,0.5,0,3,1.2,subcritical,supercritical,,,,,,"), "{csv}");
+
+    let fig = figure(&res).unwrap();
+    assert!(fig.title.starts_with("Nonlinear flutter boundary"), "{}", fig.title);
+    assert!(fig.x_is_n);
+    assert_eq!(fig.curves.len(), 4);
+    let pts = |what: &str, pm: &str| {
+        fig.curves
+            .iter()
+            .find(|c| c.label.starts_with(what) && c.label.contains(&format!("pm = {pm}")))
+            .unwrap()
+            .points
+            .clone()
+    };
+    assert_eq!(pts("linear onset", "0"), vec![(20.0, 0.7), (21.0, 0.6)]);
+    assert_eq!(pts("lowest stable", "0"), vec![(20.0, 0.63), (21.0, 0.6)]);
+    assert_eq!(pts("lowest stable", "0.5"), vec![(21.0, 1.0)]);
+    let svg = dir.join("b.svg");
+    shellflutter::study::plot::write_svg(&fig, &svg).unwrap();
+    svg_elements(&std::fs::read_to_string(&svg).unwrap());
+    let diagram = branch_diagram(&res).unwrap();
+    assert!(diagram.title.starts_with("Bifurcation diagram"));
+}

@@ -103,6 +103,8 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
 fn figure_of_plan(results: &Results) -> Result<Figure, StudyError> {
     if results.has(Analysis::Flutter) {
         Ok(stability_map(results))
+    } else if results.lines.iter().any(|l| l.branches.is_some()) {
+        Ok(flutter_boundary(results))
     } else if results.lines.iter().any(|l| l.branch.is_some()) {
         Ok(continued_branches(results))
     } else if results.lines.iter().any(|l| l.lco_status.is_some()) {
@@ -421,6 +423,73 @@ fn continued_branches(results: &Results) -> Figure {
         y_label: "limit-cycle amplitude A/h (max |q_lead| / h, dimensionless)".into(),
         x_is_n: false,
         curves,
+        plans: Vec::new(),
+        y_range: None,
+    }
+}
+
+/// The bifurcation diagram of any continued branches (`plot --axes
+/// branches`): the top-level branch of each record, the standing wave's
+/// with companions.
+pub fn branch_diagram(results: &Results) -> Result<Figure, StudyError> {
+    if !results.lines.iter().any(|l| l.branch.is_some()) {
+        return Err(StudyError::NoResults(
+            "--axes branches draws continued branches (lco = \"continuation\"); these records \
+             have none"
+                .into(),
+        ));
+    }
+    Ok(continued_branches(results))
+}
+
+/// The nonlinear flutter boundary of records with companions (the default
+/// figure of such records): against n, per (pm, px, mach), the linear
+/// onset p_c (the Hopf point of the basis) and the lowest p∞ of a limit
+/// cycle stable in the whole basis (a record without one has no point:
+/// the table says why).
+fn flutter_boundary(results: &Results) -> Figure {
+    let lines: Vec<&ResultLine> = sorted(results, Analysis::Nonlinear)
+        .into_iter()
+        .filter(|l| l.is_ok() && l.branches.is_some())
+        .collect();
+    let key = |l: &ResultLine| (l.pm, l.px, l.mach);
+    let parts = |&(pm, px, mach): &(f64, f64, Option<f64>)| {
+        vec![
+            ("pm".into(), sig(pm)),
+            ("px".into(), sig(px)),
+            ("mach".into(), opt(mach)),
+        ]
+    };
+    let onset = curves(lines.clone(), key, parts, |l| {
+        l.p_inf.map(|p| (l.n as f64, p, false))
+    });
+    let lowest = curves(lines, key, parts, |l| {
+        l.lowest_stable_lco
+            .as_ref()
+            .map(|s| (l.n as f64, s.p_inf, false))
+    });
+    let named = |c: Curve, what: &str| Curve {
+        label: format!("{what}, {}", c.label),
+        ..c
+    };
+    let mut all: Vec<Curve> = onset.into_iter().map(|c| named(c, "linear onset p_c")).collect();
+    all.extend(lowest.into_iter().map(|c| {
+        // Dashed: the boundary lies below the onset where a subcritical
+        // wave's stable large orbits reach below p_c.
+        let n = c.points.len();
+        Curve {
+            unstable: vec![true; n],
+            ..named(c, "lowest stable limit cycle")
+        }
+    }));
+    Figure {
+        analysis: Analysis::Nonlinear,
+        title: "Nonlinear flutter boundary: linear onset (solid) and lowest stable limit cycle (dashed)"
+            .into(),
+        x_label: "circumferential wave number n".into(),
+        y_label: "freestream static pressure p_inf (psi, or the study's pressure unit)".into(),
+        x_is_n: true,
+        curves: all,
         plans: Vec::new(),
         y_range: None,
     }

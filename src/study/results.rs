@@ -85,6 +85,33 @@ pub struct ResultLine {
     pub hopf_freq_hz: Option<f64>,
     #[serde(default)]
     pub hopf_type: Option<String>,
+    /// Continued branches with companions: each wave's branch and the
+    /// lowest stable limit cycle (null: none, the `note` says why).
+    #[serde(default)]
+    pub branches: Option<Vec<WaveBranchLine>>,
+    #[serde(default)]
+    pub lowest_stable_lco: Option<StableLine>,
+}
+
+/// One wave's branch of a record with companions as read (its orbits are
+/// the bifurcation diagram's; here what the boundary needs).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+pub struct WaveBranchLine {
+    pub wave: String,
+    #[serde(default)]
+    pub hopf_type: Option<String>,
+    #[serde(default)]
+    pub error: Option<String>,
+}
+
+/// The lowest stable limit cycle of a record (`lowest_stable_lco`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+pub struct StableLine {
+    pub p_inf: f64,
+    pub p_over_pc: f64,
+    pub wave: String,
+    pub amplitude: f64,
+    pub lco_freq_hz: f64,
 }
 
 /// One orbit of a continued branch as read.

@@ -461,7 +461,12 @@ fn modes(lines: &[&ResultLine], format: Format, out: &mut String) {
 
 fn nonlinear(lines: &[&ResultLine], format: Format, out: &mut String) {
     if lines.iter().any(|l| l.branch.is_some()) {
-        return branches(lines, format, out);
+        branches(lines, format, out);
+        if lines.iter().any(|l| l.branches.is_some()) {
+            out.push('\n');
+            boundary(lines, format, out);
+        }
+        return;
     }
     if lines.iter().any(|l| l.lco_status.is_some()) {
         return limit_cycles(lines, format, out);
@@ -669,6 +674,109 @@ fn branches(lines: &[&ResultLine], format: Format, out: &mut String) {
                         let _ = writeln!(out, "error: {}", md_cell(&message(l)));
                     }
                 }
+            }
+        }
+    }
+}
+
+/// The nonlinear flutter boundary of records with companions: per (pm, px,
+/// mach) across n, the linear onset p_c (the Hopf point of the basis), the
+/// Hopf type of each wave, and the lowest p∞ of a limit cycle stable in the
+/// whole basis (its wave, A/h, frequency), or why there is none.
+fn boundary(lines: &[&ResultLine], format: Format, out: &mut String) {
+    let mut lines: Vec<&ResultLine> = lines
+        .iter()
+        .copied()
+        .filter(|l| l.branches.is_some() || !l.is_ok())
+        .collect();
+    lines.sort_by(|a, b| {
+        cmp(a.pm, b.pm)
+            .then(cmp(a.px, b.px))
+            .then(opt_cmp(a.mach, b.mach))
+            .then(a.n.cmp(&b.n))
+    });
+    let hopf = |l: &ResultLine, wave: &str| -> String {
+        l.branches
+            .as_deref()
+            .unwrap_or_default()
+            .iter()
+            .find(|b| b.wave == wave)
+            .map_or(String::new(), |b| match (&b.hopf_type, &b.error) {
+                (_, Some(_)) => "failed".into(),
+                (Some(t), None) => t.clone(),
+                (None, None) => String::new(),
+            })
+    };
+    // Why a record has no stable limit cycle: its note, the failed waves' errors.
+    let why = |l: &ResultLine| -> String {
+        if !l.is_ok() {
+            return message(l);
+        }
+        let mut parts: Vec<String> = Vec::new();
+        if l.lowest_stable_lco.is_none() {
+            parts.extend(l.note.clone());
+        }
+        for b in l.branches.as_deref().unwrap_or_default() {
+            if let (Some(e), true) = (&b.error, l.lowest_stable_lco.is_some()) {
+                parts.push(format!("{} wave failed: {e}", b.wave));
+            }
+        }
+        parts.join("; ")
+    };
+    match format {
+        Format::Csv => {
+            out.push_str("n,pm,px,mach,hopf_p_inf,standing_hopf_type,travelling_hopf_type,lowest_stable_p_inf,p_over_pc,wave,amplitude,lco_freq_hz,note\n");
+            for l in &lines {
+                let s = l.lowest_stable_lco.as_ref();
+                let _ = writeln!(
+                    out,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    l.n,
+                    l.pm,
+                    l.px,
+                    csv_num(l.mach),
+                    csv_num(l.p_inf.filter(|_| l.is_ok())),
+                    hopf(l, "standing"),
+                    hopf(l, "travelling"),
+                    csv_num(s.map(|s| s.p_inf)),
+                    csv_num(s.map(|s| s.p_over_pc)),
+                    s.map_or("", |s| s.wave.as_str()),
+                    csv_num(s.map(|s| s.amplitude)),
+                    csv_num(s.map(|s| s.lco_freq_hz)),
+                    csv_field(&why(l))
+                );
+            }
+        }
+        Format::Markdown => {
+            out.push_str("# Nonlinear flutter boundary (bases with companions)\n\n");
+            out.push_str(
+                "p_c = linear onset of the basis (its Hopf point); lowest stable p_inf = the lowest \
+                 p_inf at which a limit cycle stable in the whole basis (companion perturbations \
+                 included) exists: a disturbed shell can flutter from there on. A/h = 0 at p_c: a \
+                 supercritical wave whose small orbits are stable.\n\n",
+            );
+            out.push_str("| n | pm | px | mach | p_c | standing | travelling | lowest stable p_inf | p/p_c | wave | A/h | lco_freq_hz | note |\n");
+            out.push_str("|---:|---:|---:|---:|---:|:---|:---|---:|---:|:---|---:|---:|:---|\n");
+            let o = |x: Option<f64>| x.map_or("-".to_string(), sig);
+            for l in &lines {
+                let s = l.lowest_stable_lco.as_ref();
+                let _ = writeln!(
+                    out,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    l.n,
+                    sig(l.pm),
+                    sig(l.px),
+                    o(l.mach),
+                    o(l.p_inf.filter(|_| l.is_ok())),
+                    hopf(l, "standing"),
+                    hopf(l, "travelling"),
+                    o(s.map(|s| s.p_inf)),
+                    s.map_or("-".into(), |s| format!("{:.4}", s.p_over_pc)),
+                    s.map_or("none", |s| s.wave.as_str()),
+                    o(s.map(|s| s.amplitude)),
+                    o(s.map(|s| s.lco_freq_hz)),
+                    md_cell(&why(l))
+                );
             }
         }
     }
