@@ -377,3 +377,84 @@ fn harmonic_balance_orbit_shipped_basis(bencher: divan::Bencher) {
             .floquet_max
     });
 }
+
+/// One travelling wave with its stability (a relative equilibrium:
+/// `nonlinear::travelling`): Newton on (pattern, wave speed) at a p∞ 0.1 %
+/// above a solved wave of the branch, from it, then the rotating frame's
+/// eigenvalues, as a continuation step does. Target ≤ 5 ms on one core.
+/// `basis`: the shipped continuation basis with companions at n = 24, pm = 0
+/// (12 + 12 modes of cos/sin nθ, 2 + 2 of cos/sin 2nθ, 20 axisymmetric
+/// condensed: 28 dynamic coordinates, 56 states), or the small one of
+/// `tests/nonlinear_waves_seed.rs` (40 elements, n = 23, pm = 0.5, 2 per
+/// family, 3 axisymmetric). System, Hopf point and the first waves are
+/// built outside the timing.
+fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
+    use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
+    use shellflutter::nonlinear::continuation::{ContinuationOptions, PeriodicSystem, hopf_point};
+    use shellflutter::nonlinear::harmonic_balance::Closure;
+    use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
+    use shellflutter::nonlinear::travelling::{WAVE_TOL, WaveGuess, WaveProblem, WaveScales};
+    let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+    let act = O2Action::of_condensed(&c);
+    let sub = FixedSubspace::reflection_fixed(&c, &act).unwrap();
+    let (pc, omega) = hopf_point(&sub, 4.0, 1e-10).unwrap();
+    let problem = WaveProblem::new(&c, &act).unwrap();
+    let opts = ContinuationOptions {
+        orbits: 3,
+        step: 0.1,
+        ..Default::default()
+    };
+    let (waves, _) = problem.continue_branch(pc, omega, &opts).unwrap();
+    let w = waves.last().unwrap();
+    let sc = WaveScales {
+        p_c: pc,
+        omega0: omega,
+        c0: omega / act.wave(c.lead()) as f64,
+    };
+    let guess = WaveGuess::of(w);
+    let p = w.p_inf * 1.001;
+    bencher.bench_local(|| {
+        let s = problem
+            .solve(&sc, divan::black_box(&guess), Closure::FixedP(p), WAVE_TOL, 20)
+            .unwrap()
+            .unwrap();
+        (s.floquet_max, s.iterations)
+    });
+}
+
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn travelling_wave_point_shipped_basis(bencher: divan::Bencher) {
+    travelling_point(
+        bencher,
+        shellflutter::samples::seed_continuation_basis_with_companions(24, 0.0, 20).unwrap(),
+    );
+}
+
+#[divan::bench(sample_count = 20, sample_size = 5)]
+fn travelling_wave_point_small_basis(bencher: divan::Bencher) {
+    let shell = seed_shell();
+    let mesh = Mesh::uniform(shell.length, 40).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
+    let opts = NonlinearOptions {
+        basis: BasisSpec {
+            axial_modes: 2,
+            companion: true,
+            double_companion: true,
+            axisymmetric_modes: Some(3),
+            ..Default::default()
+        },
+        structure: StructureOptions::donnell(),
+        steps_per_period: Some(100),
+        ..Default::default()
+    };
+    let m = NonlinearModalSystem::new(
+        &sys,
+        Prestress::new(0.5, 0.0),
+        &Flow::classical(3.0, 8400.0),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
+    travelling_point(bencher, m);
+}
