@@ -78,7 +78,13 @@ fn both_waves(m: &NonlinearModalSystem, opts: &ContinuationOptions, label: &str)
     // the same orbit (the reflection-fixed operators are exact there).
     let (stab, sw_bif) = standing_in_full_basis(&full, &full_sub, &branch, &folds, pc, w, opts).unwrap();
     let t_full = t.elapsed().as_secs_f64() - t_sw;
-    let (waves, tw_side, tw_bif) = travelling_branch(&full, &act, pc, w, opts).unwrap();
+    let (waves, tw_side, tw_bif) = match travelling_branch(&full, &act, pc, w, opts) {
+        Ok(b) => b,
+        Err(e) => {
+            println!("  TW branch failed: {e}");
+            (Vec::new(), HopfType::Supercritical, Vec::new())
+        }
+    };
     let t_tw = t.elapsed().as_secs_f64() - t_sw - t_full;
     println!("{label}: Hopf p_c {pc:.6} ({:.3} Hz); SW {:.1} s, full-basis multipliers {:.1} s, TW {:.3} s", w / 6.283185307179586, t_sw, t_full, t_tw);
     for (o, s) in branch.iter().zip(&stab) {

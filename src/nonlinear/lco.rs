@@ -208,7 +208,7 @@ pub fn settle<S: PeriodicSystem + ?Sized>(
 }
 
 /// Value at the extremum (slope zero) of a step's cubic Hermite interpolant.
-fn hermite_extremum(x0: f64, v0: f64, x1: f64, v1: f64, dt: f64) -> f64 {
+pub(crate) fn hermite_extremum(x0: f64, v0: f64, x1: f64, v1: f64, dt: f64) -> f64 {
     // p'(s)/dt: a s² + b s + c with v(0) = v0, v(1) = v1.
     let d = x1 - x0;
     let a = 3.0 * (v0 + v1) * dt - 6.0 * d;

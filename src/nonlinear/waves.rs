@@ -187,3 +187,179 @@ pub fn lowest_stable(branches: &[BranchStability<'_>]) -> Option<StablePoint> {
     }
     best
 }
+
+/// One cycle of a time simulation (between two upward zero crossings of
+/// the lead), measured on the lead pair: the driven coordinate q_c (the
+/// lead, cos) and its companion q_s (sin).
+///
+/// ```text
+/// q_c = A cos ωt,  q_s = B cos(ωt − φ):   ⟨q_c q_s⟩ = AB/2 cos φ,   ⟨q_c q̇_s⟩ = ABω/2 sin φ
+/// travelling wave:  B = A, φ = ±π/2 (the pattern R(ct) q₀: r = √(q_c² + q_s²) constant)
+/// standing wave:    φ = 0 or π (q_c : q_s fixed by the nodal pattern's orientation)
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaveCycle {
+    /// Time at the end of the cycle and its length (s).
+    pub time: f64,
+    pub period: f64,
+    /// max |q_c| / h over the cycle (the continuation's amplitude).
+    pub amplitude: f64,
+    /// max |q_s| / max |q_c|.
+    pub companion_ratio: f64,
+    /// φ / 2π in (−½, ½]: ¼ for a wave travelling towards +θ, −¼ towards −θ,
+    /// 0 or ½ for a standing wave.
+    pub lag: f64,
+    /// min r / max r over the cycle's steps (1 for a travelling wave).
+    pub radius_ratio: f64,
+}
+
+impl WaveCycle {
+    /// The wave the cycle is, to `tol`: travelling when the companion has
+    /// the lead's amplitude a quarter period apart, standing when it is in
+    /// phase or antiphase; `None` for anything else.
+    pub fn wave(&self, tol: f64) -> Option<Wave> {
+        let (s, c) = (2.0 * PI * self.lag).sin_cos();
+        if (self.companion_ratio - 1.0).abs() < tol && c.abs() < tol {
+            Some(Wave::Travelling)
+        } else if s.abs() < tol {
+            Some(Wave::Standing)
+        } else {
+            None
+        }
+    }
+}
+
+/// How a simulation witness ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WitnessEnd {
+    /// Amplitude, companion ratio and lag stopped changing (to `tol`).
+    Settled,
+    /// The lead pair fell below 1 % of its start: the equilibrium.
+    Decayed,
+    /// The state overflowed or passed 10³ h.
+    Diverged,
+    /// `max_cycles` passed first.
+    NotSettled,
+}
+
+/// Where a time simulation went: its last cycle and how it ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveWitness {
+    pub end: WitnessEnd,
+    pub cycles: usize,
+    pub last: Option<WaveCycle>,
+}
+
+/// Integrates `s` at p by RK4 (its own step) from `y` (2N entries), cycle
+/// by cycle of the lead, until the lead pair settles (`companion` the
+/// lead's companion coordinate): each of amplitude, companion ratio and
+/// lag, compared over windows of W = 10 cycles, changes by c₁ over the last
+/// window and c₂ over the one before, and the geometric tail
+/// |c₁| + |c₁| ρ/(1 − ρ) (ρ = c₁/c₂ ∈ [0, 1)) is below `tol` (relative
+/// for the amplitude, absolute for the others), or both |c₁|, |c₂| are
+/// below `tol`/10. A saddle orbit the start passes near can hold the
+/// motion for long: the witness tells where it is after `max_cycles` at most.
+pub fn simulation_witness<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    p: f64,
+    companion: usize,
+    mut y: Vec<f64>,
+    tol: f64,
+    max_cycles: usize,
+) -> WaveWitness {
+    const W: usize = 10;
+    let n = s.coordinates();
+    let (lead, h, dt) = (s.lead(), s.length_scale(), s.time_step());
+    let (c, sn) = (lead, companion);
+    let radius = |y: &[f64]| y[c].hypot(y[sn]);
+    let start = radius(&y).max(f64::MIN_POSITIVE);
+    let mut rk = super::rk4::Rk4::new(2 * n);
+    let mut f = |y: &[f64], dy: &mut [f64]| s.vector_field(p, y, dy);
+    let mut cycles: Vec<WaveCycle> = Vec::new();
+    // Sums over the current cycle: ⟨q_c q_s⟩, ⟨q_c q̇_s⟩ and the extrema.
+    let (mut cs, mut cvs) = (0.0f64, 0.0f64);
+    let (mut max_c, mut max_s) = (0.0f64, 0.0f64);
+    let (mut r_min, mut r_max) = (f64::INFINITY, 0.0f64);
+    let mut t_start: Option<f64> = None;
+    let mut step = 0usize;
+    let settled = |v: &[f64], relative: bool| {
+        let k = v.len();
+        if k < 2 * W + 1 {
+            return false;
+        }
+        let d = |a: f64, b: f64| if relative { a / b - 1.0 } else { a - b };
+        let c1 = d(v[k - 1], v[k - 1 - W]);
+        let c2 = d(v[k - 1 - W], v[k - 1 - 2 * W]);
+        let rho = c1 / c2;
+        let tail = if (0.0..1.0).contains(&rho) {
+            c1.abs() * rho / (1.0 - rho)
+        } else {
+            f64::INFINITY
+        };
+        // A change at the measurement's noise has no geometric tail (ρ
+        // outside [0, 1)): a tenth of the tolerance over both windows is rest.
+        c1.abs() + tail < tol || (c1.abs() < 0.1 * tol && c2.abs() < 0.1 * tol)
+    };
+    let end = loop {
+        if cycles.len() >= max_cycles {
+            break WitnessEnd::NotSettled;
+        }
+        let (x0, v0) = (y[c], y[n + c]);
+        let (s0, w0) = (y[sn], y[n + sn]);
+        rk.step(&mut f, &mut y, dt);
+        step += 1;
+        let (x1, v1) = (y[c], y[n + c]);
+        if !y.iter().all(|v| v.is_finite()) || radius(&y) > 1e3 * h {
+            break WitnessEnd::Diverged;
+        }
+        // Trapezoidal sums over the step.
+        cs += 0.5 * dt * (x0 * s0 + x1 * y[sn]);
+        cvs += 0.5 * dt * (x0 * w0 + x1 * y[n + sn]);
+        max_s = max_s.max(y[sn].abs());
+        max_c = max_c.max(x1.abs());
+        if (v0 > 0.0) != (v1 > 0.0) {
+            max_c = max_c.max(super::lco::hermite_extremum(x0, v0, x1, v1, dt).abs());
+        }
+        if (w0 > 0.0) != (y[n + sn] > 0.0) {
+            let e = super::lco::hermite_extremum(s0, w0, y[sn], y[n + sn], dt);
+            max_s = max_s.max(e.abs());
+        }
+        let r = radius(&y);
+        r_min = r_min.min(r);
+        r_max = r_max.max(r);
+        if !(x0 < 0.0 && x1 >= 0.0) {
+            continue;
+        }
+        let t = (step as f64 - 1.0 + super::frequency::hermite_root(x0, v0, x1, v1, dt)) * dt;
+        if let Some(t0) = t_start {
+            let period = t - t0;
+            let omega = 2.0 * PI / period;
+            cycles.push(WaveCycle {
+                time: t,
+                period,
+                amplitude: max_c / h,
+                companion_ratio: max_s / max_c,
+                lag: (cvs / omega).atan2(cs) / (2.0 * PI),
+                radius_ratio: r_min / r_max,
+            });
+            if r_max < 0.01 * start {
+                break WitnessEnd::Decayed;
+            }
+            let col = |g: fn(&WaveCycle) -> f64| cycles.iter().map(g).collect::<Vec<f64>>();
+            if cycles.len() % W == 0
+                && settled(&col(|c| c.amplitude), true)
+                && settled(&col(|c| c.companion_ratio), false)
+                && settled(&col(|c| c.lag.abs()), false)
+            {
+                break WitnessEnd::Settled;
+            }
+        }
+        t_start = Some(t);
+        (cs, cvs, max_c, max_s, r_min, r_max) = (0.0, 0.0, 0.0, 0.0, f64::INFINITY, 0.0);
+    };
+    WaveWitness {
+        end,
+        cycles: cycles.len(),
+        last: cycles.last().copied(),
+    }
+}
