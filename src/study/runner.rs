@@ -698,12 +698,13 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                 // shells cost 3-4x more (lower flutter frequency, more steps
                 // per period of the orbit); the estimate does not know that.
                 // Harmonic balance: ~4H + 1 force and Jacobian evaluations per
-                // Newton iteration, no time steps: 0.8 s an orbit at 34 modes
-                // (the shipped continuation basis), 1/50 of the shooting's model,
-                // plus about ten orbits for a fold's refinement. Building the
-                // modal tensors of such a basis, ~24 s at 34 modes and 160
-                // elements, is then most of a job: about m^4 and linear in the
-                // elements.
+                // Newton iteration, no time steps: 0.5 s of CPU an orbit on
+                // average over the shipped continuation basis' branches (34
+                // modes; H grows from 7 at the Hopf point to 15 at A/h ~ 2),
+                // plus about twenty orbits' worth for the fold's refinement
+                // and halved steps; the modal tensors of such a basis, ~2.6 s
+                // at 34 modes and 160 elements, about m^4 and linear in the
+                // elements. The shipped study: 25 s of CPU a job, measured.
                 Some(c) => {
                     let nl = &study.nonlinear;
                     let modes = nl.axial_modes
@@ -711,13 +712,14 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         + nl.axisymmetric_modes.unwrap_or(nl.axial_modes);
                     let m = modes as f64 / 7.0;
                     let shooting_orbit = 0.17 * m.powf(3.5) * (nl.steps_per_period as f64 / 100.0);
-                    let tensors = 24.0
+                    let tensors = 2.6
                         * (modes as f64 / 34.0).powi(4)
                         * (study.elements.typical() as f64 / 160.0);
                     if c.shooting {
                         3.0 * solve + c.orbits as f64 * shooting_orbit
                     } else {
-                        3.0 * solve + tensors + (c.orbits as f64 + 10.0) * 0.17 / 50.0 * m.powf(3.5)
+                        let orbit = 0.5 * (modes as f64 / 34.0).powf(3.5);
+                        3.0 * solve + tensors + (c.orbits as f64 + 20.0) * orbit
                     }
                 }
                 // Limit-cycle runs (`lco = true`) integrate until the envelope
@@ -728,10 +730,23 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                     3.0 * solve + 1.3 * (study.nonlinear.steps_per_period as f64 / 100.0)
                 }
                 // A frequency-amplitude point: two RK4 runs of a few lead
-                // periods (the forces by quadrature or dense blocks): 25-95 ms
-                // a job on one core for the shipped studies (seed Fig. 3 and 4,
-                // 24 modes; the Donnell backbone).
-                None => 3.0 * solve + 5e-2,
+                // periods (the forces by quadrature or dense blocks). With the
+                // linear structure 50-80 ms a job on one core (seed Fig. 3 and
+                // 4, 24 modes). With a geometrically nonlinear structure the
+                // stiffening shortens the step and the quartic potential grows
+                // as m^4: 0.72-1.07 s a job at 14 modes under flow (the
+                // geometric Fig. 3 and 4), 68 ms at 8 modes (the backbone),
+                // about m^4.5.
+                None => {
+                    let nl = &study.nonlinear;
+                    3.0 * solve
+                        + if nl.structure == crate::nonlinear::StructureModel::Linear {
+                            5e-2
+                        } else {
+                            let modes = nonlinear_basis_size(nl);
+                            0.85 * (modes as f64 / 14.0).powf(4.5)
+                        }
+                }
             },
         };
     let assembly = meshes * (2e-4 + 5e-6 * study.elements.typical() as f64);
@@ -741,6 +756,14 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
         dof,
         cpu_seconds: jobs as f64 * per_job + systems as f64 * assembly,
     }
+}
+
+/// Modes of a frequency-amplitude point's basis: cos nθ and its companion
+/// sin nθ, cos 2nθ and the axisymmetric family, each family's own count.
+fn nonlinear_basis_size(nl: &crate::study::spec::NonlinearOptions) -> usize {
+    2 * nl.axial_modes
+        + nl.double_modes.unwrap_or(nl.axial_modes)
+        + nl.axisymmetric_modes.unwrap_or(nl.axial_modes)
 }
 
 /// The eigen solves of a flutter job relative to those of the 20-mode
@@ -785,6 +808,34 @@ mod tests {
         );
         let caught = catch_unwind(|| std::panic::panic_any(42u8)).unwrap_err();
         assert!(message(caught).contains("unknown panic payload"));
+    }
+
+    /// The estimates of the shipped nonlinear studies against their CPU
+    /// time measured on one core of this kind of machine (`/usr/bin/time`
+    /// on `shellflutter run`, whole process, 2 threads at load 8-10):
+    /// within the factor 2 that `plan` promises.
+    #[test]
+    fn nonlinear_estimates_are_within_twice_the_measured_time() {
+        let measured = [
+            ("olson-fung-nonlinear-fig3", 4.85),
+            ("olson-fung-nonlinear-fig4", 3.27),
+            ("olson-fung-nonlinear-lco", 9.11),
+            ("olson-fung-donnell-backbone", 2.45),
+            ("olson-fung-fig3-geometric", 107.6),
+            ("olson-fung-fig4-geometric", 64.0),
+            ("olson-fung-lco-continuation", 101.2),
+        ];
+        for (name, cpu) in measured {
+            let path = format!("{}/studies/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+            let text = std::fs::read_to_string(&path).unwrap();
+            let s = Study::from_toml(&text, name).unwrap();
+            let plan = Plan::new(&s, name).unwrap();
+            let e = estimate(&plan, Shard::ALL).cpu_seconds;
+            assert!(
+                e > cpu / 2.0 && e < cpu * 2.0,
+                "{name}: estimate {e:.1} s, measured {cpu} s"
+            );
+        }
     }
 
     #[test]
