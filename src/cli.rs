@@ -12,13 +12,20 @@ use shellflutter::study::interrupt::{Interrupt, catch_file_size_signal};
 use shellflutter::study::plan::{Plan, Shard};
 use shellflutter::study::runner::{self, MetaAction, RunOptions};
 use shellflutter::study::spec::{MeshChoice, Study};
-use shellflutter::study::{MAX_JOBS_WITHOUT_FORCE, plot, results, table};
+use shellflutter::study::{MAX_JOBS_WITHOUT_FORCE, counted, plot, results, table, template};
 
 /// Vibration and supersonic flutter of thin cylindrical shells: parametric
 /// studies that run in parallel, resume after interruption, and turn into
 /// tables and plots.
+///
+/// A study is a TOML file (`shellflutter new flutter` writes one to start
+/// from; every key: docs/study-file.md). `run` writes one JSON line per job to
+/// results/NAME.jsonl; `table` and `plot` read those files: flutter
+/// boundaries and stability maps, frequencies, frequency-amplitude curves,
+/// and for continued limit cycles the bifurcation table and diagram (orbits,
+/// their stability, folds).
 #[derive(Debug, Parser)]
-#[command(name = "shellflutter", version, about, max_term_width = 100)]
+#[command(name = "shellflutter", version, about, long_about, max_term_width = 100)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -26,9 +33,22 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Write a commented template study of the seed shell: every key of the
+    /// analysis with its default and meaning.
+    New {
+        /// The kind of study: modes, flutter, nonlinear (frequency-amplitude
+        /// points), lco (limit cycles by time simulation) or continuation
+        /// (branches of limit cycles).
+        #[arg(value_enum)]
+        analysis: NewKind,
+        /// The file to write [default: ANALYSIS.toml]; `-` prints it. An
+        /// existing file is never overwritten.
+        file: Option<PathBuf>,
+    },
     /// Run a study (resuming what an earlier run of the same output wrote).
     Run {
-        /// The study file (TOML).
+        /// The study file (TOML): what to compute, on which shell, over which
+        /// grid (docs/study-file.md).
         study: PathBuf,
         /// Output, one JSON line per job [default: results/NAME.jsonl, or
         /// results/NAME.shard-K-of-N.jsonl with --shard].
@@ -47,18 +67,25 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Show the job count, the grid and an estimate of the work (runs nothing).
+    /// Check a study and show its settings, grid, job count and an estimate of
+    /// the work (runs nothing).
     Plan {
+        /// The study file (TOML).
         study: PathBuf,
         /// Count the jobs of one shard.
         #[arg(long, value_name = "K/N")]
         shard: Option<Shard>,
     },
-    /// Tables from result files: flutter boundary, frequencies per n, or
-    /// frequency-amplitude. Several files (shards) are merged.
+    /// Tables from result files: flutter boundary, frequencies per n,
+    /// frequency-amplitude, or the bifurcation table of continued limit
+    /// cycles (orbits, stability, folds). Several files (shards) are merged.
     Table {
+        /// Result files written by `run` (JSON lines, e.g.
+        /// results/NAME.jsonl, or all the shard files of a study).
         #[arg(required = true)]
         results: Vec<PathBuf>,
+        /// `md`: Markdown tables with rounded numbers; `csv`: one row per
+        /// record with every digit.
         #[arg(long, value_enum, default_value_t = TableFormat::Md)]
         format: TableFormat,
         /// Fail (exit 1) when a plan's records do not cover all its jobs.
@@ -66,8 +93,11 @@ pub enum Command {
         require_complete: bool,
     },
     /// An SVG figure from result files: stability map (flutter),
-    /// frequency-amplitude curves (nonlinear) or lowest frequency (modes).
+    /// frequency-amplitude curves (nonlinear), bifurcation diagram (continued
+    /// limit cycles: A/h against p_inf, stable orbits solid, folds marked) or
+    /// lowest frequency (modes).
     Plot {
+        /// Result files written by `run` (JSON lines; shards are merged).
         #[arg(required = true)]
         results: Vec<PathBuf>,
         /// The SVG file to write.
@@ -81,6 +111,28 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = PlotAxes::Default)]
         axes: PlotAxes,
     },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum NewKind {
+    Modes,
+    Flutter,
+    #[value(alias = "frequency-amplitude")]
+    Nonlinear,
+    Lco,
+    Continuation,
+}
+
+impl NewKind {
+    fn kind(self) -> template::Kind {
+        match self {
+            NewKind::Modes => template::Kind::Modes,
+            NewKind::Flutter => template::Kind::Flutter,
+            NewKind::Nonlinear => template::Kind::Nonlinear,
+            NewKind::Lco => template::Kind::Lco,
+            NewKind::Continuation => template::Kind::Continuation,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -101,6 +153,47 @@ const JOB_DELAY_ENV: &str = "SHELLFLUTTER_TEST_JOB_DELAY_MS";
 
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
+        Command::New { analysis, file } => {
+            let kind = analysis.kind();
+            let file = file.unwrap_or_else(|| PathBuf::from(format!("{}.toml", kind.name())));
+            if file.as_os_str() == "-" {
+                print!("{}", template::template(kind, kind.name()));
+                return Ok(ExitCode::SUCCESS);
+            }
+            // The study's name is the file's (results/NAME.jsonl), when it is one.
+            let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            let name = if !stem.is_empty()
+                && !stem.starts_with('.')
+                && stem
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+            {
+                stem
+            } else {
+                kind.name()
+            };
+            let text = template::template(kind, name);
+            let written = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&file)
+                .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()));
+            match written {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    return Err(shellflutter::study::StudyError::Exists { path: file }.into());
+                }
+                Err(e) => {
+                    return Err(anyhow::Error::new(e).context(format!("writing {}", file.display())));
+                }
+            }
+            eprintln!(
+                "wrote {f} ({} study of the seed shell): edit it, then `shellflutter plan {f}` and `shellflutter run {f}`",
+                kind.name(),
+                f = file.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Run {
             study,
             out,
@@ -228,9 +321,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             .with_context(|| list(&results))?;
             plot::write_svg(&fig, &out)?;
             eprintln!(
-                "wrote {} ({} curves: {})",
+                "wrote {} ({}: {})",
                 out.display(),
-                fig.curves.len(),
+                counted(fig.curves.len() as u64, "curve", "curves"),
                 fig.title
             );
             Ok(ExitCode::SUCCESS)
@@ -336,6 +429,9 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
             f.piston_model.as_str()
         )?;
     }
+    for line in settings(study) {
+        writeln!(o, "{line}")?;
+    }
     writeln!(o, "grid (plan order, n outermost):")?;
     for (key, axis) in plan.axes() {
         writeln!(o, "  {:<10} {}", key.name(), axis.describe())?;
@@ -366,15 +462,82 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     writeln!(
         o,
-        "work: {} structural systems (one per n), {} jobs on {} DOF; roughly {} CPU, {} on {} cores",
-        est.systems,
-        est.solves,
+        "work: {} (one per n), {} on {} DOF; roughly {} CPU, {} on {}",
+        counted(est.systems as u64, "structural system", "structural systems"),
+        counted(est.solves as u64, "job", "jobs"),
         est.dof,
         human_seconds(est.cpu_seconds),
         human_seconds(est.cpu_seconds / cores as f64),
-        cores
+        counted(cores as u64, "core", "cores")
     )?;
     Ok(o)
+}
+
+/// The `[flutter]` and `[nonlinear]` settings a study's jobs use, after
+/// defaults, and its damping: what `plan` shows besides the shell and flow.
+fn settings(study: &Study) -> Vec<String> {
+    use shellflutter::study::spec::{Analysis, as_written};
+    let mut lines = Vec::new();
+    if !study.damping.is_empty() && study.analysis != Analysis::Modes {
+        let z: Vec<String> = study.damping.iter().map(|z| as_written(*z)).collect();
+        lines.push(format!("damping: damping_ratio = [{}]", z.join(", ")));
+    }
+    let f = &study.flutter;
+    let nl = &study.nonlinear;
+    let limit_cycles = nl.lco || nl.continuation.is_some();
+    match study.analysis {
+        Analysis::Modes => {}
+        Analysis::Flutter => lines.push(format!(
+            "flutter: flutter_modes = {}, check_modes = {}, basis_tolerance = {}, p_inf_max = {}",
+            f.flutter_modes,
+            f.check_modes,
+            as_written(f.basis_tolerance),
+            as_written(f.p_inf_max)
+        )),
+        Analysis::Nonlinear if study.grid.p_inf.is_none() && !limit_cycles => lines.push(format!(
+            "flutter: each job at its linear onset, searched with flutter_modes = {} up to p_inf_max = {}",
+            f.flutter_modes,
+            as_written(f.p_inf_max)
+        )),
+        Analysis::Nonlinear => lines.push(format!(
+            "flutter: onsets searched up to p_inf_max = {}",
+            as_written(f.p_inf_max)
+        )),
+    }
+    if study.analysis == Analysis::Nonlinear {
+        let what = match (&nl.continuation, nl.lco) {
+            (Some(_), _) => "lco = \"continuation\" (branches of limit cycles)",
+            (None, true) => "lco = true (limit cycles by time simulation)",
+            (None, false) => "lco = false (frequency-amplitude points)",
+        };
+        let start = match nl.start {
+            shellflutter::nonlinear::Start::LeadOnly => "lead-only",
+            shellflutter::nonlinear::Start::QuasiStatic => "quasi-static",
+        };
+        let mut line = format!(
+            "nonlinear: {what}; model = {}, structure = {}, axial_modes = {}, axisymmetric_modes = {}, double_modes = {}, steps_per_period = {}",
+            nl.model.as_str(),
+            nl.structure.as_str(),
+            nl.axial_modes,
+            nl.axisymmetric_modes.unwrap_or(nl.axial_modes),
+            nl.double_modes.unwrap_or(nl.axial_modes),
+            nl.steps_per_period,
+        );
+        if !limit_cycles {
+            line.push_str(&format!(", start = {start}"));
+        }
+        if let Some(c) = &nl.continuation {
+            line.push_str(&format!(
+                ", continuation_orbits = {}, continuation_step = {}, continuation_axisymmetric = {}, periodic_solver = {}",
+                c.orbits,
+                as_written(c.step),
+                if c.quasi_static_axisymmetric { "quasi-static" } else { "dynamic" },
+                if c.shooting { "shooting" } else { "harmonic-balance" }
+            ));
+        }
+        lines.push(line);
+    }
+    lines
 }
 
 fn human_seconds(s: f64) -> String {

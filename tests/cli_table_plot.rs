@@ -234,7 +234,7 @@ fn limit_cycle_table_and_bifurcation_plot() {
     let svg = dir.join("lco.svg");
     let o = run_ok(&["plot", p.to_str().unwrap(), "--out", svg.to_str().unwrap()]);
     assert!(
-        stderr(&o).contains("1 curves: Limit cycles"),
+        stderr(&o).contains("1 curve: Limit cycles"),
         "{}",
         stderr(&o)
     );

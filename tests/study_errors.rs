@@ -27,7 +27,10 @@ fn failing_jobs_are_recorded_and_the_study_goes_on() {
     assert_eq!(recs.len(), 4);
     let failed: Vec<_> = recs.values().filter(|v| v["status"] == "error").collect();
     assert!(!failed.is_empty(), "{recs:?}");
-    assert!(err.contains(&format!("{} errors", failed.len())), "{err}");
+    assert!(
+        err.contains(&shellflutter::study::counted(failed.len() as u64, "error", "errors")),
+        "{err}"
+    );
     for v in &failed {
         assert_eq!(v["pm"], -100.0);
         let msg = v["error"].as_str().unwrap();

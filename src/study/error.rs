@@ -27,6 +27,14 @@ pub enum StudyError {
         reason: String,
     },
 
+    /// Several mistakes in one study file, each a `Parse` or an `Invalid`
+    /// naming its key and value, in the order of the file's sections.
+    #[error("{file}: {} mistakes:\n{}", errors.len(), indent_errors(errors))]
+    Several {
+        file: String,
+        errors: Vec<StudyError>,
+    },
+
     #[error(
         "{file}: the grid has {jobs} jobs, more than the cap of {cap}: \
          check the ranges, or pass --force to run it anyway"
@@ -115,6 +123,10 @@ pub enum StudyError {
     )]
     OutputReplaced { out: PathBuf, lines: u64 },
 
+    /// `new` asked to write a file that exists: it is left as it was.
+    #[error("{path} exists: not overwritten (give another file name, or `-` to print the template)")]
+    Exists { path: PathBuf },
+
     /// `table` / `plot --require-complete` on an incomplete plan.
     #[error("{0}")]
     Incomplete(String),
@@ -139,6 +151,8 @@ impl StudyError {
             self,
             Self::Parse { .. }
                 | Self::Invalid { .. }
+                | Self::Several { .. }
+                | Self::Exists { .. }
                 | Self::TooManyJobs { .. }
                 | Self::ReadStudy { .. }
                 | Self::Shard { .. }
@@ -147,6 +161,36 @@ impl StudyError {
                 | Self::NotResults { .. }
                 | Self::MetaEdited { .. }
         )
+    }
+
+    /// One error for the mistakes found in `file`: `None` when there are
+    /// none, the mistake itself when there is one, else [`StudyError::Several`]
+    /// (nested lists flattened).
+    pub fn gather(file: &str, errors: Vec<StudyError>) -> Option<StudyError> {
+        let mut flat: Vec<StudyError> = Vec::with_capacity(errors.len());
+        for e in errors {
+            match e {
+                Self::Several { errors, .. } => flat.extend(errors),
+                e => flat.push(e),
+            }
+        }
+        match flat.len() {
+            0 => None,
+            1 => flat.pop(),
+            _ => Some(Self::Several {
+                file: file.to_string(),
+                errors: flat,
+            }),
+        }
+    }
+
+    /// The mistakes one error stands for: the list of a
+    /// [`StudyError::Several`], else the error alone.
+    pub fn mistakes(&self) -> Vec<&StudyError> {
+        match self {
+            Self::Several { errors, .. } => errors.iter().collect(),
+            e => vec![e],
+        }
     }
 
     pub(crate) fn io(context: impl Into<String>, source: std::io::Error) -> Self {
@@ -161,6 +205,24 @@ fn indent(lines: &[String]) -> String {
     lines
         .iter()
         .map(|l| format!("  {l}"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Each mistake on its own line, without the file name it would repeat.
+fn indent_errors(errors: &[StudyError]) -> String {
+    errors
+        .iter()
+        .map(|e| {
+            let text = e.to_string();
+            let own = match e {
+                StudyError::Parse { file, .. } | StudyError::Invalid { file, .. } => {
+                    text.strip_prefix(&format!("{file}: ")).map(str::to_string)
+                }
+                _ => None,
+            };
+            format!("  {}", own.unwrap_or(text))
+        })
         .collect::<Vec<_>>()
         .join("\n")
 }

@@ -18,12 +18,19 @@ pub mod results;
 pub mod runner;
 pub mod spec;
 pub mod table;
+pub mod template;
 
 pub use error::StudyError;
 pub use plan::{Job, Plan, Shard};
 pub use record::{Outcome, Record};
 pub use runner::{RunOptions, RunSummary, run};
 pub use spec::{Analysis, Study};
+
+/// `1 thread`, `2 threads`: a count and its noun, for messages.
+pub fn counted(count: impl Into<u128>, one: &str, many: &str) -> String {
+    let count = count.into();
+    format!("{count} {}", if count == 1 { one } else { many })
+}
 
 /// A plan larger than this needs `--force`: a typo in a range (`step = 1e-6`)
 /// should not start a month of work.

@@ -136,15 +136,16 @@ impl RunSummary {
         let secs = self.wall.as_secs_f64();
         let done = self.ok + self.errors;
         let rate = if secs > 0.0 { done as f64 / secs } else { 0.0 };
+        use crate::study::counted;
         format!(
-            "{} ok, {} errors, {} skipped of {} jobs in {:.2} s ({:.1} jobs/s, {} threads) -> {}",
+            "{} ok, {}, {} skipped of {} in {:.2} s ({:.1} jobs/s, {}) -> {}",
             self.ok,
-            self.errors,
+            counted(self.errors as u64, "error", "errors"),
             self.skipped,
-            self.planned,
+            counted(self.planned as u64, "job", "jobs"),
             secs,
             rate,
-            self.threads,
+            counted(self.threads as u64, "thread", "threads"),
             self.out.display()
         )
     }

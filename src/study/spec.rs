@@ -78,8 +78,9 @@ struct ShellSection {
     radius: f64,
     rho: f64,
     ends: Vec<String>,
-    /// A whole number, or "auto" (mesh by tolerance).
-    elements: toml::Value,
+    /// A whole number, or "auto" (mesh by tolerance); required, and named
+    /// with both choices when missing.
+    elements: Option<toml::Value>,
     mesh_tolerance: Option<f64>,
     /// One ζ, or a list per mode.
     damping_ratio: Option<toml::Value>,
@@ -130,6 +131,64 @@ struct NonlinearSection {
     axisymmetric_modes: Option<i64>,
     double_modes: Option<i64>,
     start: Option<String>,
+}
+
+/// Every key a study file may hold, as the parser knows it: the fields of
+/// the serde schema above (`name`, `shell.E`, `nonlinear.lco`, …), read from
+/// the derived deserializers themselves, so that a key added to a section
+/// appears here without being listed twice. The key reference
+/// (`docs/study-file.md`) is checked against this list both ways.
+pub fn accepted_keys() -> Vec<String> {
+    let mut keys = Vec::new();
+    for &top in field_names::<StudyFile>() {
+        let section = match top {
+            "shell" => field_names::<ShellSection>(),
+            "flow" => field_names::<FlowSection>(),
+            "grid" => field_names::<GridSection>(),
+            "flutter" => field_names::<FlutterSection>(),
+            "nonlinear" => field_names::<NonlinearSection>(),
+            _ => {
+                keys.push(top.to_string());
+                continue;
+            }
+        };
+        keys.extend(section.iter().map(|k| format!("{top}.{k}")));
+    }
+    keys
+}
+
+/// The field names a `#[derive(Deserialize)]` struct passes to
+/// `deserialize_struct` (its renamed keys: `E`, not `e`).
+fn field_names<'de, T: Deserialize<'de>>() -> &'static [&'static str] {
+    struct Names(std::cell::Cell<&'static [&'static str]>);
+
+    impl<'de> Deserializer<'de> for &Names {
+        type Error = de::value::Error;
+
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Self::Error> {
+            Err(de::Error::custom("not a struct"))
+        }
+
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _name: &'static str,
+            fields: &'static [&'static str],
+            _visitor: V,
+        ) -> Result<V::Value, Self::Error> {
+            self.0.set(fields);
+            Err(de::Error::custom("only the field names were wanted"))
+        }
+
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+            bytes byte_buf option unit unit_struct newtype_struct seq tuple
+            tuple_struct map enum identifier ignored_any
+        }
+    }
+
+    let names = Names(std::cell::Cell::new(&[]));
+    let _ = T::deserialize(&names);
+    names.0.get()
 }
 
 /// A grid key as written: a number, a list, `{from, to, step}` or
@@ -292,6 +351,8 @@ impl Axis {
     }
 
     /// Short human description: `[0, 0.5]` or `10..=35 step 1 (26 values)`.
+    /// Numbers are shown as written: a step that `{from, to, count}` computed
+    /// as 0.09999999999999999 reads 0.1.
     pub fn describe(&self) -> String {
         match self {
             Self::List(v) => {
@@ -301,11 +362,12 @@ impl Axis {
             Self::Linear {
                 from, step, count, ..
             } => format!(
-                "{}..={} step {} ({} values)",
+                "{}..={} step {} ({} {})",
                 from,
                 self.last(),
-                step,
-                count
+                as_written(*step),
+                count,
+                if *count == 1 { "value" } else { "values" }
             ),
         }
     }
@@ -586,10 +648,34 @@ impl Study {
 
     /// Parses and validates the TOML text of a study; `file` names it in
     /// the messages.
+    /// Every mistake is reported, not only the first: the lines of unknown
+    /// keys are set aside and the file parsed again, and the sections are
+    /// checked one by one (a mistake in one does not hide those of another).
     pub fn from_toml(text: &str, file: &str) -> Result<Study, StudyError> {
-        let raw: StudyFile = toml::from_str(text).map_err(|e| parse_error(e, text, file))?;
-        let v = Validator { file };
-        v.study(raw)
+        let mut errors = Vec::new();
+        let mut text = text.to_string();
+        let raw = loop {
+            match toml::from_str::<StudyFile>(&text) {
+                Ok(raw) => break Some(raw),
+                Err(e) => {
+                    let aside = set_aside_unknown_key(&e, &text);
+                    errors.push(parse_error(e, &text, file));
+                    match aside {
+                        Some(rest) if errors.len() < MAX_REPORTED => text = rest,
+                        _ => break None,
+                    }
+                }
+            }
+        };
+        let study = raw.and_then(|raw| {
+            let v = Validator { file };
+            v.study(raw).map_err(|e| errors.push(e)).ok()
+        });
+        match (StudyError::gather(file, errors), study) {
+            (Some(e), _) => Err(e),
+            (None, Some(study)) => Ok(study),
+            (None, None) => unreachable!("a study that failed has an error"),
+        }
     }
 
     pub fn job_count(&self) -> u128 {
@@ -708,10 +794,28 @@ impl Study {
     }
 }
 
+/// A computed number as a person would write it: the shortest text of its
+/// value rounded to 12 significant digits (the round-off of a division by a
+/// count, 0.09999999999999999, is shown as 0.1). For display only.
+pub fn as_written(x: f64) -> String {
+    let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
+    format!("{rounded}")
+}
+
 /// Bit pattern of a float as 16 hex digits, with −0 folded onto +0.
 pub(crate) fn bits(x: f64) -> String {
     let x = if x == 0.0 { 0.0 } else { x };
     format!("{:016x}", x.to_bits())
+}
+
+/// The value of a check, or `None` with its mistakes added to `errors`.
+fn keep<T>(errors: &mut Vec<StudyError>, checked: Result<T, StudyError>) -> Option<T> {
+    checked.map_err(|e| errors.push(e)).ok()
+}
+
+/// `Ok` when no mistake was found, else all of them in one error.
+fn none_of(file: &str, errors: Vec<StudyError>) -> Result<(), StudyError> {
+    StudyError::gather(file, errors).map_or(Ok(()), Err)
 }
 
 struct Validator<'a> {
@@ -734,6 +838,9 @@ impl Validator<'_> {
     }
 
     fn study(&self, raw: StudyFile) -> Result<Study, StudyError> {
+        // Each section is checked whatever the others hold; the checks that
+        // join sections run once every section is sound.
+        let mut errors = Vec::new();
         let name_ok = !raw.name.is_empty()
             && !raw.name.starts_with('.')
             && raw
@@ -741,39 +848,58 @@ impl Validator<'_> {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
         if !name_ok {
-            return Err(self.invalid(
+            errors.push(self.invalid(
                 "name",
                 format!("{:?}", raw.name),
                 "must be a file name: letters, digits, '-', '_', '.' (it names results/NAME.jsonl)",
             ));
         }
         let analysis = raw.analysis;
-        let (shell, ends, end_names, elements, damping) = self.shell(&raw.shell)?;
+        let shell = keep(&mut errors, self.shell(&raw.shell));
 
         let flow = match (&raw.flow, analysis) {
-            (Some(f), _) => Some(self.flow(f)?),
-            (None, Analysis::Modes) => None,
+            (Some(f), _) => keep(&mut errors, self.flow(f)).map(Some),
+            (None, Analysis::Modes) => Some(None),
             (None, a) => {
-                return Err(self.invalid(
+                errors.push(self.invalid(
                     "flow",
                     "(missing)",
                     format!("analysis '{a}' needs a [flow] section with a_inf"),
                 ));
+                None
             }
         };
         let flutter = match &raw.flutter {
-            Some(f) => self.flutter(f)?,
-            None => FlutterOptions::default(),
+            Some(f) => keep(&mut errors, self.flutter(f)),
+            None => Some(FlutterOptions::default()),
         };
         let nonlinear = match &raw.nonlinear {
-            Some(section) => self.nonlinear(section)?,
-            None => NonlinearOptions::default(),
+            Some(section) => keep(&mut errors, self.nonlinear(section)),
+            None => Some(NonlinearOptions::default()),
         };
-        let grid = self.grid(
-            &raw.grid,
-            analysis,
-            nonlinear.lco || nonlinear.continuation.is_some(),
-        )?;
+        // The grid's limit-cycle rules read `lco`, which the section says even
+        // when another of its keys is wrong.
+        let lco = nonlinear.as_ref().map_or_else(
+            || {
+                raw.nonlinear
+                    .as_ref()
+                    .and_then(|n| n.lco.as_ref())
+                    .is_some_and(|v| v.as_bool() == Some(true) || v.as_str() == Some("continuation"))
+            },
+            |nl| nl.lco || nl.continuation.is_some(),
+        );
+        let grid = keep(&mut errors, self.grid(&raw.grid, analysis, lco));
+        let (
+            Some((shell, ends, end_names, elements, damping)),
+            Some(flow),
+            Some(flutter),
+            Some(nonlinear),
+            Some(grid),
+            true,
+        ) = (shell, flow, flutter, nonlinear, grid, errors.is_empty())
+        else {
+            return Err(StudyError::gather(self.file, errors).expect("a section failed"));
+        };
         if nonlinear.continuation.is_some() && analysis == Analysis::Nonlinear {
             // A branch starts at its own Hopf point and sets its own amplitudes.
             for (key, axis) in [
@@ -781,7 +907,7 @@ impl Validator<'_> {
                 ("grid.amplitude", &grid.amplitude),
             ] {
                 if let Some(a) = axis {
-                    return Err(self.invalid(
+                    errors.push(self.invalid(
                         key,
                         a.describe(),
                         "lco = \"continuation\" continues each branch from its Hopf point: remove this key",
@@ -792,20 +918,22 @@ impl Validator<'_> {
         if let (Some(f), Some(m)) = (&flow, &grid.mach) {
             if f.piston_model == PistonModel::Modified {
                 // Krumhaar's (M²−2) factor turns the aerodynamic damping negative below √2.
-                self.check_values(m, "grid.mach", |x| {
+                let check = self.check_values(m, "grid.mach", |x| {
                     (x > std::f64::consts::SQRT_2)
                         .then_some(())
                         .ok_or_else(|| "modified piston theory needs M > √2".to_string())
-                })?;
+                });
+                keep(&mut errors, check);
             }
         }
         if analysis == Analysis::Nonlinear && damping.len() > 1 {
-            return Err(self.invalid(
+            errors.push(self.invalid(
                 "shell.damping_ratio",
                 format!("{damping:?}"),
                 "a nonlinear study takes one ζ for every mode of its basis (a list is for flutter)",
             ));
         }
+        none_of(self.file, errors)?;
         let study = Study {
             name: raw.name,
             analysis,
@@ -866,16 +994,18 @@ impl Validator<'_> {
                 caps.push(("nonlinear.double_modes", a, circles, "nodal circles"));
             }
         }
-        for (key, value, cap, what) in caps {
-            if value > cap {
-                return Err(self.invalid(
+        let errors = caps
+            .into_iter()
+            .filter(|&(_, value, cap, _)| value > cap)
+            .map(|(key, value, cap, what)| {
+                self.invalid(
                     key,
                     value,
                     format!("more modes than {mesh} can give: at most {cap} ({what} after the end conditions)"),
-                ));
-            }
-        }
-        Ok(())
+                )
+            })
+            .collect();
+        none_of(self.file, errors)
     }
 
     #[allow(clippy::type_complexity)]
@@ -892,6 +1022,7 @@ impl Validator<'_> {
             rho: s.rho,
         };
         // Own checks first, so that the messages do not depend on the kernel's.
+        let mut errors = Vec::new();
         for (key, value) in [
             ("shell.E", s.e),
             ("shell.h", s.h),
@@ -900,56 +1031,74 @@ impl Validator<'_> {
             ("shell.rho", s.rho),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(self.invalid(key, value, "must be finite and > 0"));
+                errors.push(self.invalid(key, value, "must be finite and > 0"));
             }
         }
         if !(s.nu > 0.0 && s.nu < 0.5) {
-            return Err(self.invalid("shell.nu", s.nu, "must lie in (0, 0.5)"));
+            errors.push(self.invalid("shell.nu", s.nu, "must lie in (0, 0.5)"));
         }
-        shell
-            .validate()
-            .map_err(|e| self.kernel_error("shell", e))?;
+        if errors.is_empty() {
+            keep(
+                &mut errors,
+                shell.validate().map_err(|e| self.kernel_error("shell", e)),
+            );
+        }
 
+        let mut conditions = [EndCondition::Clamped; 2];
         if s.ends.len() != 2 {
-            return Err(self.invalid(
+            errors.push(self.invalid(
                 "shell.ends",
                 format!("{:?}", s.ends),
                 "needs exactly two end conditions: [start (x = 0), end (x = L)]",
             ));
-        }
-        let mut conditions = [EndCondition::Clamped; 2];
-        for (i, name) in s.ends.iter().enumerate() {
-            conditions[i] = name.parse::<EndCondition>().map_err(|_| {
-                self.invalid(
-                    &format!("shell.ends[{i}]"),
-                    format!("{name:?}"),
-                    "unknown end condition: expected \"clamped\", \"simply-supported\" or \"free\"",
-                )
-            })?;
+        } else {
+            for (i, name) in s.ends.iter().enumerate() {
+                match name.parse::<EndCondition>() {
+                    Ok(c) => conditions[i] = c,
+                    Err(_) => errors.push(self.invalid(
+                        &format!("shell.ends[{i}]"),
+                        format!("{name:?}"),
+                        "unknown end condition: expected \"clamped\", \"simply-supported\" or \"free\"",
+                    )),
+                }
+            }
         }
         let ends = Ends {
             start: conditions[0],
             end: conditions[1],
         };
 
-        let elements = self.mesh_choice(s)?;
-        if let MeshChoice::Elements(e) = elements {
-            Mesh::uniform(s.length, e).map_err(|e| self.kernel_error("shell.elements", e))?;
+        let elements = keep(&mut errors, self.mesh_choice(s));
+        if let (Some(MeshChoice::Elements(e)), true) = (elements, s.length > 0.0) {
+            keep(
+                &mut errors,
+                Mesh::uniform(s.length, e)
+                    .map(drop)
+                    .map_err(|e| self.kernel_error("shell.elements", e)),
+            );
         }
-        let damping = self.damping(s.damping_ratio.as_ref())?;
+        let damping = keep(&mut errors, self.damping(s.damping_ratio.as_ref()));
+        none_of(self.file, errors)?;
         Ok((
             shell,
             ends,
             [s.ends[0].clone(), s.ends[1].clone()],
-            elements,
-            damping,
+            elements.expect("checked"),
+            damping.expect("checked"),
         ))
     }
 
     fn mesh_choice(&self, s: &ShellSection) -> Result<MeshChoice, StudyError> {
-        let choice = match &s.elements {
+        let Some(elements) = &s.elements else {
+            return Err(self.invalid(
+                "shell.elements",
+                "(missing)",
+                "give the number of elements (a whole number >= 1, e.g. 20) or \"auto\" (the engine refines each job's mesh to mesh_tolerance)",
+            ));
+        };
+        let choice = match elements {
             toml::Value::Integer(e) if *e < 1 => {
-                return Err(self.invalid("shell.elements", e, "too few elements: need at least 1"));
+                return Err(self.invalid("shell.elements", e, "too few elements: need at least 1 (or \"auto\")"));
             }
             toml::Value::Integer(e) if *e > MAX_ELEMENTS => {
                 return Err(self.invalid(
@@ -1032,18 +1181,23 @@ impl Validator<'_> {
     }
 
     fn flow(&self, f: &FlowSection) -> Result<Flow, StudyError> {
+        let mut errors = Vec::new();
         if !(f.a_inf.is_finite() && f.a_inf > 0.0) {
-            return Err(self.invalid("flow.a_inf", f.a_inf, "must be finite and > 0"));
+            errors.push(self.invalid("flow.a_inf", f.a_inf, "must be finite and > 0"));
         }
         let gamma = f.gamma.unwrap_or(1.4);
         if !(gamma.is_finite() && gamma > 1.0) {
-            return Err(self.invalid("flow.gamma", gamma, "must be finite and > 1"));
+            errors.push(self.invalid("flow.gamma", gamma, "must be finite and > 1"));
         }
         let piston_order = match f.piston_order.unwrap_or(3) {
             1 => 1,
             3 => 3,
-            other => return Err(self.invalid("flow.piston_order", other, "must be 1 or 3")),
+            other => {
+                errors.push(self.invalid("flow.piston_order", other, "must be 1 or 3"));
+                3
+            }
         };
+        none_of(self.file, errors)?;
         Ok(Flow {
             a_inf: f.a_inf,
             gamma,
@@ -1054,9 +1208,10 @@ impl Validator<'_> {
 
     fn flutter(&self, f: &FlutterSection) -> Result<FlutterOptions, StudyError> {
         let d = FlutterOptions::default();
+        let mut errors = Vec::new();
         let flutter_modes = f.flutter_modes.unwrap_or(d.flutter_modes as i64);
         if flutter_modes < 0 {
-            return Err(self.invalid(
+            errors.push(self.invalid(
                 "flutter.flutter_modes",
                 flutter_modes,
                 "must be >= 0 (0 means the full FE system)",
@@ -1064,12 +1219,18 @@ impl Validator<'_> {
         }
         let p_inf_max = f.p_inf_max.unwrap_or(d.p_inf_max);
         if !(p_inf_max.is_finite() && p_inf_max > 0.0) {
-            return Err(self.invalid("flutter.p_inf_max", p_inf_max, "must be finite and > 0"));
+            errors.push(self.invalid("flutter.p_inf_max", p_inf_max, "must be finite and > 0"));
         }
-        let check_default = FlutterOptions::default_check_modes(flutter_modes as usize) as i64;
+        let check_default =
+            FlutterOptions::default_check_modes(flutter_modes.max(0) as usize) as i64;
         let check_modes = f.check_modes.unwrap_or(check_default);
-        if check_modes != 0 && (flutter_modes == 0 || check_modes <= flutter_modes) {
-            return Err(self.invalid(
+        if check_modes < 0 {
+            errors.push(self.invalid("flutter.check_modes", check_modes, "must be >= 0"));
+        } else if flutter_modes >= 0
+            && check_modes != 0
+            && (flutter_modes == 0 || check_modes <= flutter_modes)
+        {
+            errors.push(self.invalid(
                 "flutter.check_modes",
                 check_modes,
                 format!(
@@ -1078,17 +1239,15 @@ impl Validator<'_> {
                 ),
             ));
         }
-        if check_modes < 0 {
-            return Err(self.invalid("flutter.check_modes", check_modes, "must be >= 0"));
-        }
         let basis_tolerance = f.basis_tolerance.unwrap_or(d.basis_tolerance);
         if !(basis_tolerance.is_finite() && (1e-8..=0.5).contains(&basis_tolerance)) {
-            return Err(self.invalid(
+            errors.push(self.invalid(
                 "flutter.basis_tolerance",
                 basis_tolerance,
                 "must lie in [1e-8, 0.5] (a relative change of p_inf_crit)",
             ));
         }
+        none_of(self.file, errors)?;
         Ok(FlutterOptions {
             flutter_modes: flutter_modes as usize,
             p_inf_max,
@@ -1099,9 +1258,10 @@ impl Validator<'_> {
 
     fn nonlinear(&self, n: &NonlinearSection) -> Result<NonlinearOptions, StudyError> {
         let d = NonlinearOptions::default();
+        let mut errors = Vec::new();
         let axial_modes = n.axial_modes.unwrap_or(d.axial_modes as i64);
         if !(1..=50).contains(&axial_modes) {
-            return Err(self.invalid("nonlinear.axial_modes", axial_modes, "must lie in 1..=50"));
+            errors.push(self.invalid("nonlinear.axial_modes", axial_modes, "must lie in 1..=50"));
         }
         let model = n.model.unwrap_or(d.model);
         let (lco, continued) = match &n.lco {
@@ -1109,15 +1269,16 @@ impl Validator<'_> {
             Some(toml::Value::Boolean(true)) => (true, false),
             Some(toml::Value::String(s)) if s == "continuation" => (false, true),
             Some(v) => {
-                return Err(self.invalid(
+                errors.push(self.invalid(
                     "nonlinear.lco",
                     v,
                     "expected true (time simulation), false or \"continuation\" (periodic orbits)",
                 ));
+                (false, false)
             }
         };
         if (lco || continued) && model != NonlinearModel::Coupled {
-            return Err(self.invalid(
+            errors.push(self.invalid(
                 "nonlinear.lco",
                 if continued {
                     "\"continuation\""
@@ -1131,7 +1292,7 @@ impl Validator<'_> {
             let c = ContinuationSpec::default();
             let orbits = n.continuation_orbits.unwrap_or(c.orbits as i64);
             if !(3..=1000).contains(&orbits) {
-                return Err(self.invalid(
+                errors.push(self.invalid(
                     "nonlinear.continuation_orbits",
                     orbits,
                     "must lie in 3..=1000",
@@ -1139,7 +1300,7 @@ impl Validator<'_> {
             }
             let step = n.continuation_step.unwrap_or(c.step);
             if !(step.is_finite() && step > 0.0 && step <= 1.0) {
-                return Err(self.invalid(
+                errors.push(self.invalid(
                     "nonlinear.continuation_step",
                     step,
                     "must lie in (0, 1] (arclength in q_lead/h, T/T0, p/p_c)",
@@ -1149,26 +1310,28 @@ impl Validator<'_> {
                 None | Some("dynamic") => false,
                 Some("quasi-static") => true,
                 Some(v) => {
-                    return Err(self.invalid(
+                    errors.push(self.invalid(
                         "nonlinear.continuation_axisymmetric",
                         format!("{v:?}"),
                         "expected \"dynamic\" or \"quasi-static\"",
                     ));
+                    false
                 }
             };
             let shooting = match n.periodic_solver.as_deref() {
                 None | Some("harmonic-balance") => false,
                 Some("shooting") => true,
                 Some(v) => {
-                    return Err(self.invalid(
+                    errors.push(self.invalid(
                         "nonlinear.periodic_solver",
                         format!("{v:?}"),
                         "expected \"harmonic-balance\" or \"shooting\"",
                     ));
+                    false
                 }
             };
             Some(ContinuationSpec {
-                orbits: orbits as usize,
+                orbits: orbits.max(0) as usize,
                 step,
                 quasi_static_axisymmetric,
                 shooting,
@@ -1195,7 +1358,7 @@ impl Validator<'_> {
                 ),
             ] {
                 if let Some(v) = given {
-                    return Err(self.invalid(key, v, "only with lco = \"continuation\""));
+                    errors.push(self.invalid(key, v, "only with lco = \"continuation\""));
                 }
             }
             None
@@ -1205,36 +1368,33 @@ impl Validator<'_> {
         let structure = match &n.structure {
             None if lco || continued => crate::nonlinear::StructureModel::Donnell,
             None => crate::nonlinear::StructureModel::Linear,
-            Some(v) => v.parse().map_err(|_| {
-                self.invalid(
+            Some(v) => v.parse().unwrap_or_else(|_| {
+                errors.push(self.invalid(
                     "nonlinear.structure",
                     format!("{v:?}"),
                     "expected \"linear\", \"donnell\" or \"sanders-koiter\"",
-                )
-            })?,
+                ));
+                crate::nonlinear::StructureModel::Linear
+            }),
         };
         if structure != crate::nonlinear::StructureModel::Linear && model != NonlinearModel::Coupled
         {
-            return Err(self.invalid(
+            errors.push(self.invalid(
                 "nonlinear.structure",
                 format!("{:?}", structure.as_str()),
                 "a nonlinear structure uses the coupled model: set model = \"coupled\"",
             ));
         }
-        let axisymmetric_modes = match n.axisymmetric_modes {
+        let mut family = |key: &str, given: Option<i64>| match given {
             None => None,
             Some(a) if (1..=50).contains(&a) => Some(a as usize),
             Some(a) => {
-                return Err(self.invalid("nonlinear.axisymmetric_modes", a, "must lie in 1..=50"));
+                errors.push(self.invalid(key, a, "must lie in 1..=50"));
+                None
             }
         };
-        let double_modes = match n.double_modes {
-            None => None,
-            Some(a) if (1..=50).contains(&a) => Some(a as usize),
-            Some(a) => {
-                return Err(self.invalid("nonlinear.double_modes", a, "must lie in 1..=50"));
-            }
-        };
+        let axisymmetric_modes = family("nonlinear.axisymmetric_modes", n.axisymmetric_modes);
+        let double_modes = family("nonlinear.double_modes", n.double_modes);
         // Frequency–amplitude points start quasi-statically with a nonlinear
         // structure; limit cycles start from the lead mode (a disturbance, or
         // the Hopf eigenvector) whatever `start` says.
@@ -1245,11 +1405,12 @@ impl Validator<'_> {
             Some("lead-only") => crate::nonlinear::Start::LeadOnly,
             Some("quasi-static") => crate::nonlinear::Start::QuasiStatic,
             Some(v) => {
-                return Err(self.invalid(
+                errors.push(self.invalid(
                     "nonlinear.start",
                     format!("{v:?}"),
                     "expected \"lead-only\" or \"quasi-static\"",
                 ));
+                crate::nonlinear::Start::LeadOnly
             }
         };
         let steps = n.steps_per_period.unwrap_or(if frequency_runs {
@@ -1258,12 +1419,13 @@ impl Validator<'_> {
             crate::nonlinear::limit_cycle_steps_per_period(structure) as i64
         });
         if !(100..=100_000).contains(&steps) {
-            return Err(self.invalid(
+            errors.push(self.invalid(
                 "nonlinear.steps_per_period",
                 steps,
                 "must lie in 100..=100000 (RK4 needs at least 100 steps per shortest period)",
             ));
         }
+        none_of(self.file, errors)?;
         Ok(NonlinearOptions {
             model,
             lco,
@@ -1279,14 +1441,24 @@ impl Validator<'_> {
 
     fn grid(&self, g: &GridSection, analysis: Analysis, lco: bool) -> Result<Grid, StudyError> {
         let zero = || RawAxis::Values(vec![0.0]);
-        let n = self.axis("grid.n", &g.n)?;
-        self.check_values(&n, "grid.n", |x| {
-            (x.fract() == 0.0 && (0.0..=MAX_N).contains(&x))
-                .then_some(())
-                .ok_or_else(|| format!("must be an integer in 0..={MAX_N}"))
-        })?;
-        let pm = self.axis("grid.pm", g.pm.as_ref().unwrap_or(&zero()))?;
-        let px = self.axis("grid.px", g.px.as_ref().unwrap_or(&zero()))?;
+        let mut errors = Vec::new();
+        let n = self.axis("grid.n", &g.n).and_then(|n| {
+            self.check_values(&n, "grid.n", |x| {
+                (x.fract() == 0.0 && (0.0..=MAX_N).contains(&x))
+                    .then_some(())
+                    .ok_or_else(|| format!("must be an integer in 0..={MAX_N}"))
+            })
+            .map(|()| n)
+        });
+        let n = keep(&mut errors, n);
+        let pm = keep(
+            &mut errors,
+            self.axis("grid.pm", g.pm.as_ref().unwrap_or(&zero())),
+        );
+        let px = keep(
+            &mut errors,
+            self.axis("grid.px", g.px.as_ref().unwrap_or(&zero())),
+        );
 
         let used = |key: GridKey,
                     raw: &Option<RawAxis>,
@@ -1318,44 +1490,54 @@ impl Validator<'_> {
                 Some(raw) => Ok(Some(self.axis(&name, raw)?)),
             }
         };
-        let mach = used(GridKey::Mach, &g.mach, analysis.uses(GridKey::Mach))?;
-        let p_inf = used(GridKey::PInf, &g.p_inf, false)?;
+        let mach = keep(
+            &mut errors,
+            used(GridKey::Mach, &g.mach, analysis.uses(GridKey::Mach)),
+        );
+        let p_inf = keep(&mut errors, used(GridKey::PInf, &g.p_inf, false));
         // Limit-cycle jobs start from a default disturbance: amplitude optional.
-        let amplitude = used(
-            GridKey::Amplitude,
-            &g.amplitude,
-            analysis.uses(GridKey::Amplitude) && !lco,
-        )?;
+        let amplitude = keep(
+            &mut errors,
+            used(
+                GridKey::Amplitude,
+                &g.amplitude,
+                analysis.uses(GridKey::Amplitude) && !lco,
+            ),
+        );
 
-        if let Some(m) = &mach {
-            self.check_values(m, "grid.mach", |x| {
+        if let Some(Some(m)) = &mach {
+            let check = self.check_values(m, "grid.mach", |x| {
                 (x > 1.0)
                     .then_some(())
                     .ok_or_else(|| "must be > 1 (piston theory is a supersonic theory)".to_string())
-            })?;
+            });
+            keep(&mut errors, check);
         }
-        if let Some(p) = &p_inf {
+        if let Some(Some(p)) = &p_inf {
             // p∞ = 0: free vibration (backbones of the nonlinear structure).
-            self.check_values(p, "grid.p_inf", |x| {
+            let check = self.check_values(p, "grid.p_inf", |x| {
                 (x > 0.0 || (x == 0.0 && !lco))
                     .then_some(())
                     .ok_or_else(|| "must be > 0 (≥ 0 for frequency–amplitude jobs)".to_string())
-            })?;
+            });
+            keep(&mut errors, check);
         }
-        if let Some(a) = &amplitude {
-            self.check_values(a, "grid.amplitude", |x| {
+        if let Some(Some(a)) = &amplitude {
+            let check = self.check_values(a, "grid.amplitude", |x| {
                 (x > 0.0)
                     .then_some(())
                     .ok_or_else(|| "must be > 0 (A/h)".to_string())
-            })?;
+            });
+            keep(&mut errors, check);
         }
+        none_of(self.file, errors)?;
         Ok(Grid {
-            n,
-            pm,
-            px,
-            mach,
-            p_inf,
-            amplitude,
+            n: n.expect("checked"),
+            pm: pm.expect("checked"),
+            px: px.expect("checked"),
+            mach: mach.expect("checked"),
+            p_inf: p_inf.expect("checked"),
+            amplitude: amplitude.expect("checked"),
         })
     }
 
@@ -1470,6 +1652,54 @@ impl Validator<'_> {
         }
         Ok(())
     }
+}
+
+/// The most mistakes one study file reports (the rest follow once these are fixed).
+const MAX_REPORTED: usize = 20;
+
+/// The text with the unknown key of `e` blanked out (its line, or a whole
+/// unknown `[section]`), so that parsing again finds the next mistake; `None`
+/// when `e` is another kind of error, or its key is not the start of a line
+/// (an unknown key inside an inline table: blanking the line would hide the
+/// key that holds it). Blanked lines keep their length and newline, so
+/// later messages keep their line and column.
+fn set_aside_unknown_key(e: &toml::de::Error, text: &str) -> Option<String> {
+    let name = e
+        .message()
+        .strip_prefix("unknown field `")?
+        .split('`')
+        .next()?
+        .to_string();
+    let start = e.span()?.start.min(text.len());
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+    let line = text[line_start..line_end].trim_start();
+    let is_header = line.starts_with('[')
+        && line.trim_start_matches('[').trim_start().starts_with(&name);
+    let is_key = line
+        .strip_prefix(&name)
+        .is_some_and(|rest| rest.trim_start().starts_with(['=', '.']));
+    let end = if is_header {
+        // The section and its keys, up to the next header.
+        let mut end = line_end;
+        while end < text.len() {
+            let next = text[end + 1..].find('\n').map_or(text.len(), |i| end + 1 + i);
+            if text[end + 1..next].trim_start().starts_with('[') {
+                break;
+            }
+            end = next;
+        }
+        end
+    } else if is_key {
+        line_end
+    } else {
+        return None;
+    };
+    let blank: String = text[line_start..end]
+        .chars()
+        .map(|c| if c == '\n' { '\n' } else { ' ' })
+        .collect();
+    Some(format!("{}{blank}{}", &text[..line_start], &text[end..]))
 }
 
 /// Turns a TOML/serde error into one that names the key, found from the

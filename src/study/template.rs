@@ -1,0 +1,390 @@
+//! `shellflutter new <analysis>`: a commented template study of the seed
+//! shell with every key of that kind of study, its default and a one-line
+//! meaning.
+//!
+//! The meanings are the first sentences of the key reference,
+//! `docs/study-file.md` (compiled in), so that a key is described in one
+//! place; the values are the defaults of the validator (`spec`), so that the
+//! template says what a study without the key does. `tests/docs_reference.rs`
+//! checks that the templates hold every key the reference lists for them and
+//! that `plan` and `run` accept them as they are.
+
+use std::fmt::Write;
+
+use crate::study::spec::{ContinuationSpec, FlutterOptions, MeshChoice, NonlinearOptions};
+
+/// The key reference, as shipped.
+pub const REFERENCE: &str = include_str!("../../docs/study-file.md");
+
+/// The kinds of study a template is written for: the three analyses, the
+/// nonlinear one in its three forms (`[nonlinear] lco`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Modes,
+    Flutter,
+    /// Frequency–amplitude points (`lco = false`).
+    Nonlinear,
+    /// Limit cycles by time simulation (`lco = true`).
+    Lco,
+    /// Branches of limit cycles (`lco = "continuation"`).
+    Continuation,
+}
+
+impl Kind {
+    pub const ALL: [Kind; 5] = [
+        Kind::Modes,
+        Kind::Flutter,
+        Kind::Nonlinear,
+        Kind::Lco,
+        Kind::Continuation,
+    ];
+
+    /// The name in the reference's "used by" column and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Modes => "modes",
+            Kind::Flutter => "flutter",
+            Kind::Nonlinear => "nonlinear",
+            Kind::Lco => "lco",
+            Kind::Continuation => "continuation",
+        }
+    }
+
+    fn analysis(self) -> &'static str {
+        match self {
+            Kind::Modes => "modes",
+            Kind::Flutter => "flutter",
+            _ => "nonlinear",
+        }
+    }
+
+    fn title(self) -> &'static str {
+        match self {
+            Kind::Modes => "Natural frequencies of the prestressed shell in vacuo",
+            Kind::Flutter => "Linear flutter onset (lowest p_inf with an unstable mode)",
+            Kind::Nonlinear => "Frequency-amplitude points of nonlinear modal dynamics",
+            Kind::Lco => "Limit cycles by time simulation from a small disturbance",
+            Kind::Continuation => {
+                "Branches of limit cycles continued from the Hopf point, with their stability"
+            }
+        }
+    }
+}
+
+/// One row of the key reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeyDoc {
+    /// Dotted: `name`, `shell.E`, `nonlinear.lco`.
+    pub key: String,
+    pub kind: String,
+    pub default: String,
+    pub range: String,
+    /// `all`, or names of [`Kind`]s.
+    pub used_by: Vec<String>,
+    pub meaning: String,
+}
+
+impl KeyDoc {
+    pub fn used_by(&self, kind: Kind) -> bool {
+        self.used_by.iter().any(|u| u == "all" || u == kind.name())
+    }
+
+    /// The first sentence of the meaning: the template's comment.
+    pub fn summary(&self) -> &str {
+        match self.meaning.find(". ") {
+            Some(i) => &self.meaning[..=i],
+            None => &self.meaning,
+        }
+    }
+}
+
+/// The rows of the key reference's tables: under `## Top level` the
+/// top-level keys, under ``## `[section]` `` that section's, each row
+/// `| `key` | type | default | range | used by | meaning |`.
+pub fn reference(text: &str) -> Vec<KeyDoc> {
+    let mut section: Option<String> = None;
+    let mut rows = Vec::new();
+    for line in text.lines() {
+        if let Some(heading) = line.strip_prefix("## ") {
+            let heading = heading.trim().trim_matches('`');
+            section = if heading == "Top level" {
+                Some(String::new())
+            } else {
+                heading
+                    .strip_prefix('[')
+                    .and_then(|h| h.strip_suffix(']'))
+                    .map(str::to_string)
+            };
+            continue;
+        }
+        let Some(section) = &section else { continue };
+        let cells: Vec<&str> = line.trim().split('|').map(str::trim).collect();
+        // `| a | b |` splits into ["", a, b, ""].
+        if cells.len() != 8 || !cells[1].starts_with('`') {
+            continue;
+        }
+        let key = cells[1].trim_matches('`');
+        rows.push(KeyDoc {
+            key: if section.is_empty() {
+                key.to_string()
+            } else {
+                format!("{section}.{key}")
+            },
+            kind: cells[2].to_string(),
+            default: cells[3].to_string(),
+            range: cells[4].to_string(),
+            used_by: cells[5].split(',').map(|u| u.trim().to_string()).collect(),
+            meaning: cells[6].to_string(),
+        });
+    }
+    rows
+}
+
+/// A key's line in a template: set to a value, or shown commented out
+/// with an example when its default is "absent".
+enum Value {
+    Set(String),
+    Unset { example: String, default: String },
+}
+
+/// A float as TOML writes it (`20.0`, not the integer `20`).
+fn float(x: f64) -> String {
+    let s = format!("{x}");
+    if s.contains(['.', 'e', 'E']) || !x.is_finite() {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+fn quoted(s: &str) -> String {
+    format!("{s:?}")
+}
+
+/// The keys of a template, by section, in the reference's order within each.
+fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
+    use Value::{Set, Unset};
+    let s = crate::samples::seed_shell();
+    let set = |v: String| Set(v);
+    let flutter = FlutterOptions::default();
+    let nonlinear = NonlinearOptions::default();
+    let continuation = ContinuationSpec::default();
+    let limit_cycles = matches!(kind, Kind::Lco | Kind::Continuation);
+    let structure = if limit_cycles {
+        crate::nonlinear::StructureModel::Donnell
+    } else {
+        crate::nonlinear::StructureModel::Linear
+    };
+    let steps = if limit_cycles {
+        crate::nonlinear::limit_cycle_steps_per_period(structure)
+    } else {
+        crate::nonlinear::default_steps_per_period(
+            structure,
+            crate::nonlinear::default_start(structure),
+        )
+    };
+    let mut v = vec![
+        ("", "name", set(quoted(name))),
+        ("", "analysis", set(quoted(kind.analysis()))),
+        ("shell", "E", set(format!("{:.1e}", s.e))),
+        ("shell", "nu", set(float(s.nu))),
+        ("shell", "h", set(float(s.h))),
+        ("shell", "L", set(float(s.length))),
+        ("shell", "R", set(float(s.radius))),
+        ("shell", "rho", set(float(s.rho))),
+        (
+            "shell",
+            "ends",
+            set(r#"["simply-supported", "simply-supported"]"#.to_string()),
+        ),
+        ("shell", "elements", set(quoted("auto"))),
+        (
+            "shell",
+            "mesh_tolerance",
+            set(format!("{:e}", MeshChoice::DEFAULT_TOLERANCE)),
+        ),
+    ];
+    if kind != Kind::Modes {
+        v.extend([
+            ("shell", "damping_ratio", set(float(0.0))),
+            ("flow", "a_inf", set(float(8400.0))),
+            ("flow", "gamma", set(float(1.4))),
+            ("flow", "piston_order", set("3".to_string())),
+            ("flow", "piston_model", set(quoted("classical"))),
+        ]);
+    }
+    // Small grids of the seed shell: a first run takes seconds to minutes.
+    let (n, pm) = match kind {
+        Kind::Modes => ("{ from = 15, to = 30, step = 1 }", "[0.0, 0.5]"),
+        Kind::Flutter => ("{ from = 20, to = 28, step = 1 }", "[0.0, 0.5]"),
+        Kind::Nonlinear | Kind::Lco => ("[23]", "[0.5]"),
+        Kind::Continuation => ("[24]", "[0.0]"),
+    };
+    v.extend([
+        ("grid", "n", set(n.to_string())),
+        ("grid", "pm", set(pm.to_string())),
+        ("grid", "px", set("[0.0]".to_string())),
+    ]);
+    if kind != Kind::Modes {
+        v.push(("grid", "mach", set("[3.0]".to_string())));
+    }
+    match kind {
+        Kind::Nonlinear => v.extend([
+            (
+                "grid",
+                "p_inf",
+                Unset {
+                    example: "[1.0]".to_string(),
+                    default: "each job at its own linear flutter onset".to_string(),
+                },
+            ),
+            (
+                "grid",
+                "amplitude",
+                set("{ from = 0.1, to = 2.0, count = 20 }".to_string()),
+            ),
+        ]),
+        Kind::Lco => v.extend([
+            // Above the onset of n = 23, pm = 0.5 psi (about 1.2 psi).
+            ("grid", "p_inf", set("[1.3]".to_string())),
+            (
+                "grid",
+                "amplitude",
+                Unset {
+                    example: "[0.1]".to_string(),
+                    default: "0.1".to_string(),
+                },
+            ),
+        ]),
+        _ => {}
+    }
+    match kind {
+        Kind::Modes => {}
+        Kind::Flutter => v.extend([
+            ("flutter", "flutter_modes", set(flutter.flutter_modes.to_string())),
+            ("flutter", "p_inf_max", set(float(flutter.p_inf_max))),
+            ("flutter", "check_modes", set(flutter.check_modes.to_string())),
+            ("flutter", "basis_tolerance", set(format!("{:e}", flutter.basis_tolerance))),
+        ]),
+        Kind::Nonlinear => v.extend([
+            ("flutter", "flutter_modes", set(flutter.flutter_modes.to_string())),
+            ("flutter", "p_inf_max", set(float(flutter.p_inf_max))),
+        ]),
+        Kind::Lco | Kind::Continuation => {
+            v.push(("flutter", "p_inf_max", set(float(flutter.p_inf_max))));
+        }
+    }
+    if kind == Kind::Modes || kind == Kind::Flutter {
+        return v;
+    }
+    let model = if limit_cycles {
+        "coupled"
+    } else {
+        nonlinear.model.as_str()
+    };
+    let lco = match kind {
+        Kind::Lco => "true".to_string(),
+        Kind::Continuation => quoted("continuation"),
+        _ => "false".to_string(),
+    };
+    let family = || Unset {
+        example: nonlinear.axial_modes.to_string(),
+        default: "axial_modes".to_string(),
+    };
+    v.extend([
+        ("nonlinear", "model", set(quoted(model))),
+        ("nonlinear", "lco", set(lco)),
+        ("nonlinear", "axial_modes", set(nonlinear.axial_modes.to_string())),
+        ("nonlinear", "steps_per_period", set(steps.to_string())),
+        ("nonlinear", "structure", set(quoted(structure.as_str()))),
+        ("nonlinear", "axisymmetric_modes", family()),
+        ("nonlinear", "double_modes", family()),
+    ]);
+    match kind {
+        Kind::Nonlinear => v.push((
+            "nonlinear",
+            "start",
+            set(quoted(match crate::nonlinear::default_start(structure) {
+                crate::nonlinear::Start::LeadOnly => "lead-only",
+                crate::nonlinear::Start::QuasiStatic => "quasi-static",
+            })),
+        )),
+        Kind::Continuation => v.extend([
+            (
+                "nonlinear",
+                "continuation_orbits",
+                set(continuation.orbits.to_string()),
+            ),
+            ("nonlinear", "continuation_step", set(float(continuation.step))),
+            ("nonlinear", "continuation_axisymmetric", set(quoted("dynamic"))),
+            ("nonlinear", "periodic_solver", set(quoted("harmonic-balance"))),
+        ]),
+        _ => {}
+    }
+    v
+}
+
+/// The template study of `kind`, named `name` (its results go to
+/// `results/NAME.jsonl`).
+pub fn template(kind: Kind, name: &str) -> String {
+    let docs = reference(REFERENCE);
+    let summary = |section: &str, key: &str| {
+        let dotted = if section.is_empty() {
+            key.to_string()
+        } else {
+            format!("{section}.{key}")
+        };
+        docs.iter()
+            .find(|d| d.key == dotted)
+            .map_or_else(String::new, |d| d.summary().to_string())
+    };
+    let mut o = String::new();
+    let _ = writeln!(o, "# {}: Olson & Fung's copper shell (lbf-in-s units).", kind.title());
+    let _ = writeln!(
+        o,
+        "# Written by `shellflutter new {}`: every key with its default and what it means",
+        kind.name()
+    );
+    let _ = writeln!(
+        o,
+        "# (all keys: docs/study-file.md). Check it with `shellflutter plan FILE`, run it"
+    );
+    let _ = writeln!(o, "# with `shellflutter run FILE`.");
+    let mut current = "";
+    for (section, key, value) in values(kind, name) {
+        if section != current {
+            current = section;
+            let _ = writeln!(o, "\n[{section}]");
+        }
+        let meaning = summary(section, key);
+        match value {
+            Value::Set(v) => {
+                let _ = writeln!(o, "\n# {meaning}\n{key} = {v}");
+            }
+            Value::Unset { example, default } => {
+                let _ = writeln!(o, "\n# {meaning} Default: {default}.\n# {key} = {example}");
+            }
+        }
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reference_has_rows_for_every_section() {
+        let docs = reference(REFERENCE);
+        for key in ["name", "shell.E", "flow.a_inf", "grid.n", "flutter.p_inf_max", "nonlinear.lco"] {
+            assert!(docs.iter().any(|d| d.key == key), "{key} missing");
+        }
+    }
+
+    #[test]
+    fn floats_stay_floats() {
+        assert_eq!(float(20.0), "20.0");
+        assert_eq!(float(0.05), "0.05");
+        assert_eq!(float(0.000833), "0.000833");
+    }
+}
