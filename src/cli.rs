@@ -84,8 +84,8 @@ pub enum Command {
         /// results/NAME.jsonl, or all the shard files of a study).
         #[arg(required = true)]
         results: Vec<PathBuf>,
-        /// `md`: Markdown tables with rounded numbers; `csv`: one row per
-        /// record with every digit.
+        /// `md`: Markdown tables, numbers rounded for reading; `csv`: the
+        /// same tables with every digit.
         #[arg(long, value_enum, default_value_t = TableFormat::Md)]
         format: TableFormat,
         /// Fail (exit 1) when a plan's records do not cover all its jobs.
