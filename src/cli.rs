@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use shellflutter::study::interrupt::{Interrupt, catch_file_size_signal};
 use shellflutter::study::plan::{Plan, Shard};
 use shellflutter::study::runner::{self, MetaAction, RunOptions};
-use shellflutter::study::spec::{MeshChoice, Study};
+use shellflutter::study::spec::{MeshChoice, Study, as_written};
 use shellflutter::study::{MAX_JOBS_WITHOUT_FORCE, counted, plot, results, table, template};
 
 /// Vibration and supersonic flutter of thin cylindrical shells: parametric
@@ -403,12 +403,12 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
     writeln!(
         o,
         "shell: E = {}, nu = {}, h = {}, L = {}, R = {}, rho = {}; ends {} / {}; {}",
-        s.e,
-        s.nu,
-        s.h,
-        s.length,
-        s.radius,
-        s.rho,
+        as_written(s.e),
+        as_written(s.nu),
+        as_written(s.h),
+        as_written(s.length),
+        as_written(s.radius),
+        as_written(s.rho),
         study.end_names[0],
         study.end_names[1],
         match study.elements {
@@ -423,8 +423,8 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
         writeln!(
             o,
             "flow: a_inf = {}, gamma = {}, piston theory order {} ({})",
-            f.a_inf,
-            f.gamma,
+            as_written(f.a_inf),
+            as_written(f.gamma),
             f.piston_order,
             f.piston_model.as_str()
         )?;
@@ -476,7 +476,7 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
 /// The `[flutter]` and `[nonlinear]` settings a study's jobs use, after
 /// defaults, and its damping: what `plan` shows besides the shell and flow.
 fn settings(study: &Study) -> Vec<String> {
-    use shellflutter::study::spec::{Analysis, as_written};
+    use shellflutter::study::spec::Analysis;
     let mut lines = Vec::new();
     if !study.damping.is_empty() && study.analysis != Analysis::Modes {
         let z: Vec<String> = study.damping.iter().map(|z| as_written(*z)).collect();

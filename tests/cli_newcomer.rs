@@ -1,6 +1,6 @@
 //! What a newcomer meets first: a study file with several mistakes reports
-//! every one of them (key and value), a missing `elements` names both of its
-//! choices, `plan` shows the settings the jobs will use with numbers as the
+//! every one of them (key and value), a missing key is named in full
+//! (`shell.rho`), a missing `elements` names both of its choices, `plan` shows the settings the jobs will use with numbers as the
 //! user wrote them, counts read in the singular when they are one, and
 //! `--help` says what its arguments are. Exact strings: no tolerance.
 
@@ -99,6 +99,27 @@ fn missing_elements_names_both_choices() {
 }
 
 #[test]
+fn a_missing_required_key_is_named_in_full() {
+    let dir = tmpdir("newcomer-missing");
+    let modes = small_modes("m", "[3]", "[0.0]");
+    for (what, text, key) in [
+        ("top level", modes.replace("analysis = \"modes\"\n", ""), "analysis"),
+        ("section", modes.replace("rho = ", "density = "), "shell.rho"),
+        ("inline table", modes.replace("n = [3]", "n = { from = 3 }"), "grid.n.to"),
+    ] {
+        assert_ne!(text, modes, "{what}: the mutation did not apply");
+        let study = write(&dir, "m.toml", &text);
+        let o = run(&["plan", study.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("{key}: required, and missing")),
+            "{what}: {key} not named in {err}"
+        );
+    }
+}
+
+#[test]
 fn plan_shows_the_settings_as_written_and_counts_in_the_singular() {
     let dir = tmpdir("newcomer-plan");
     let text = format!(
@@ -125,6 +146,7 @@ axial_modes = 2
     let study = write(&dir, "p.toml", &text);
     let plan = stdout(&run_ok(&["plan", study.to_str().unwrap()]));
     for needle in [
+        "shell: E = 1.6e7, nu = 0.35, h = 0.004, L = 15.4, R = 8, rho = 0.000833;",
         "amplitude  0.1..=2 step 0.1 (20 values)",
         "flutter: each job at its linear onset, searched with flutter_modes = 12 up to p_inf_max = 20",
         "nonlinear: lco = false (frequency-amplitude points); model = coupled, structure = linear, axial_modes = 2, axisymmetric_modes = 2, double_modes = 2, steps_per_period = 100, start = lead-only",

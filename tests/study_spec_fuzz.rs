@@ -220,6 +220,8 @@ fn names_a_key(e: &StudyError) -> bool {
         StudyError::Parse { key, .. } => key.as_deref().is_some_and(|k| !k.is_empty()),
         StudyError::Invalid { key, .. } => !key.is_empty(),
         StudyError::TooManyJobs { .. } => e.to_string().contains("grid"),
+        // Several mistakes: each names its key.
+        StudyError::Several { errors, .. } => errors.len() > 1 && errors.iter().all(names_a_key),
         _ => false,
     }
 }

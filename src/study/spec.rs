@@ -796,10 +796,15 @@ impl Study {
 
 /// A computed number as a person would write it: the shortest text of its
 /// value rounded to 12 significant digits (the round-off of a division by a
-/// count, 0.09999999999999999, is shown as 0.1). For display only.
+/// count, 0.09999999999999999, is shown as 0.1), in exponent form from 1e6
+/// on (`1.6e7`, not `16000000`). For display only.
 pub fn as_written(x: f64) -> String {
     let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
-    format!("{rounded}")
+    if rounded.abs() >= 1e6 && rounded.is_finite() {
+        format!("{rounded:e}")
+    } else {
+        format!("{rounded}")
+    }
 }
 
 /// Bit pattern of a float as 16 hex digits, with −0 folded onto +0.
@@ -1704,20 +1709,48 @@ fn set_aside_unknown_key(e: &toml::de::Error, text: &str) -> Option<String> {
 
 /// Turns a TOML/serde error into one that names the key, found from the
 /// error's span in the text.
+/// A required key that is missing is named in full (`shell.E`, `analysis`,
+/// `grid.n.to`): serde's span is the table that lacks it.
 fn parse_error(e: toml::de::Error, text: &str, file: &str) -> StudyError {
+    let message = e.message().trim().to_string();
+    let missing = message
+        .strip_prefix("missing field `")
+        .and_then(|m| m.strip_suffix('`'))
+        .map(str::to_string);
     let (key, line, column) = match e.span() {
         Some(span) => {
             let (line, column) = line_column(text, span.start);
-            (key_at(text, span.start), Some(line), Some(column))
+            let key = match &missing {
+                Some(field) => Some(match table_at(text, span.start) {
+                    Some(table) => format!("{table}.{field}"),
+                    None => field.clone(),
+                }),
+                None => key_at(text, span.start),
+            };
+            (key, Some(line), Some(column))
         }
-        None => (None, None, None),
+        None => (missing.clone(), None, None),
     };
     StudyError::Parse {
         file: file.to_string(),
         key,
-        message: e.message().trim().to_string(),
+        message: match missing {
+            Some(_) => "required, and missing (every key: docs/study-file.md)".to_string(),
+            None => message,
+        },
         line,
         column,
+    }
+}
+
+/// The dotted name of the table that starts at a byte offset: a `[section]`
+/// header, or an inline table `key = { ... }`; `None` for the document root.
+fn table_at(text: &str, offset: usize) -> Option<String> {
+    let rest = &text[offset.min(text.len())..];
+    if rest.starts_with('[') || rest.starts_with('{') {
+        key_at(text, offset)
+    } else {
+        None
     }
 }
 
