@@ -460,6 +460,8 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
     }
     let est = runner::estimate(&plan, shard);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // A job runs on one core: fewer jobs than cores leave cores idle.
+    let busy = cores.min(est.solves.max(1) as usize);
     writeln!(
         o,
         "work: {} (one per n), {} on {} DOF; roughly {} CPU, {} on {}",
@@ -467,7 +469,7 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
         counted(est.solves as u64, "job", "jobs"),
         est.dof,
         human_seconds(est.cpu_seconds),
-        human_seconds(est.cpu_seconds / cores as f64),
+        human_seconds(est.cpu_seconds / busy as f64),
         counted(cores as u64, "core", "cores")
     )?;
     Ok(o)

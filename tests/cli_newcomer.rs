@@ -182,6 +182,23 @@ axial_modes = 2
 }
 
 #[test]
+fn one_job_takes_its_whole_time_on_any_number_of_cores() {
+    // The lco template is one limit-cycle job: seconds of CPU, all on one core.
+    let dir = tmpdir("newcomer-one-job");
+    let study = dir.join("lco.toml");
+    run_ok(&["new", "lco", study.to_str().unwrap()]);
+    let plan = stdout(&run_ok(&["plan", study.to_str().unwrap()]));
+    let work = plan.lines().find(|l| l.starts_with("work: ")).expect(&plan);
+    assert!(work.contains(" 1 job on "), "{work}");
+    let (cpu, rest) = work
+        .split_once("roughly ")
+        .and_then(|(_, r)| r.split_once(" CPU, "))
+        .expect(work);
+    let wall = rest.split_once(" on ").expect(work).0;
+    assert_eq!(cpu, wall, "{work}");
+}
+
+#[test]
 fn help_describes_the_arguments_and_the_outputs() {
     let top = stdout(&run_ok(&["--help"]));
     for needle in ["new", "bifurcation", "docs/study-file.md"] {
