@@ -25,7 +25,13 @@ use shellflutter::study::{MAX_JOBS_WITHOUT_FORCE, counted, plot, results, table,
 /// and for continued limit cycles the bifurcation table and diagram (orbits,
 /// their stability, folds).
 #[derive(Debug, Parser)]
-#[command(name = "shellflutter", version, about, long_about, max_term_width = 100)]
+#[command(
+    name = "shellflutter",
+    version,
+    about,
+    long_about,
+    max_term_width = 100
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -184,7 +190,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     return Err(shellflutter::study::StudyError::Exists { path: file }.into());
                 }
                 Err(e) => {
-                    return Err(anyhow::Error::new(e).context(format!("writing {}", file.display())));
+                    return Err(
+                        anyhow::Error::new(e).context(format!("writing {}", file.display()))
+                    );
                 }
             }
             eprintln!(
@@ -465,7 +473,11 @@ fn describe_plan(study: &Study, file: &str, shard: Shard) -> Result<String> {
     writeln!(
         o,
         "work: {} (one per n), {} on {} DOF; roughly {} CPU, {} on {}",
-        counted(est.systems as u64, "structural system", "structural systems"),
+        counted(
+            est.systems as u64,
+            "structural system",
+            "structural systems"
+        ),
         counted(est.solves as u64, "job", "jobs"),
         est.dof,
         human_seconds(est.cpu_seconds),

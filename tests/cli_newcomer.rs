@@ -55,7 +55,10 @@ fn every_mistake_of_a_study_is_reported_with_key_and_value() {
             "flow.gamma = 0.9",
             "grid.mach = 0.8",
         ] {
-            assert!(err.contains(needle), "{command}: {needle:?} missing from {err}");
+            assert!(
+                err.contains(needle),
+                "{command}: {needle:?} missing from {err}"
+            );
         }
         // Each mistake on its own line.
         assert_eq!(err.lines().count(), 8, "{err}");
@@ -76,12 +79,19 @@ fn one_mistake_reads_as_before() {
     let dir = tmpdir("newcomer-one-mistake");
     let study = write(&dir, "ok.toml", &text);
     run_ok(&["plan", study.to_str().unwrap()]);
-    let study = write(&dir, "one.toml", &text.replace("gamma = 1.4", "gamma = 0.9"));
+    let study = write(
+        &dir,
+        "one.toml",
+        &text.replace("gamma = 1.4", "gamma = 0.9"),
+    );
     let o = run(&["plan", study.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);
     assert!(!err.contains("mistakes"), "{err}");
-    assert!(err.contains("flow.gamma = 0.9: must be finite and > 1"), "{err}");
+    assert!(
+        err.contains("flow.gamma = 0.9: must be finite and > 1"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -92,10 +102,20 @@ fn missing_elements_names_both_choices() {
     let o = run(&["plan", study.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);
-    assert!(err.contains("shell.elements") && err.contains("\"auto\""), "{err}");
-    let study = write(&dir, "z.toml", &small_modes("m", "[3]", "[0.0]").replace("elements = 4", "elements = 0"));
+    assert!(
+        err.contains("shell.elements") && err.contains("\"auto\""),
+        "{err}"
+    );
+    let study = write(
+        &dir,
+        "z.toml",
+        &small_modes("m", "[3]", "[0.0]").replace("elements = 4", "elements = 0"),
+    );
     let err = stderr(&run(&["plan", study.to_str().unwrap()]));
-    assert!(err.contains("shell.elements = 0") && err.contains("\"auto\""), "{err}");
+    assert!(
+        err.contains("shell.elements = 0") && err.contains("\"auto\""),
+        "{err}"
+    );
 }
 
 #[test]
@@ -103,9 +123,21 @@ fn a_missing_required_key_is_named_in_full() {
     let dir = tmpdir("newcomer-missing");
     let modes = small_modes("m", "[3]", "[0.0]");
     for (what, text, key) in [
-        ("top level", modes.replace("analysis = \"modes\"\n", ""), "analysis"),
-        ("section", modes.replace("rho = ", "density = "), "shell.rho"),
-        ("inline table", modes.replace("n = [3]", "n = { from = 3 }"), "grid.n.to"),
+        (
+            "top level",
+            modes.replace("analysis = \"modes\"\n", ""),
+            "analysis",
+        ),
+        (
+            "section",
+            modes.replace("rho = ", "density = "),
+            "shell.rho",
+        ),
+        (
+            "inline table",
+            modes.replace("n = [3]", "n = { from = 3 }"),
+            "grid.n.to",
+        ),
     ] {
         assert_ne!(text, modes, "{what}: the mutation did not apply");
         let study = write(&dir, "m.toml", &text);
@@ -160,10 +192,15 @@ axial_modes = 2
     let study = write(&dir, "f.toml", &flutter);
     let plan = stdout(&run_ok(&["plan", study.to_str().unwrap()]));
     assert!(
-        plan.contains("flutter: flutter_modes = 8, check_modes = 12, basis_tolerance = 0.001, p_inf_max = 20"),
+        plan.contains(
+            "flutter: flutter_modes = 8, check_modes = 12, basis_tolerance = 0.001, p_inf_max = 20"
+        ),
         "{plan}"
     );
-    assert!(plan.contains("1 structural system (one per n), 1 job on"), "{plan}");
+    assert!(
+        plan.contains("1 structural system (one per n), 1 job on"),
+        "{plan}"
+    );
     let out = dir.join("f.jsonl");
     let o = run_ok(&[
         "run",
@@ -202,15 +239,33 @@ fn one_job_takes_its_whole_time_on_any_number_of_cores() {
 fn help_describes_the_arguments_and_the_outputs() {
     let top = stdout(&run_ok(&["--help"]));
     for needle in ["new", "bifurcation", "docs/study-file.md"] {
-        assert!(top.contains(needle), "{needle:?} missing from --help:\n{top}");
+        assert!(
+            top.contains(needle),
+            "{needle:?} missing from --help:\n{top}"
+        );
     }
     let help = |sub: &str| stdout(&run_ok(&[sub, "--help"]));
-    assert!(help("run").contains("The study file (TOML)"), "{}", help("run"));
-    assert!(help("plan").contains("The study file (TOML)"), "{}", help("plan"));
+    assert!(
+        help("run").contains("The study file (TOML)"),
+        "{}",
+        help("run")
+    );
+    assert!(
+        help("plan").contains("The study file (TOML)"),
+        "{}",
+        help("plan")
+    );
     let table = help("table");
     assert!(table.contains("Result files written by `run`"), "{table}");
-    assert!(table.contains("every digit"), "--format undescribed: {table}");
+    assert!(
+        table.contains("every digit"),
+        "--format undescribed: {table}"
+    );
     assert!(table.contains("bifurcation"), "{table}");
-    assert!(help("plot").contains("bifurcation diagram"), "{}", help("plot"));
+    assert!(
+        help("plot").contains("bifurcation diagram"),
+        "{}",
+        help("plot")
+    );
     assert!(help("new").contains("continuation"), "{}", help("new"));
 }

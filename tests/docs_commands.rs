@@ -94,8 +94,11 @@ fn glob(dir: &Path, arg: &str) -> Vec<String> {
 fn run_page(page: &str, dir: &Path) -> Vec<(String, String)> {
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(page))
         .unwrap_or_else(|e| panic!("{page}: {e}"));
-    std::os::unix::fs::symlink(concat!(env!("CARGO_MANIFEST_DIR"), "/studies"), dir.join("studies"))
-        .unwrap();
+    std::os::unix::fs::symlink(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/studies"),
+        dir.join("studies"),
+    )
+    .unwrap();
     let blocks = sh_blocks(&text);
     let count: usize = blocks.iter().map(Vec::len).sum();
     assert!(count >= 3, "{page}: its commands: {blocks:?}");
@@ -142,7 +145,10 @@ fn every_command_of_the_readme_works_and_its_caption_is_what_the_table_says() {
         .expect("README shows the flutter study's table");
     // The caption: critical n = 24 at 0.597 psi (253 Hz) without pressure,
     // n = 26 at 1.223 psi (642 Hz) with pm = 0.5 psi.
-    for row in ["| 0 | 0 | 3 | 24 | 0.596752 | 252.578 |", "| 0.5 | 0 | 3 | 26 | 1.22267 | 642.361 |"] {
+    for row in [
+        "| 0 | 0 | 3 | 24 | 0.596752 | 252.578 |",
+        "| 0.5 | 0 | 3 | 26 | 1.22267 | 642.361 |",
+    ] {
         assert!(table.contains(row), "{row:?} missing from\n{table}");
     }
     assert!(dir.join("map.svg").exists());
@@ -180,5 +186,8 @@ fn every_command_of_running_studies_and_many_machines_works() {
         .find(|(line, _)| line.starts_with("shellflutter table"))
         .expect("many-machines.md shows the table of the shards");
     assert!(!table.contains("incomplete"), "{table}");
-    assert!(table.contains("| 0 | 0 | 3 | 24 | 0.596752 | 252.578 |"), "{table}");
+    assert!(
+        table.contains("| 0 | 0 | 3 | 24 | 0.596752 | 252.578 |"),
+        "{table}"
+    );
 }

@@ -59,7 +59,12 @@ fn every_documented_key_is_described_in_full() {
         ] {
             assert!(!cell.is_empty(), "{}: empty {what}", d.key);
         }
-        assert!(d.summary().ends_with('.'), "{}: meaning {:?}", d.key, d.meaning);
+        assert!(
+            d.summary().ends_with('.'),
+            "{}: meaning {:?}",
+            d.key,
+            d.meaning
+        );
         for u in &d.used_by {
             assert!(
                 u == "all" || kinds.contains(&u.as_str()),
@@ -215,13 +220,20 @@ fn templates_are_written_once_planned_run_and_their_records_documented() {
         let o = run_ok(&["new", kind.name(), f]);
         assert!(stderr(&o).contains("wrote"), "{}", stderr(&o));
         let text = std::fs::read_to_string(&file).unwrap();
-        assert!(text.contains(&format!("name = \"my-{}\"", kind.name())), "{text}");
+        assert!(
+            text.contains(&format!("name = \"my-{}\"", kind.name())),
+            "{text}"
+        );
 
         // A second `new` on the same file is refused and leaves it alone.
         std::fs::write(&file, format!("{text}# edited\n")).unwrap();
         let again = run(&["new", kind.name(), f]);
         assert_eq!(again.status.code(), Some(2), "{}", stderr(&again));
-        assert!(stderr(&again).contains("not overwritten"), "{}", stderr(&again));
+        assert!(
+            stderr(&again).contains("not overwritten"),
+            "{}",
+            stderr(&again)
+        );
         assert_eq!(
             std::fs::read_to_string(&file).unwrap(),
             format!("{text}# edited\n")
@@ -254,7 +266,12 @@ fn an_error_record_is_documented() {
     // External pressure of 100 psi buckles the thin shell at n = 3.
     let study = write(&dir, "s.toml", &small_modes("buckled", "[3]", "[-100.0]"));
     let out = dir.join("out.jsonl");
-    run_ok(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    run_ok(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let recs = records(&[&out]);
     let record = recs.values().next().unwrap();
     assert_eq!(record["status"], "error", "{record}");

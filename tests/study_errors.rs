@@ -28,7 +28,11 @@ fn failing_jobs_are_recorded_and_the_study_goes_on() {
     let failed: Vec<_> = recs.values().filter(|v| v["status"] == "error").collect();
     assert!(!failed.is_empty(), "{recs:?}");
     assert!(
-        err.contains(&shellflutter::study::counted(failed.len() as u64, "error", "errors")),
+        err.contains(&shellflutter::study::counted(
+            failed.len() as u64,
+            "error",
+            "errors"
+        )),
         "{err}"
     );
     for v in &failed {

@@ -124,7 +124,9 @@ pub enum StudyError {
     OutputReplaced { out: PathBuf, lines: u64 },
 
     /// `new` asked to write a file that exists: it is left as it was.
-    #[error("{path} exists: not overwritten (give another file name, or `-` to print the template)")]
+    #[error(
+        "{path} exists: not overwritten (give another file name, or `-` to print the template)"
+    )]
     Exists { path: PathBuf },
 
     /// `table` / `plot --require-complete` on an incomplete plan.

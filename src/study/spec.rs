@@ -889,7 +889,9 @@ impl Validator<'_> {
                 raw.nonlinear
                     .as_ref()
                     .and_then(|n| n.lco.as_ref())
-                    .is_some_and(|v| v.as_bool() == Some(true) || v.as_str() == Some("continuation"))
+                    .is_some_and(|v| {
+                        v.as_bool() == Some(true) || v.as_str() == Some("continuation")
+                    })
             },
             |nl| nl.lco || nl.continuation.is_some(),
         );
@@ -1103,7 +1105,11 @@ impl Validator<'_> {
         };
         let choice = match elements {
             toml::Value::Integer(e) if *e < 1 => {
-                return Err(self.invalid("shell.elements", e, "too few elements: need at least 1 (or \"auto\")"));
+                return Err(self.invalid(
+                    "shell.elements",
+                    e,
+                    "too few elements: need at least 1 (or \"auto\")",
+                ));
             }
             toml::Value::Integer(e) if *e > MAX_ELEMENTS => {
                 return Err(self.invalid(
@@ -1679,8 +1685,8 @@ fn set_aside_unknown_key(e: &toml::de::Error, text: &str) -> Option<String> {
     let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
     let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
     let line = text[line_start..line_end].trim_start();
-    let is_header = line.starts_with('[')
-        && line.trim_start_matches('[').trim_start().starts_with(&name);
+    let is_header =
+        line.starts_with('[') && line.trim_start_matches('[').trim_start().starts_with(&name);
     let is_key = line
         .strip_prefix(&name)
         .is_some_and(|rest| rest.trim_start().starts_with(['=', '.']));
@@ -1688,7 +1694,9 @@ fn set_aside_unknown_key(e: &toml::de::Error, text: &str) -> Option<String> {
         // The section and its keys, up to the next header.
         let mut end = line_end;
         while end < text.len() {
-            let next = text[end + 1..].find('\n').map_or(text.len(), |i| end + 1 + i);
+            let next = text[end + 1..]
+                .find('\n')
+                .map_or(text.len(), |i| end + 1 + i);
             if text[end + 1..next].trim_start().starts_with('[') {
                 break;
             }

@@ -261,13 +261,29 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
     match kind {
         Kind::Modes => {}
         Kind::Flutter => v.extend([
-            ("flutter", "flutter_modes", set(flutter.flutter_modes.to_string())),
+            (
+                "flutter",
+                "flutter_modes",
+                set(flutter.flutter_modes.to_string()),
+            ),
             ("flutter", "p_inf_max", set(float(flutter.p_inf_max))),
-            ("flutter", "check_modes", set(flutter.check_modes.to_string())),
-            ("flutter", "basis_tolerance", set(format!("{:e}", flutter.basis_tolerance))),
+            (
+                "flutter",
+                "check_modes",
+                set(flutter.check_modes.to_string()),
+            ),
+            (
+                "flutter",
+                "basis_tolerance",
+                set(format!("{:e}", flutter.basis_tolerance)),
+            ),
         ]),
         Kind::Nonlinear => v.extend([
-            ("flutter", "flutter_modes", set(flutter.flutter_modes.to_string())),
+            (
+                "flutter",
+                "flutter_modes",
+                set(flutter.flutter_modes.to_string()),
+            ),
             ("flutter", "p_inf_max", set(float(flutter.p_inf_max))),
         ]),
         Kind::Lco | Kind::Continuation => {
@@ -294,7 +310,11 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
     v.extend([
         ("nonlinear", "model", set(quoted(model))),
         ("nonlinear", "lco", set(lco)),
-        ("nonlinear", "axial_modes", set(nonlinear.axial_modes.to_string())),
+        (
+            "nonlinear",
+            "axial_modes",
+            set(nonlinear.axial_modes.to_string()),
+        ),
         ("nonlinear", "steps_per_period", set(steps.to_string())),
         ("nonlinear", "structure", set(quoted(structure.as_str()))),
         ("nonlinear", "axisymmetric_modes", family()),
@@ -315,9 +335,21 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
                 "continuation_orbits",
                 set(continuation.orbits.to_string()),
             ),
-            ("nonlinear", "continuation_step", set(float(continuation.step))),
-            ("nonlinear", "continuation_axisymmetric", set(quoted("dynamic"))),
-            ("nonlinear", "periodic_solver", set(quoted("harmonic-balance"))),
+            (
+                "nonlinear",
+                "continuation_step",
+                set(float(continuation.step)),
+            ),
+            (
+                "nonlinear",
+                "continuation_axisymmetric",
+                set(quoted("dynamic")),
+            ),
+            (
+                "nonlinear",
+                "periodic_solver",
+                set(quoted("harmonic-balance")),
+            ),
         ]),
         _ => {}
     }
@@ -339,7 +371,11 @@ pub fn template(kind: Kind, name: &str) -> String {
             .map_or_else(String::new, |d| d.summary().to_string())
     };
     let mut o = String::new();
-    let _ = writeln!(o, "# {}: Olson & Fung's copper shell (lbf-in-s units).", kind.title());
+    let _ = writeln!(
+        o,
+        "# {}: Olson & Fung's copper shell (lbf-in-s units).",
+        kind.title()
+    );
     let _ = writeln!(
         o,
         "# Written by `shellflutter new {}`: every key with its default and what it means",
@@ -376,7 +412,14 @@ mod tests {
     #[test]
     fn the_reference_has_rows_for_every_section() {
         let docs = reference(REFERENCE);
-        for key in ["name", "shell.E", "flow.a_inf", "grid.n", "flutter.p_inf_max", "nonlinear.lco"] {
+        for key in [
+            "name",
+            "shell.E",
+            "flow.a_inf",
+            "grid.n",
+            "flutter.p_inf_max",
+            "nonlinear.lco",
+        ] {
             assert!(docs.iter().any(|d| d.key == key), "{key} missing");
         }
     }
