@@ -212,7 +212,8 @@ axial_modes = 2
     ]);
     assert!(
         stderr(&o).contains("1 ok, 0 errors, 0 skipped of 1 job in")
-            && stderr(&o).contains("jobs/s, 1 thread)"),
+            && (stderr(&o).contains("jobs/s, 1 thread)")
+                || stderr(&o).contains("s/job, 1 thread)")),
         "{}",
         stderr(&o)
     );

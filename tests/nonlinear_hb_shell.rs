@@ -175,7 +175,14 @@ fn fold_matches_shooting<S: PeriodicSystem + ?Sized>(
     orbits: usize,
     step: f64,
 ) {
-    let hb = branch(systems[0], pc, w, orbits, step, ContinuationOptions::default().solver);
+    let hb = branch(
+        systems[0],
+        pc,
+        w,
+        orbits,
+        step,
+        ContinuationOptions::default().solver,
+    );
     let k = (1..hb.len() - 1)
         .find(|&k| hb[k].p_inf < hb[k - 1].p_inf && hb[k].p_inf <= hb[k + 1].p_inf)
         .expect("a fold");

@@ -136,19 +136,30 @@ impl RunSummary {
     pub fn one_line(&self) -> String {
         let secs = self.wall.as_secs_f64();
         let done = self.ok + self.errors;
-        let rate = if secs > 0.0 { done as f64 / secs } else { 0.0 };
         use crate::study::counted;
         format!(
-            "{} ok, {}, {} skipped of {} in {:.2} s ({:.1} jobs/s, {}) -> {}",
+            "{} ok, {}, {} skipped of {} in {:.2} s ({}, {}) -> {}",
             self.ok,
             counted(self.errors as u64, "error", "errors"),
             self.skipped,
             counted(self.planned as u64, "job", "jobs"),
             secs,
-            rate,
+            pace(done, secs),
             counted(self.threads as u64, "thread", "threads"),
             self.out.display()
         )
+    }
+}
+
+/// Jobs per second, or seconds per job when a job takes longer than a
+/// second (a continuation branch: "0.0 jobs/s" would say nothing).
+fn pace(done: u64, secs: f64) -> String {
+    if done == 0 || secs <= 0.0 {
+        "no jobs run".to_string()
+    } else if (done as f64) < secs {
+        format!("{:.1} s/job", secs / done as f64)
+    } else {
+        format!("{:.1} jobs/s", done as f64 / secs)
     }
 }
 
@@ -509,7 +520,12 @@ fn progress_bar(wanted: bool) -> ProgressBar {
         .with_key(
             "rate",
             |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                let _ = write!(w, "{:.1} jobs/s", state.per_sec());
+                let per_sec = state.per_sec();
+                let _ = if per_sec > 0.0 && per_sec < 1.0 {
+                    write!(w, "{:.1} s/job", 1.0 / per_sec)
+                } else {
+                    write!(w, "{per_sec:.1} jobs/s")
+                };
             },
         ),
     );
@@ -837,6 +853,13 @@ mod tests {
                 "{name}: estimate {e:.1} s, measured {cpu} s"
             );
         }
+    }
+
+    #[test]
+    fn the_pace_of_slow_jobs_is_seconds_per_job() {
+        assert_eq!(pace(52, 5.6), "9.3 jobs/s");
+        assert_eq!(pace(4, 198.8), "49.7 s/job");
+        assert_eq!(pace(0, 0.3), "no jobs run");
     }
 
     #[test]
