@@ -6,7 +6,7 @@ use serde::ser::{Serialize, SerializeMap, Serializer};
 
 use crate::nonlinear::LimitCycle;
 use crate::study::plan::Job;
-use crate::study::spec::{Analysis, NonlinearModel};
+use crate::study::spec::{Analysis, NonlinearModel, Study};
 
 pub use crate::study::analysis::MeshUsed;
 pub use crate::study::analysis::branch::{ContinuedBranch, OrbitPoint};
@@ -44,6 +44,21 @@ pub struct Record {
 }
 
 impl Record {
+    /// The record of a job of `study` (no mesh: a successful job sets it).
+    pub fn of(study: &Study, job: &Job, outcome: Outcome) -> Record {
+        let nonlinear = study.analysis == Analysis::Nonlinear;
+        Record {
+            job: *job,
+            analysis: study.analysis,
+            model: nonlinear.then_some(study.nonlinear.model),
+            mesh: None,
+            structure: (nonlinear
+                && study.nonlinear.structure != crate::nonlinear::StructureModel::Linear)
+                .then_some(study.nonlinear.structure),
+            outcome,
+        }
+    }
+
     pub fn is_ok(&self) -> bool {
         !matches!(self.outcome, Outcome::Error(_))
     }

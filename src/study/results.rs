@@ -111,10 +111,52 @@ impl ResultLine {
     }
 }
 
+/// What a line is read as: a record's fields ([`ResultLine`]), or its text
+/// ([`RecordText`]).
+pub trait RecordLine: Sized {
+    /// The record of one line's text (the parse error, if it is none).
+    fn parse(body: &[u8]) -> Result<Self, String>;
+    /// Short plan hash (`None` in files written before provenance) and job id.
+    fn key(&self) -> (Option<String>, String);
+}
+
+impl RecordLine for ResultLine {
+    fn parse(body: &[u8]) -> Result<Self, String> {
+        serde_json::from_slice(body).map_err(|e| e.to_string())
+    }
+
+    fn key(&self) -> (Option<String>, String) {
+        (self.plan.clone(), self.id.clone())
+    }
+}
+
+/// A record kept as the text of its line (every field, in the order
+/// written), for readers that parse it themselves (the Python module).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct RecordText {
+    pub id: String,
+    #[serde(default)]
+    pub plan: Option<String>,
+    #[serde(skip)]
+    pub text: String,
+}
+
+impl RecordLine for RecordText {
+    fn parse(body: &[u8]) -> Result<Self, String> {
+        let mut r: RecordText = serde_json::from_slice(body).map_err(|e| e.to_string())?;
+        r.text = String::from_utf8_lossy(body).into_owned();
+        Ok(r)
+    }
+
+    fn key(&self) -> (Option<String>, String) {
+        (self.plan.clone(), self.id.clone())
+    }
+}
+
 /// The records of several files.
-#[derive(Debug, Default, Clone)]
-pub struct Results {
-    pub lines: Vec<ResultLine>,
+#[derive(Debug, Clone)]
+pub struct Results<L = ResultLine> {
+    pub lines: Vec<L>,
     /// Lines that are not records (a truncated last line of a killed run,
     /// a line changed since written): file, line number, why.
     pub faults: Vec<(PathBuf, u64, LineFault)>,
@@ -185,6 +227,19 @@ fn planned_jobs(study: &serde_json::Value) -> Option<u64> {
         };
         acc.checked_mul(len)
     })
+}
+
+impl<L> Default for Results<L> {
+    fn default() -> Self {
+        Self {
+            lines: Vec::new(),
+            faults: Vec::new(),
+            duplicates: 0,
+            files: Vec::new(),
+            metas: BTreeMap::new(),
+            sources: Vec::new(),
+        }
+    }
 }
 
 impl Results {
@@ -300,6 +355,13 @@ impl Results {
 /// sealed); records are keyed by (plan, id), so one job in two plans is a
 /// row of each. An edited meta is an error ([`crate::study::provenance::Meta::verify`]).
 pub fn read_results(paths: &[impl AsRef<Path>]) -> Result<Results, StudyError> {
+    read_results_as(paths)
+}
+
+/// [`read_results`] with each record read as `L`.
+pub fn read_results_as<L: RecordLine>(
+    paths: &[impl AsRef<Path>],
+) -> Result<Results<L>, StudyError> {
     let mut results = Results::default();
     let mut seen: HashSet<(Option<String>, String)> = HashSet::new();
     for path in paths {
@@ -322,12 +384,12 @@ pub fn read_results(paths: &[impl AsRef<Path>]) -> Result<Results, StudyError> {
                 continue;
             }
             // One parse: the record itself, then its seal.
-            let read = serde_json::from_slice::<ResultLine>(body)
-                .map_err(|e| LineFault::NotARecord(e.to_string()))
+            let read = L::parse(body)
+                .map_err(LineFault::NotARecord)
                 .and_then(|r| check_seal(body, sealed).map(|()| r));
             match read {
                 Ok(r) => {
-                    if seen.insert((r.plan.clone(), r.id.clone())) {
+                    if seen.insert(r.key()) {
                         results.lines.push(r);
                         records += 1;
                     } else {

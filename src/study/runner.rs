@@ -644,17 +644,7 @@ fn outcome(g: &GroupContext, job: &Job) -> analysis::Result<(Outcome, MeshUsed)>
 }
 
 fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
-    let study = g.study();
-    Record {
-        job: *job,
-        analysis: study.analysis,
-        model: (study.analysis == Analysis::Nonlinear).then_some(study.nonlinear.model),
-        mesh: None,
-        structure: (study.analysis == Analysis::Nonlinear
-            && study.nonlinear.structure != crate::nonlinear::StructureModel::Linear)
-            .then_some(study.nonlinear.structure),
-        outcome,
-    }
+    Record::of(g.study(), job, outcome)
 }
 
 /// Estimated cost of a plan, for `shellflutter plan`: a rough model, good
