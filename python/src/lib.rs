@@ -49,16 +49,22 @@ pyo3::create_exception!(
 /// How often a waiting call checks for Ctrl-C.
 const SIGNAL_POLL: Duration = Duration::from_millis(50);
 
-/// A study error as Python sees it: an unreadable study file is an
-/// `OSError`, other bad input a `ValueError`, the rest (I/O, a lock held by
-/// another run) a `RuntimeError`; the message is the command line's.
+/// A study error as Python sees it: a file that cannot be read or written
+/// is an `OSError` (with its errno: `FileNotFoundError` for a missing one),
+/// other bad input a `ValueError`, the rest (a lock held by another run, an
+/// output replaced while written) a `RuntimeError`; the message is the
+/// command line's.
 fn study_error(e: StudyError) -> PyErr {
-    if matches!(e, StudyError::ReadStudy { .. }) {
-        PyOSError::new_err(e.to_string())
-    } else if e.is_bad_input() {
-        PyValueError::new_err(e.to_string())
-    } else {
-        PyRuntimeError::new_err(e.to_string())
+    let message = e.to_string();
+    match &e {
+        StudyError::ReadStudy { source, .. }
+        | StudyError::Io { source, .. }
+        | StudyError::Write { source, .. } => match source.raw_os_error() {
+            Some(errno) => PyOSError::new_err((errno, message)),
+            None => PyOSError::new_err(message),
+        },
+        e if e.is_bad_input() => PyValueError::new_err(message),
+        _ => PyRuntimeError::new_err(message),
     }
 }
 
@@ -129,10 +135,27 @@ fn one_job_study(
         doc.insert(name.to_string(), toml::Value::Table(s.0.clone()));
     }
     let text = toml::to_string(&doc).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let study = Study::from_toml(&text, call).map_err(study_error)?;
+    let study = Study::from_toml(&text, call).map_err(|e| study_error(without_location(e)))?;
     let plan = Plan::new(&study, call).map_err(study_error)?;
     let job = plan.job(0);
     Ok((study, Conditions::from(&job)))
+}
+
+/// A parse error without its line and column: they would point into the
+/// study text built from the keywords, which the caller never sees.
+fn without_location(e: StudyError) -> StudyError {
+    match e {
+        StudyError::Parse {
+            file, key, message, ..
+        } => StudyError::Parse {
+            file,
+            key,
+            message,
+            line: None,
+            column: None,
+        },
+        e => e,
+    }
 }
 
 /// Runs `work` on a worker thread while the caller waits without the GIL,
@@ -1085,7 +1108,7 @@ fn _read_records(py: Python<'_>, paths: Vec<PathBuf>) -> PyResult<(Vec<String>, 
     let faults = results
         .faults
         .iter()
-        .map(|(file, line, fault)| format!("{}:{line}: {fault:?}", file.display()))
+        .map(|(file, line, fault)| format!("{}:{line}: {fault}", file.display()))
         .collect();
     Ok((results.lines.into_iter().map(|r| r.text).collect(), faults))
 }
