@@ -43,6 +43,32 @@ fn modes_job(elements: usize) -> Vec<f64> {
         .unwrap()
 }
 
+/// The modes entry point of `study::analysis` on a lone job (what the Python
+/// module's `sf.modes` calls, and the baseline of its overhead in
+/// docs/python.md): the seed shell at n = 23, pm = 0.5, on a fixed mesh
+/// (0: `elements = "auto"`, mesh_tolerance 1e-4).
+#[divan::bench(args = [20, 80, 0])]
+fn modes_entry_point(elements: usize) -> Vec<f64> {
+    use shellflutter::study::analysis::{Conditions, ShellModel, modes::modes_of};
+    use shellflutter::study::spec::MeshChoice;
+    let model = ShellModel {
+        shell: seed_shell(),
+        ends: Ends::both(EndCondition::SimplySupported),
+        elements: match elements {
+            0 => MeshChoice::Auto {
+                tolerance: MeshChoice::DEFAULT_TOLERANCE,
+            },
+            e => MeshChoice::Elements(e),
+        },
+        damping: Vec::new(),
+    };
+    let c = Conditions {
+        pm: 0.5,
+        ..Conditions::n(N)
+    };
+    modes_of(divan::black_box(&model), &c).unwrap().result.freqs_hz
+}
+
 /// A modes job inside a study: the structural system of its n is shared by
 /// every (pm, px) job, so a job is the eigen solve.
 #[divan::bench(args = [20, 80, 160])]

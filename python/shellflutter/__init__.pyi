@@ -5,8 +5,9 @@ fields (docs/python.md, docs/analyses.md). Every value is checked by the study
 file's own validation: bad input raises ValueError with the command line's
 message, naming the key and the value. Analyses that run but give no result
 (a buckled shell, no Hopf point in range) raise AnalysisFailed with the message
-an error record would hold. Long calls release the GIL and Ctrl-C interrupts
-them (KeyboardInterrupt).
+an error record would hold. Every call releases the GIL (threads run analyses in
+parallel); Ctrl-C interrupts the long ones (nonlinear analyses, run_study)
+within 50 ms and modes or flutter as they return (KeyboardInterrupt).
 """
 
 from collections.abc import Sequence

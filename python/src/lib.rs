@@ -11,12 +11,15 @@
 //! runner calls: a result equals the record `shellflutter run` writes for
 //! that job, to the last digit.
 //!
-//! Long calls run on a worker thread with the GIL released; the caller
-//! waits in slices of 50 ms and checks for signals between them, so that
-//! Ctrl-C raises `KeyboardInterrupt` at once (an abandoned analysis finishes
-//! on its worker and is dropped; `run_study` instead stops the run the way
-//! the command line's SIGINT does, and returns once it has written out and
-//! released its lock).
+//! Every analysis runs with the GIL released. `modes` and `flutter`
+//! (milliseconds to tenths of a second) run on the calling thread, and a
+//! Ctrl-C during one raises `KeyboardInterrupt` as it returns. The nonlinear
+//! analyses and `run_study` (seconds to hours) run on a worker thread; the
+//! caller waits in slices of 50 ms and checks for signals between them, so
+//! that Ctrl-C raises `KeyboardInterrupt` at once (an abandoned analysis
+//! finishes on its worker and is dropped; `run_study` instead stops the run
+//! the way the command line's SIGINT does, and returns once it has written
+//! out and released its lock).
 
 use std::path::PathBuf;
 use std::sync::mpsc::{RecvTimeoutError, sync_channel};
@@ -36,7 +39,7 @@ use shellflutter::study::analysis::{self, AnalysisError, Conditions, OnMesh, She
 use shellflutter::study::interrupt::Interrupt;
 use shellflutter::study::results::{RecordText, read_results_as};
 use shellflutter::study::runner::{self, RunOptions};
-use shellflutter::study::{Outcome, Plan, Record, Shard, Study, StudyError};
+use shellflutter::study::{Job, Outcome, Plan, Record, Shard, Study, StudyError};
 
 pyo3::create_exception!(
     shellflutter,
@@ -127,7 +130,7 @@ fn one_job_study(
     call: &str,
     analysis: &str,
     sections: &[(&str, &Section)],
-) -> PyResult<(Study, Conditions)> {
+) -> PyResult<(Study, Job)> {
     let mut doc = toml::Table::new();
     doc.insert("name".into(), "python".into());
     doc.insert("analysis".into(), analysis.into());
@@ -136,9 +139,8 @@ fn one_job_study(
     }
     let text = toml::to_string(&doc).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let study = Study::from_toml(&text, call).map_err(|e| study_error(without_location(e)))?;
-    let plan = Plan::new(&study, call).map_err(study_error)?;
-    let job = plan.job(0);
-    Ok((study, Conditions::from(&job)))
+    let job = Plan::new(&study, call).map_err(study_error)?.job(0);
+    Ok((study, job))
 }
 
 /// A parse error without its line and column: they would point into the
@@ -156,6 +158,18 @@ fn without_location(e: StudyError) -> StudyError {
         },
         e => e,
     }
+}
+
+/// Runs a short analysis (modes, flutter: milliseconds to tenths of a
+/// second) on the calling thread with the GIL released; a Ctrl-C during it
+/// raises `KeyboardInterrupt` as it returns. A handoff to a worker would cost
+/// tens of microseconds a call, more than 5 % of a small modes job.
+fn detached<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
+    let r = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)));
+    py.check_signals()?;
+    r.map_err(|panic| {
+        AnalysisFailed::new_err(AnalysisError::from_panic(panic.as_ref()).to_string())
+    })
 }
 
 /// Runs `work` on a worker thread while the caller waits without the GIL,
@@ -193,19 +207,11 @@ fn interruptible<T: Send + 'static>(
 }
 
 /// The record of a successful analysis of the study's one job.
-fn record_of<T>(
-    study: &Study,
-    c: &Conditions,
-    r: OnMesh<T>,
-    wrap: impl FnOnce(T) -> Outcome,
-) -> PyResult<Record> {
-    let plan = Plan::new(study, "python").map_err(study_error)?;
-    let job = plan.job(0);
-    debug_assert_eq!(Conditions::from(&job), *c);
-    Ok(Record {
+fn record_of<T>(study: &Study, job: &Job, r: OnMesh<T>, wrap: impl FnOnce(T) -> Outcome) -> Record {
+    Record {
         mesh: Some(r.mesh),
-        ..Record::of(study, &job, wrap(r.result))
-    })
+        ..Record::of(study, job, wrap(r.result))
+    }
 }
 
 /// A record's fields as a Python dict (its JSON, read by `json.loads`).
@@ -688,16 +694,16 @@ fn modes(
     px: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyModes> {
     let g = grid(n, pm, px, &[])?;
-    let (study, c) = one_job_study(
+    let (study, job) = one_job_study(
         "shellflutter.modes",
         "modes",
         &[("shell", &shell.section), ("grid", &g)],
     )?;
     let model = ShellModel::of(&study);
-    let r = interruptible(py, move || analysis::modes::modes_of(&model, &c))?
-        .map_err(analysis_error)?;
+    let c = Conditions::from(&job);
+    let r = detached(py, move || analysis::modes::modes_of(&model, &c))?.map_err(analysis_error)?;
     Ok(PyModes {
-        record: record_of(&study, &c, r, Outcome::Modes)?,
+        record: record_of(&study, &job, r, Outcome::Modes),
     })
 }
 
@@ -738,7 +744,7 @@ fn flutter(
 ) -> PyResult<PyFlutter> {
     let g = grid(n, pm, px, &[("mach", Some(mach))])?;
     let f = flutter_section(flutter_modes, p_inf_max, check_modes, basis_tolerance)?;
-    let (study, c) = one_job_study(
+    let (study, job) = one_job_study(
         "shellflutter.flutter",
         "flutter",
         &[
@@ -750,12 +756,13 @@ fn flutter(
     )?;
     let model = ShellModel::of(&study);
     let (flow, opts) = (study.flow.expect("validated"), study.flutter);
-    let r = interruptible(py, move || {
+    let c = Conditions::from(&job);
+    let r = detached(py, move || {
         analysis::flutter::flutter_of(&model, &flow, &c, &opts)
     })?
     .map_err(analysis_error)?;
     Ok(PyFlutter {
-        record: record_of(&study, &c, r, Outcome::Flutter)?,
+        record: record_of(&study, &job, r, Outcome::Flutter),
     })
 }
 
@@ -782,7 +789,7 @@ fn nonlinear_job<T: Send + 'static>(
         &Conditions,
         &NonlinearSettings,
     ) -> analysis::Result<OnMesh<T>>,
-) -> PyResult<(Study, Conditions, OnMesh<T>)> {
+) -> PyResult<(Study, Job, OnMesh<T>)> {
     let mut nl = Section::default();
     for (key, v) in &keys.nonlinear {
         nl.put(key, *v)?;
@@ -791,7 +798,7 @@ fn nonlinear_job<T: Send + 'static>(
         nl.set("lco", l);
     }
     let f = flutter_section(keys.flutter_modes, keys.p_inf_max, None, None)?;
-    let (study, c) = one_job_study(
+    let (study, job) = one_job_study(
         call,
         "nonlinear",
         &[
@@ -808,9 +815,10 @@ fn nonlinear_job<T: Send + 'static>(
         nonlinear: study.nonlinear,
         flutter: study.flutter,
     };
+    let c = Conditions::from(&job);
     let r =
         interruptible(py, move || run(&model, &flow, &c, &settings))?.map_err(analysis_error)?;
-    Ok((study, c, r))
+    Ok((study, job, r))
 }
 
 /// A frequency–amplitude point: omega_NL/omega of the lead mode at
@@ -861,7 +869,7 @@ fn frequency_point<'py>(
         flutter_modes,
         p_inf_max,
     };
-    let (study, c, r) = nonlinear_job(
+    let (study, job, r) = nonlinear_job(
         py,
         "shellflutter.frequency_point",
         None,
@@ -872,7 +880,7 @@ fn frequency_point<'py>(
         analysis::frequency::frequency_point_of,
     )?;
     Ok(PyFrequencyPoint {
-        record: record_of(&study, &c, r, Outcome::Nonlinear)?,
+        record: record_of(&study, &job, r, Outcome::Nonlinear),
     })
 }
 
@@ -924,7 +932,7 @@ fn limit_cycle<'py>(
         flutter_modes: None,
         p_inf_max,
     };
-    let (study, c, r) = nonlinear_job(
+    let (study, job, r) = nonlinear_job(
         py,
         "shellflutter.limit_cycle",
         Some(true.into()),
@@ -935,7 +943,7 @@ fn limit_cycle<'py>(
         analysis::lco::limit_cycle_of,
     )?;
     Ok(PyLimitCycle {
-        record: record_of(&study, &c, r, Outcome::LimitCycle)?,
+        record: record_of(&study, &job, r, Outcome::LimitCycle),
     })
 }
 
@@ -983,7 +991,7 @@ fn lco_branch<'py>(
         flutter_modes: None,
         p_inf_max,
     };
-    let (study, c, r) = nonlinear_job(
+    let (study, job, r) = nonlinear_job(
         py,
         "shellflutter.lco_branch",
         Some("continuation".into()),
@@ -994,7 +1002,7 @@ fn lco_branch<'py>(
         analysis::branch::branch_of,
     )?;
     Ok(PyBranch {
-        record: record_of(&study, &c, r, Outcome::Branch)?,
+        record: record_of(&study, &job, r, Outcome::Branch),
     })
 }
 
@@ -1118,6 +1126,10 @@ fn _shellflutter(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // Parallelism is between calls; inside one, faer runs sequentially (as
     // in the study runner: faster for these sizes).
     faer::set_global_parallelism(faer::Par::Seq);
+    // Freed matrices stay in the process between calls, as in `shellflutter
+    // run` (see `study::allocator`): an analysis in a loop does not
+    // page-fault its band matrices in again on every call.
+    shellflutter::study::allocator::keep_freed_memory();
     m.add_class::<PyShell>()?;
     m.add_class::<PyFlow>()?;
     m.add_class::<PyModes>()?;
