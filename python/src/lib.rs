@@ -307,24 +307,38 @@ impl PyShell {
         self.model.elements.to_string()
     }
 
-    fn __repr__(&self) -> String {
-        let s = &self.model.shell;
-        format!(
-            "Shell(E={}, nu={}, h={}, L={}, R={}, rho={}, ends={:?}, elements={})",
-            s.e,
-            s.nu,
-            s.h,
-            s.length,
-            s.radius,
-            s.rho,
-            self.section
-                .0
-                .get("ends")
-                .map(|v| v.to_string())
-                .unwrap_or_default(),
-            self.model.elements
-        )
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let order = [
+            "E",
+            "nu",
+            "h",
+            "L",
+            "R",
+            "rho",
+            "ends",
+            "elements",
+            "mesh_tolerance",
+            "damping_ratio",
+        ];
+        section_repr(py, "Shell", &order, &self.section)
     }
+}
+
+/// `Name(key=value, ...)` of a section's keys, values in Python's repr (a
+/// list of ends as a tuple, as given).
+fn section_repr(py: Python<'_>, name: &str, order: &[&str], section: &Section) -> PyResult<String> {
+    let dict = toml_dict(py, &section.0)?;
+    let dict = dict.cast::<PyDict>()?;
+    let mut keys = Vec::new();
+    for k in order {
+        let Some(v) = dict.get_item(k)? else { continue };
+        let v = match v.cast::<PyList>() {
+            Ok(list) => list.to_tuple().into_any(),
+            Err(_) => v,
+        };
+        keys.push(format!("{k}={}", v.repr()?));
+    }
+    Ok(format!("{name}({})", keys.join(", ")))
 }
 
 fn toml_dict<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py, PyAny>> {
@@ -381,14 +395,9 @@ impl PyFlow {
         toml_dict(py, &self.section.0)
     }
 
-    fn __repr__(&self) -> String {
-        let keys: Vec<String> = self
-            .section
-            .0
-            .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect();
-        format!("Flow({})", keys.join(", "))
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let order = ["a_inf", "gamma", "piston_order", "piston_model"];
+        section_repr(py, "Flow", &order, &self.section)
     }
 }
 
