@@ -78,6 +78,36 @@ def test_ctrl_c_interrupts_a_long_analysis():
     assert latency < 5.0, latency
 
 
+def test_ctrl_c_interrupts_a_loop_of_short_analyses():
+    # modes and flutter run on the calling thread: a Ctrl-C during one raises
+    # KeyboardInterrupt as it returns, so a loop of them stops at once.
+    p = start(
+        """
+        auto = sf.Shell(**shell.section | {"elements": "auto"})
+        print("start", flush=True)
+        calls = 0
+        try:
+            while True:
+                sf.flutter(auto, flow, n=23, mach=3.0, pm=0.5, flutter_modes=20)
+                calls += 1
+        except KeyboardInterrupt:
+            print("interrupted", calls, flush=True)
+        """
+    )
+    try:
+        wait_for(p, "start")
+        time.sleep(1.0)
+        sent = time.monotonic()
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        latency = time.monotonic() - sent
+    finally:
+        p.kill()
+    assert out.startswith("interrupted"), (out, err)
+    assert int(out.split()[1]) >= 1
+    assert latency < 5.0, latency
+
+
 def test_ctrl_c_stops_run_study_and_a_second_run_resumes(tmp_path):
     # 16 branches of 30 orbits, one thread: about a second each.
     study = tmp_path / "b.toml"
