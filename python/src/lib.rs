@@ -137,8 +137,16 @@ fn one_job_study(
     for (name, s) in sections {
         doc.insert(name.to_string(), toml::Value::Table(s.0.clone()));
     }
-    let text = toml::to_string(&doc).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let study = Study::from_toml(&text, call).map_err(|e| study_error(without_location(e)))?;
+    // The table itself is validated; only a value of the wrong type goes
+    // through the text, whose parse error names the key.
+    let study = match Study::from_table(doc.clone(), call) {
+        Some(study) => study,
+        None => {
+            let text = toml::to_string(&doc).map_err(|e| PyValueError::new_err(e.to_string()))?;
+            Study::from_toml(&text, call)
+        }
+    }
+    .map_err(|e| study_error(without_location(e)))?;
     let job = Plan::new(&study, call).map_err(study_error)?.job(0);
     Ok((study, job))
 }

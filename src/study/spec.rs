@@ -592,6 +592,16 @@ impl Study {
         v.study(raw)
     }
 
+    /// [`Study::from_toml`] of a study given as a TOML table (the Python
+    /// module's keywords), without writing and parsing its text: the same
+    /// validation and messages. `None` when the table does not match the
+    /// schema (an unknown key, a value of the wrong type): the caller then
+    /// parses its text, whose error names the key.
+    pub fn from_table(table: toml::Table, file: &str) -> Option<Result<Study, StudyError>> {
+        let raw: StudyFile = toml::Value::Table(table).try_into().ok()?;
+        Some(Validator { file }.study(raw))
+    }
+
     pub fn job_count(&self) -> u128 {
         self.grid.job_count()
     }
