@@ -66,7 +66,10 @@ fn modes_entry_point(elements: usize) -> Vec<f64> {
         pm: 0.5,
         ..Conditions::n(N)
     };
-    modes_of(divan::black_box(&model), &c).unwrap().result.freqs_hz
+    modes_of(divan::black_box(&model), &c)
+        .unwrap()
+        .result
+        .freqs_hz
 }
 
 /// A modes job inside a study: the structural system of its n is shared by

@@ -18,8 +18,14 @@ fn every_shipped_study_validates_the_same_from_its_table() {
         let file = path.display().to_string();
         let from_text = Study::from_toml(&text, &file).unwrap();
         let table: toml::Table = toml::from_str(&text).unwrap();
-        let from_table = Study::from_table(table, &file).expect("matches the schema").unwrap();
-        assert_eq!(format!("{from_table:?}"), format!("{from_text:?}"), "{file}");
+        let from_table = Study::from_table(table, &file)
+            .expect("matches the schema")
+            .unwrap();
+        assert_eq!(
+            format!("{from_table:?}"),
+            format!("{from_text:?}"),
+            "{file}"
+        );
         checked += 1;
     }
     assert!(checked >= 9, "{checked} studies");
@@ -43,7 +49,10 @@ n = [3]
 "#;
     // Out of range: the validator's message, the same from either form.
     let table: toml::Table = toml::from_str(text).unwrap();
-    let e = Study::from_table(table, "t").unwrap().unwrap_err().to_string();
+    let e = Study::from_table(table, "t")
+        .unwrap()
+        .unwrap_err()
+        .to_string();
     assert_eq!(e, Study::from_toml(text, "t").unwrap_err().to_string());
     assert_eq!(e, "t: shell.nu = 0.7: must lie in (0, 0.5)");
     // A wrong type and an unknown key: no study from the table.
