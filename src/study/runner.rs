@@ -136,18 +136,30 @@ impl RunSummary {
     pub fn one_line(&self) -> String {
         let secs = self.wall.as_secs_f64();
         let done = self.ok + self.errors;
-        let rate = if secs > 0.0 { done as f64 / secs } else { 0.0 };
+        use crate::study::counted;
         format!(
-            "{} ok, {} errors, {} skipped of {} jobs in {:.2} s ({:.1} jobs/s, {} threads) -> {}",
+            "{} ok, {}, {} skipped of {} in {:.2} s ({}, {}) -> {}",
             self.ok,
-            self.errors,
+            counted(self.errors as u64, "error", "errors"),
             self.skipped,
-            self.planned,
+            counted(self.planned as u64, "job", "jobs"),
             secs,
-            rate,
-            self.threads,
+            pace(done, secs),
+            counted(self.threads as u64, "thread", "threads"),
             self.out.display()
         )
+    }
+}
+
+/// Jobs per second, or seconds per job when a job takes longer than a
+/// second (a continuation branch: "0.0 jobs/s" would say nothing).
+fn pace(done: u64, secs: f64) -> String {
+    if done == 0 || secs <= 0.0 {
+        "no jobs run".to_string()
+    } else if (done as f64) < secs {
+        format!("{:.1} s/job", secs / done as f64)
+    } else {
+        format!("{:.1} jobs/s", done as f64 / secs)
     }
 }
 
@@ -508,7 +520,12 @@ fn progress_bar(wanted: bool) -> ProgressBar {
         .with_key(
             "rate",
             |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                let _ = write!(w, "{:.1} jobs/s", state.per_sec());
+                let per_sec = state.per_sec();
+                let _ = if per_sec > 0.0 && per_sec < 1.0 {
+                    write!(w, "{:.1} s/job", 1.0 / per_sec)
+                } else {
+                    write!(w, "{per_sec:.1} jobs/s")
+                };
             },
         ),
     );
@@ -644,17 +661,7 @@ fn outcome(g: &GroupContext, job: &Job) -> analysis::Result<(Outcome, MeshUsed)>
 }
 
 fn record(g: &GroupContext, job: &Job, outcome: Outcome) -> Record {
-    let study = g.study();
-    Record {
-        job: *job,
-        analysis: study.analysis,
-        model: (study.analysis == Analysis::Nonlinear).then_some(study.nonlinear.model),
-        mesh: None,
-        structure: (study.analysis == Analysis::Nonlinear
-            && study.nonlinear.structure != crate::nonlinear::StructureModel::Linear)
-            .then_some(study.nonlinear.structure),
-        outcome,
-    }
+    Record::of(g.study(), job, outcome)
 }
 
 /// Estimated cost of a plan, for `shellflutter plan`: a rough model, good
@@ -698,12 +705,13 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                 // shells cost 3-4x more (lower flutter frequency, more steps
                 // per period of the orbit); the estimate does not know that.
                 // Harmonic balance: ~4H + 1 force and Jacobian evaluations per
-                // Newton iteration, no time steps: 0.8 s an orbit at 34 modes
-                // (the shipped continuation basis), 1/50 of the shooting's model,
-                // plus about ten orbits for a fold's refinement. Building the
-                // modal tensors of such a basis, ~24 s at 34 modes and 160
-                // elements, is then most of a job: about m^4 and linear in the
-                // elements.
+                // Newton iteration, no time steps: 0.5 s of CPU an orbit on
+                // average over the shipped continuation basis' branches (34
+                // modes; H grows from 7 at the Hopf point to 15 at A/h ~ 2),
+                // plus about twenty orbits' worth for the fold's refinement
+                // and halved steps; the modal tensors of such a basis, ~2.6 s
+                // at 34 modes and 160 elements, about m^4 and linear in the
+                // elements. The shipped study: 25 s of CPU a job, measured.
                 Some(c) => {
                     let nl = &study.nonlinear;
                     let modes = nl.axial_modes
@@ -711,7 +719,7 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         + nl.axisymmetric_modes.unwrap_or(nl.axial_modes);
                     let m = modes as f64 / 7.0;
                     let shooting_orbit = 0.17 * m.powf(3.5) * (nl.steps_per_period as f64 / 100.0);
-                    let tensors = 24.0
+                    let tensors = 2.6
                         * (modes as f64 / 34.0).powi(4)
                         * (study.elements.typical() as f64 / 160.0);
                     if c.shooting {
@@ -732,7 +740,8 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                             + (c.orbits as f64 + 10.0) * 28.0 * whole.powf(3.5)
                                 * (nl.steps_per_period as f64 / 100.0)
                     } else {
-                        3.0 * solve + tensors + (c.orbits as f64 + 10.0) * 0.17 / 50.0 * m.powf(3.5)
+                        let orbit = 0.5 * (modes as f64 / 34.0).powf(3.5);
+                        3.0 * solve + tensors + (c.orbits as f64 + 20.0) * orbit
                     }
                 }
                 // Limit-cycle runs (`lco = true`) integrate until the envelope
@@ -743,10 +752,23 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                     3.0 * solve + 1.3 * (study.nonlinear.steps_per_period as f64 / 100.0)
                 }
                 // A frequency-amplitude point: two RK4 runs of a few lead
-                // periods (the forces by quadrature or dense blocks): 25-95 ms
-                // a job on one core for the shipped studies (seed Fig. 3 and 4,
-                // 24 modes; the Donnell backbone).
-                None => 3.0 * solve + 5e-2,
+                // periods (the forces by quadrature or dense blocks). With the
+                // linear structure 50-80 ms a job on one core (seed Fig. 3 and
+                // 4, 24 modes). With a geometrically nonlinear structure the
+                // stiffening shortens the step and the quartic potential grows
+                // as m^4: 0.72-1.07 s a job at 14 modes under flow (the
+                // geometric Fig. 3 and 4), 68 ms at 8 modes (the backbone),
+                // about m^4.5.
+                None => {
+                    let nl = &study.nonlinear;
+                    3.0 * solve
+                        + if nl.structure == crate::nonlinear::StructureModel::Linear {
+                            5e-2
+                        } else {
+                            let modes = nonlinear_basis_size(nl);
+                            0.85 * (modes as f64 / 14.0).powf(4.5)
+                        }
+                }
             },
         };
     let assembly = meshes * (2e-4 + 5e-6 * study.elements.typical() as f64);
@@ -756,6 +778,14 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
         dof,
         cpu_seconds: jobs as f64 * per_job + systems as f64 * assembly,
     }
+}
+
+/// Modes of a frequency-amplitude point's basis: cos nθ and its companion
+/// sin nθ, cos 2nθ and the axisymmetric family, each family's own count.
+fn nonlinear_basis_size(nl: &crate::study::spec::NonlinearOptions) -> usize {
+    2 * nl.axial_modes
+        + nl.double_modes.unwrap_or(nl.axial_modes)
+        + nl.axisymmetric_modes.unwrap_or(nl.axial_modes)
 }
 
 /// The eigen solves of a flutter job relative to those of the 20-mode
@@ -800,6 +830,41 @@ mod tests {
         );
         let caught = catch_unwind(|| std::panic::panic_any(42u8)).unwrap_err();
         assert!(message(caught).contains("unknown panic payload"));
+    }
+
+    /// The estimates of the shipped nonlinear studies against their CPU
+    /// time measured on one core of this kind of machine (`/usr/bin/time`
+    /// on `shellflutter run`, whole process, 2 threads at load 8-10):
+    /// within the factor 2 that `plan` promises.
+    #[test]
+    fn nonlinear_estimates_are_within_twice_the_measured_time() {
+        let measured = [
+            ("olson-fung-nonlinear-fig3", 4.85),
+            ("olson-fung-nonlinear-fig4", 3.27),
+            ("olson-fung-nonlinear-lco", 9.11),
+            ("olson-fung-donnell-backbone", 2.45),
+            ("olson-fung-fig3-geometric", 107.6),
+            ("olson-fung-fig4-geometric", 64.0),
+            ("olson-fung-lco-continuation", 101.2),
+        ];
+        for (name, cpu) in measured {
+            let path = format!("{}/studies/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+            let text = std::fs::read_to_string(&path).unwrap();
+            let s = Study::from_toml(&text, name).unwrap();
+            let plan = Plan::new(&s, name).unwrap();
+            let e = estimate(&plan, Shard::ALL).cpu_seconds;
+            assert!(
+                e > cpu / 2.0 && e < cpu * 2.0,
+                "{name}: estimate {e:.1} s, measured {cpu} s"
+            );
+        }
+    }
+
+    #[test]
+    fn the_pace_of_slow_jobs_is_seconds_per_job() {
+        assert_eq!(pace(52, 5.6), "9.3 jobs/s");
+        assert_eq!(pace(4, 198.8), "49.7 s/job");
+        assert_eq!(pace(0, 0.3), "no jobs run");
     }
 
     #[test]
