@@ -21,7 +21,8 @@
 //! Measured (load ~6 on 2 cores): p/p_c = 1.05 settled after 16060 cycles
 //! (637 s) at A/h 0.177648 against the relative equilibrium's 0.177659
 //! (6e-5), B/A 1.000129, lag −0.249993 period (travelling towards −θ),
-//! r_min/r_max 0.99986.
+//! r_min/r_max 0.99986; p/p_c = 1.10 after 8510 cycles (187 s) at A/h
+//! 0.252328 against 0.252331, B/A 1.000022, lag −0.250002.
 //!
 //! Ignored (minutes): the disturbance grows, passes the standing-wave saddle
 //! (companion multiplier 1.0005–1.001 per cycle) and creeps onto the

@@ -350,6 +350,16 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
                 "periodic_solver",
                 set(quoted("harmonic-balance")),
             ),
+            (
+                "nonlinear",
+                "companions",
+                set(continuation.companions.to_string()),
+            ),
+            (
+                "nonlinear",
+                "waves",
+                set(format!("{:?}", continuation.waves.names())),
+            ),
         ]),
         _ => {}
     }
