@@ -966,9 +966,11 @@ fn limit_cycle<'py>(
 
 /// A branch of periodic orbits (`lco = "continuation"`): the Hopf point of
 /// the basis in (0, p_inf_max], then continuation_orbits orbits continued in
-/// p∞, with their stability and the folds refined.
+/// p∞, with their stability and the folds refined; with `companions` (the
+/// study default, true) both `waves` and the lowest stable limit cycle, in
+/// the record (`branches`, `lowest_stable_lco`).
 #[pyfunction]
-#[pyo3(signature = (shell, flow, n, mach, pm = None, px = None, model = "coupled", axial_modes = None, structure = None, axisymmetric_modes = None, double_modes = None, steps_per_period = None, continuation_orbits = None, continuation_step = None, continuation_axisymmetric = None, periodic_solver = None, p_inf_max = None))]
+#[pyo3(signature = (shell, flow, n, mach, pm = None, px = None, model = "coupled", axial_modes = None, structure = None, axisymmetric_modes = None, double_modes = None, steps_per_period = None, continuation_orbits = None, continuation_step = None, continuation_axisymmetric = None, periodic_solver = None, companions = None, waves = None, p_inf_max = None))]
 #[allow(clippy::too_many_arguments)]
 fn lco_branch<'py>(
     py: Python<'py>,
@@ -988,6 +990,8 @@ fn lco_branch<'py>(
     continuation_step: Option<&Bound<'py, PyAny>>,
     continuation_axisymmetric: Option<&Bound<'py, PyAny>>,
     periodic_solver: Option<&Bound<'py, PyAny>>,
+    companions: Option<&Bound<'py, PyAny>>,
+    waves: Option<&Bound<'py, PyAny>>,
     p_inf_max: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<PyBranch> {
     let g = grid(n, pm, px, &[("mach", Some(mach))])?;
@@ -1004,6 +1008,8 @@ fn lco_branch<'py>(
             ("continuation_step", continuation_step),
             ("continuation_axisymmetric", continuation_axisymmetric),
             ("periodic_solver", periodic_solver),
+            ("companions", companions),
+            ("waves", waves),
         ],
         flutter_modes: None,
         p_inf_max,
