@@ -1,7 +1,7 @@
 //! Nonlinear kernel benches (one core, faer sequential): the seed's shell, SS,
 //! 20 elements, pm = 0.5 psi, n = 23, Mach 3, at its linear onset.
-//! Targets (issue 4): one uncoupled amplitude point < 1 ms, one 12-mode coupled
-//! point < 50 ms (median). Issue 9: one backbone point (p∞ = 0, Donnell
+//! Targets: one uncoupled amplitude point < 1 ms, one 12-mode coupled
+//! point < 50 ms (median); one backbone point (p∞ = 0, Donnell
 //! structure, 16 modes: 3 axial of cos nθ, sin nθ, cos 2nθ and 7 axisymmetric)
 //! ≤ 100 ms at the default step and start of a nonlinear structure (150 RK4
 //! steps per shortest period from the quasi-static start: energy to 1e-8 over
@@ -108,7 +108,7 @@ fn donnell_build_16_modes() -> usize {
         .map_or(0, |s| s.quartic_potential.len())
 }
 
-/// One backbone point, A/h = 1, p∞ = 0 (issue 9 target ≤ 100 ms), at the
+/// One backbone point, A/h = 1, p∞ = 0 (target ≤ 100 ms; ≤ 10 ms the later one, not met), at the
 /// default step.
 #[divan::bench(sample_count = 20)]
 fn donnell_backbone_point_16_modes(bencher: divan::Bencher) {
@@ -139,7 +139,7 @@ fn backbone_point(bencher: divan::Bencher, steps: Option<usize>) {
     });
 }
 
-/// 40 orbits from the Hopf point, 12 modes, default step (issue 9 target
+/// 40 orbits from the Hopf point, 12 modes, default step (target
 /// ≤ 120 s on one core).
 #[divan::bench(sample_count = 1, sample_size = 1)]
 fn continuation_branch_40_orbits_12_modes() -> f64 {
@@ -332,7 +332,7 @@ fn condensed_field_and_jacobian_continuation_basis(bencher: divan::Bencher) {
 /// at n = 26, pm = 0.5: 12 + 2 dynamic modes, 20 condensed axisymmetric, 28
 /// states) with its Floquet multipliers, by harmonic balance: the orbit of
 /// A/h halfway between the branch's third and fourth orbits, from the third
-/// (2–3 Newton iterations, as a continuation step). Issue 19 target ≤ 0.2 s
+/// (2–3 Newton iterations, as a continuation step). Target ≤ 0.2 s
 /// on one core (shooting: ~30 s). System, Hopf point and the two orbits are
 /// built outside the timing.
 #[divan::bench(sample_count = 5, sample_size = 1)]
@@ -415,7 +415,13 @@ fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
     let p = w.p_inf * 1.001;
     bencher.bench_local(|| {
         let s = problem
-            .solve(&sc, divan::black_box(&guess), Closure::FixedP(p), WAVE_TOL, 20)
+            .solve(
+                &sc,
+                divan::black_box(&guess),
+                Closure::FixedP(p),
+                WAVE_TOL,
+                20,
+            )
             .unwrap()
             .unwrap();
         (s.floquet_max, s.iterations)

@@ -4,7 +4,7 @@
 //!   a finished 10⁵-line result file (SPEC: under 1 s);
 //! - whole study: a 200-job modes study (Olson & Fung's shell, 20 elements,
 //!   20 values of n × 10 of pm) on 1 and 2 threads, the serial-vs-parallel
-//!   comparison; a study of 8 continued branches on 1 and 2 threads (issue 9).
+//!   comparison; a study of 8 continued branches on 1 and 2 threads.
 //!
 //! `cargo bench --bench study`
 
@@ -104,7 +104,7 @@ fn modes_study_200_jobs(bencher: divan::Bencher, threads: usize) {
 }
 
 /// Cost growth with the mesh: a 40-job modes study (n = 1..40, pm = 0, ten
-/// frequencies each) on one thread, 20 and 160 elements (issue 8: ≤ 2×).
+/// frequencies each) on one thread, 20 and 160 elements (target: ≤ 2×).
 #[divan::bench(args = [20, 160], sample_count = 5, sample_size = 1)]
 fn modes_study_40_jobs_one_thread(bencher: divan::Bencher, elements: usize) {
     let s = study(elements, "{ from = 1, to = 40, step = 1 }", "[0.0]");
@@ -117,7 +117,7 @@ fn modes_study_40_jobs_one_thread(bencher: divan::Bencher, elements: usize) {
     });
 }
 
-/// The peer comparison of issue 8: 21 jobs (n = 10..30), 160 elements, one
+/// The peer comparison: 21 jobs (n = 10..30), 160 elements, one
 /// thread (a Python Ritz package takes 0.5 s in-process for the same
 /// frequencies).
 #[divan::bench(sample_count = 5, sample_size = 1)]
@@ -159,7 +159,7 @@ mach = [3.0]
     });
 }
 
-/// Issue 9's parallel target (a 2-thread study of branches ≥ 1.8× faster
+/// The parallel target (a 2-thread study of branches ≥ 1.8× faster
 /// than one thread): 8 continued branches (n = 23..26, pm 0 and 0.5, Mach 3,
 /// 20 elements), each 4 orbits of the 12-mode Donnell basis of the nonlinear
 /// benches (4 axial modes of cos nθ and cos 2nθ, 4 axisymmetric) at the

@@ -1,5 +1,5 @@
 //! Banded shift-and-invert Lanczos against the dense solver (its oracle) on
-//! the assembled shell (issue 8, "Tests").
+//! the assembled shell.
 //!
 //! Random shells (h/R 1e-4 .. 1e-2, L/R 0.5 .. 8), prestress (pm, px), every
 //! pair of end conditions, n = 0..60, 20 to 80 elements; fixed seed.

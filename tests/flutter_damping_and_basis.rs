@@ -1,5 +1,5 @@
 //! Modal damping in the flutter state space, the basis check and the mesh
-//! by tolerance of flutter records (issue 8, item 4).
+//! by tolerance of flutter records.
 //!
 //! - At p∞ → 0 the aeroelastic system is the damped in-vacuo one, whose
 //!   eigenvalues are exactly `s = −ζω ± iω√(1 − ζ²)` per mode (a damped

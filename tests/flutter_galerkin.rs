@@ -3,7 +3,7 @@
 //! (`src/reference/galerkin_flutter.rs`: trigonometric axial modes, Sanders
 //! strains, the same piston theory, the same in-vacuo modal truncation).
 //!
-//! Tolerance 0.5 % on p∞_crit (issue 3), once both are converged: 80 elements
+//! Tolerance 0.5 % on p∞_crit, once both are converged: 80 elements
 //! and 20 in-vacuo modes for the FE, 40 axial modes (120 trigonometric functions)
 //! reduced to the same 20 in-vacuo modes for Galerkin. The flutter frequency
 //! agrees to 0.1 %.

@@ -1,6 +1,6 @@
 //! The flutter scan's stability proof (`AeroelasticSystem::proved_stable`,
 //! scaled Gershgorin discs in the basis of the uncoupled modes) and the
-//! search that uses it (issue 8: fewer state-space eigen solves a job).
+//! search that uses it (fewer state-space eigen solves a job).
 //!
 //! - Soundness: wherever an interval of p∞ is proved stable, the eigenvalues
 //!   solved at its ends and at five interior points all have Re s < 0 (exact

@@ -112,7 +112,7 @@ fn eigen_residuals_are_round_off() {
 
 #[test]
 fn thin_shells_and_high_n_give_finite_results_or_clear_errors() {
-    // h/R down to 1e-4, n up to 60, L/R from 0.2 to 20 (issue 2 "Numerics"):
+    // h/R down to 1e-4, n up to 60, L/R from 0.2 to 20:
     // every case either yields finite ascending frequencies or a typed error.
     for &h_over_r in &[1e-4, 1e-3, 1e-2] {
         for &l_over_r in &[0.2, 2.0, 20.0] {

@@ -1,4 +1,4 @@
-//! `elements = "auto"` (issue 8, "mesh by tolerance"), through the binary.
+//! `elements = "auto"` (mesh by tolerance), through the binary.
 //!
 //! With `mesh_tolerance = 1e-4`:
 //! - simply supported: the six lowest frequencies of every n in 1..40 of the

@@ -1,5 +1,5 @@
 //! The axisymmetric family condensed quasi-statically for periodic orbits
-//! (`nonlinear::condensed`; issue 9 item 2: converge the limit cycles in the
+//! (`nonlinear::condensed`; converge the limit cycles in the
 //! axisymmetric modes). Case: the seed shell, simply supported, 20 elements,
 //! n = 23, pm = 0.5, Mach 3, 4 axial modes of cos nθ and of cos 2nθ plus
 //! axisymmetric modes, Donnell structure, ζ = 0.002.
@@ -29,7 +29,7 @@
 //! - A stable condensed orbit against the settled RK4 run of the same
 //!   condensed field (`lco::settle`, from the orbit's state with the lead
 //!   2 % off, envelope settled to 1e-6): amplitude (the run's last extremum
-//!   against the same side of the orbit) and frequency within 1e-3 (issue 9).
+//!   against the same side of the orbit) and frequency within 1e-3.
 //! - The shipped study's basis (ignored, 30 minutes): the fold of n = 26,
 //!   pm = 0.5 with 16, 20 and 24 condensed modes; 20 within 3e-3 p_c of 24
 //!   (the whole Ritz space).

@@ -1,20 +1,20 @@
 //! Periodic orbits by shooting, Floquet multipliers and pseudo-arclength
-//! continuation in p∞ from the Hopf point (`src/nonlinear/continuation.rs`,
-//! issue 9 item 4), with the Donnell structure: the seed's shell, SS,
+//! continuation in p∞ from the Hopf point (`src/nonlinear/continuation.rs`),
+//! with the Donnell structure: the seed's shell, SS,
 //! 40 elements, n = 23, Mach 3, 2 axial modes of cos nθ and cos 2nθ and 3
 //! axisymmetric (Ritz) modes.
 //!
 //! Sources and tolerances:
 //! - Hopf point of the modal system (eigenvalues of its linearisation,
 //!   bisection) = the linear flutter onset of `solve::flutter` (same 2-mode
-//!   linear part): 1e-4 relative (issue 9; measured 3.6e-7 at pm = 0.5).
+//!   linear part): 1e-4 relative (measured 3.6e-7 at pm = 0.5).
 //! - Normal form of a Hopf bifurcation: A ∝ (p − p_c)^½ near p_c; the exponent
 //!   from the first two orbits (p/p_c − 1 = 1e-3, 2e-3) within 0.02 of ½
 //!   (measured 0.5000).
 //! - A stable orbit by shooting at p = 1.1 p_c against the settled RK4 limit
 //!   cycle of `limit_cycle` (envelope settled to 1e-6): amplitude (the RK4's
 //!   last extremum against the same side of the orbit) and frequency within
-//!   1e-3 (issue 9).
+//!   1e-3.
 //! - Which case: no fold on the branch (p increases along it) and every orbit
 //!   stable: supercritical at pm = 0.5 (pm = 0 in the ignored test: also
 //!   supercritical, 12 orbits to p/p_c = 1.25, A/h = 0.46).
@@ -175,7 +175,7 @@ fn rhs_jacobian_equals_finite_differences() {
     assert!(worst < 1e-6 * big);
 }
 
-/// The axisymmetric family under flow (issue 9 item 2 warning): with 8
+/// The axisymmetric family under flow: with 8
 /// axisymmetric modes their breathing frequencies crowd at the ring frequency
 /// (2757 Hz) and piston theory couples them into a flutter of their own far
 /// below the onset of n (measured: Hopf at p∞ = 0.0545 psi vs 1.301 for n = 23;

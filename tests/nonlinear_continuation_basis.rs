@@ -1,5 +1,5 @@
-//! Convergence of the modal basis of `studies/olson-fung-lco-continuation.toml`
-//! (issue 9): the Hopf point of the nonlinear modal system (its linear onset,
+//! Convergence of the modal basis of `studies/olson-fung-lco-continuation.toml`:
+//! the Hopf point of the nonlinear modal system (its linear onset,
 //! `hopf_point`) against the converged linear flutter onset of the flutter
 //! study (`results/reference/olson-fung-flutter.md`: 20 in-vacuo modes of n,
 //! checked against 30 to < 1e-4; 160 elements, mesh error < 4e-5).

@@ -1,4 +1,4 @@
-//! `[nonlinear] lco = "continuation"` through the binary (issue 9 items 4–5):
+//! `[nonlinear] lco = "continuation"` through the binary:
 //! a tiny study (seed shell, 20 elements, n = 26, pm = 0.5, Donnell, 2 axial
 //! modes of cos nθ and cos 2nθ and 3 axisymmetric, 5 orbits) writes one record
 //! per branch with the SPEC fields; its orbits equal the kernel's

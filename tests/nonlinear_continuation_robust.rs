@@ -1,6 +1,5 @@
-//! Continuation on bases where the start or the steps are hard (issue 9 item
-//! 4: "continuation failures are a record's error with the reason, never a
-//! silent gap"), found by the 8-branch study bench (`benches/study.rs`): the
+//! Continuation on bases where the start or the steps are hard (continuation failures
+//! are a record's error with the reason, never a silent gap), found by the 8-branch study bench (`benches/study.rs`): the
 //! seed shell, simply supported, 20 elements, Mach 3, pm = 0.5, the 12-mode
 //! Donnell basis of the nonlinear benches (4 axial modes of cos nθ and of
 //! cos 2nθ, 4 axisymmetric), default step.
@@ -96,7 +95,7 @@ fn a_failed_corrector_step_is_halved_and_retried() {
     supercritical(25, 6);
 }
 
-/// Limit cycles with and without modal damping (issue 9 item 2: "show the
+/// Limit cycles with and without modal damping ("show the
 /// limit cycles with and without it"), n = 23, pm = 0.5: the 12-mode basis
 /// (4 axisymmetric modes, whose breathing modes do not flutter) undamped and
 /// at ζ = 0.002, and a 16-mode basis with 8 axisymmetric modes, whose own
@@ -154,8 +153,8 @@ fn limit_cycles_with_and_without_damping() {
     assert!(last[3].2.is_some());
 }
 
-/// The limit cycles' convergence in the axisymmetric modes (issue 9 item 2,
-/// "show the difference and converge it"), with the modal damping that keeps
+/// The limit cycles' convergence in the axisymmetric modes (their
+/// difference shown and converged), with the modal damping that keeps
 /// more than ~5 of them from fluttering on their own (ζ = 0.002): n = 23,
 /// pm = 0.5, 20 and 100 elements, 4 axial modes of cos nθ and cos 2nθ, 2..8
 /// axisymmetric modes. Prints A/h at p/p_c = 1.01, 1.02, 1.04 (A² linear in p

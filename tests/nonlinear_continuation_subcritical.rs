@@ -1,5 +1,5 @@
 //! Continuation through a subcritical Hopf point and its fold
-//! (`src/nonlinear/continuation.rs`, issue 9 item 4), on a small modal system
+//! (`src/nonlinear/continuation.rs`), on a small modal system
 //! with a known answer that shares no code with the shell's physics: a
 //! flutter-like lead mode q₁ with cubic and quintic restoring terms and a
 //! cubic–quintic (Bautin) energy input, and a stiff mode q₂ driven by q₁²

@@ -1,7 +1,7 @@
 //! The FE modal model with `structure = "donnell"` against the independent
 //! Donnell stress-function Galerkin reference (`src/reference/donnell_backbone.rs`,
 //! written separately, sharing no code with the kernel): backbones ω_NL/ω − 1
-//! of simply supported shells, p∞ = 0 (issue 9).
+//! of simply supported shells, p∞ = 0.
 //!
 //! Bases: FE lead (1, n) cos + `2k − 1` axisymmetric Ritz modes (m = 1 … 2k − 1,
 //! the even ones unexcited) against the reference's driven (1, n) + k odd
@@ -10,7 +10,7 @@
 //!
 //! Tolerances and why:
 //! - Seed shell (1, 23), 100 elements, quasi-static start (both): **1 %** of
-//!   ω_NL/ω − 1 (issue 9), A/h = 0.1 … 2. Measured: 0.2–0.4 %. On 20 elements
+//!   ω_NL/ω − 1, A/h = 0.1 … 2. Measured: 0.2–0.4 %. On 20 elements
 //!   the same comparison is off by 2–300 % (the seed's softening is a 99 %
 //!   cancellation of the single-mode hardening, which amplifies the 0.4 % mesh
 //!   error of the FE mode): the nonlinear structure needs the fine mesh.
@@ -19,7 +19,7 @@
 //!   turning point of the curve, +1.2e-4 vs +1.7e-4: printed only).
 //! - Thicker shells where Donnell's shallow-shell theory holds, 100 elements,
 //!   quasi-static start, with and without the axisymmetric family: **1 %** of
-//!   ω_NL/ω − 1 (issue 9), A/h = 0.1, 0.25, 0.5, 1, 1.5, 2:
+//!   ω_NL/ω − 1, A/h = 0.1, 0.25, 0.5, 1, 1.5, 2:
 //!   - h = 0.016 in (h/R = 0.002, 4× the seed), (1, 20), 682 Hz: the linear ω²
 //!     of the FE model and of the reference differ by 0.75 % (0.37 % in ω), and
 //!     2ω is half the axisymmetric frequencies (2757 Hz), so they respond

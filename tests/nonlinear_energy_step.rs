@@ -1,5 +1,5 @@
 //! Energy conservation of the nonlinear structure at the default RK4 step
-//! (issue 9, "Energy": flow off, no damping, the total energy — kinetic +
+//! ("Energy": flow off, no damping, the total energy — kinetic +
 //! quadratic + cubic + quartic strain energy — constant to 1e-8 relative over
 //! 100 periods at the default step). The default step depends on the start
 //! (`nonlinear::default_steps_per_period`): 150 steps per shortest period from

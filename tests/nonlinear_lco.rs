@@ -1,4 +1,4 @@
-//! Limit cycles of the seed's shell above the linear onset (issue 4 §6): SS,
+//! Limit cycles of the seed's shell above the linear onset: SS,
 //! 20 elements, pm = 0.5 psi, n = 23, Mach 3. No published amplitude to
 //! compare with: the checks are physical — below onset the disturbance decays;
 //! above it the motion grows at the linear rate and ends settled (an LCO bounded

@@ -82,12 +82,26 @@ fn regime(a: f64, b: f64) {
     assert_eq!(side.as_str(), "supercritical");
     for w in &waves {
         let exact = model.travelling_amplitude(w.p_inf);
-        assert!((w.amplitude - exact).abs() < 1e-10 * exact, "TW r {} vs {exact}", w.amplitude);
+        assert!(
+            (w.amplitude - exact).abs() < 1e-10 * exact,
+            "TW r {} vs {exact}",
+            w.amplitude
+        );
         assert!((w.omega - W0).abs() < 1e-12 * W0, "TW omega {}", w.omega);
-        assert_eq!(w.zero_eigenvalues, 1, "zero eigenvalues {:?}", w.eigenvalues);
+        assert_eq!(
+            w.zero_eigenvalues, 1,
+            "zero eigenvalues {:?}",
+            w.eigenvalues
+        );
         assert!(w.neutral.norm() < 1e-10 * W0, "neutral {}", w.neutral);
         assert!(w.neutral_residual < 1e-13, "L G y0 {}", w.neutral_residual);
-        assert_eq!(w.stable, model.travelling_stable(), "TW at p = {}: {:?}", w.p_inf, w.eigenvalues);
+        assert_eq!(
+            w.stable,
+            model.travelling_stable(),
+            "TW at p = {}: {:?}",
+            w.p_inf,
+            w.eigenvalues
+        );
     }
     println!(
         "a = {a}, b = {b}: TW p {:.6}..{:.6}, stable {}",
@@ -123,13 +137,22 @@ fn regime(a: f64, b: f64) {
     let c = (g1 * d2 - g2 * d1) / (d2 - d1);
     let nf = model.standing_amplitude2_per_delta();
     println!("SW r²/δ: {g1:.12} (δ {d1:.3e}), {g2:.12}; extrapolated {c:.12} vs {nf:.12}");
-    assert!((c - nf).abs() < 1e-6 * nf, "SW r²/δ {c} vs normal form {nf}");
+    assert!(
+        (c - nf).abs() < 1e-6 * nf,
+        "SW r²/δ {c} vs normal form {nf}"
+    );
     let steps = 400;
     let st = standing_wave_stability(&sys, &sub, &o1, steps).unwrap();
     for t in st.trivial {
         assert!((t - 1.0).norm() < 1e-8, "trivial multiplier {t}");
     }
-    assert_eq!(st.stable, !model.travelling_stable(), "SW full basis {:?} {:?}", st.symmetric, st.companion);
+    assert_eq!(
+        st.stable,
+        !model.travelling_stable(),
+        "SW full basis {:?} {:?}",
+        st.symmetric,
+        st.companion
+    );
     let exponent = st.companion[0].norm().ln() / o1.period;
     let predicted = -W0 * d1 * (a - b) / (a + 3.0 * b);
     println!("SW companion exponent {exponent:.6e} vs normal form {predicted:.6e}");
@@ -148,14 +171,23 @@ fn regime(a: f64, b: f64) {
         period: w.period() * 1.01,
         p_inf: w.p_inf,
     };
-    let o = hb::solve(&sys, &sc, guess, Closure::FixedP(w.p_inf), &Default::default())
-        .unwrap()
-        .unwrap();
+    let o = hb::solve(
+        &sys,
+        &sc,
+        guess,
+        Closure::FixedP(w.p_inf),
+        &Default::default(),
+    )
+    .unwrap()
+    .unwrap();
     let (da, df) = (
         (o.amplitude - w.amplitude).abs() / w.amplitude,
         (o.freq_hz() - w.freq_hz()).abs() / w.freq_hz(),
     );
-    println!("TW vs fixed-frame HB: amplitude {da:.1e}, frequency {df:.1e}, floquet {} vs {}", o.floquet_max, w.floquet_max);
+    println!(
+        "TW vs fixed-frame HB: amplitude {da:.1e}, frequency {df:.1e}, floquet {} vs {}",
+        o.floquet_max, w.floquet_max
+    );
     assert!(da < 1e-8 && df < 1e-10);
     assert!((o.floquet_max - w.floquet_max).abs() < 1e-6);
 }

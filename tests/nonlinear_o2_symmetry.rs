@@ -39,8 +39,8 @@ use std::f64::consts::PI;
 fn companion_basis() -> NonlinearModalSystem {
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys =
-        StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
     let opts = NonlinearOptions {
         basis: BasisSpec {
             axial_modes: 2,
@@ -110,7 +110,10 @@ fn shell_vector_field_is_o2_equivariant() {
         .map(|&i| &m.basis[i])
         .filter(|b| !(b.n == 46 && b.trig == shellflutter::nonlinear::Trig::Sin))
         .collect();
-    let err = O2Action::new(&modes).check_rotations().unwrap_err().to_string();
+    let err = O2Action::new(&modes)
+        .check_rotations()
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("(cos 46θ) has no partner"), "{err}");
 }
 
@@ -122,7 +125,10 @@ fn seed_shell_waves_on_a_companion_basis() {
     let sub = FixedSubspace::reflection_fixed(&c, &act).unwrap();
     let (pc, w) = hopf_point(&sub, 4.0, 1e-12).unwrap();
     let (pc_full, w_full) = hopf_point(&c, 4.0, 1e-12).unwrap();
-    println!("Hopf: subspace {pc:.9} ({:.4} Hz), full {pc_full:.9}", w / (2.0 * PI));
+    println!(
+        "Hopf: subspace {pc:.9} ({:.4} Hz), full {pc_full:.9}",
+        w / (2.0 * PI)
+    );
     assert!((pc - pc_full).abs() < 1e-6 * pc && (w - w_full).abs() < 1e-6 * w);
 
     let opts = ContinuationOptions {
@@ -133,15 +139,30 @@ fn seed_shell_waves_on_a_companion_basis() {
     let problem = WaveProblem::new(&c, &act).unwrap();
     let t = std::time::Instant::now();
     let (waves, side) = problem.continue_branch(pc, w, &opts).unwrap();
-    println!("TW branch ({}): {} waves in {:.3} s", side.as_str(), waves.len(), t.elapsed().as_secs_f64());
+    println!(
+        "TW branch ({}): {} waves in {:.3} s",
+        side.as_str(),
+        waves.len(),
+        t.elapsed().as_secs_f64()
+    );
     for wv in &waves {
         println!(
             "  TW p {:.6} A/h {:.4} f {:.3} Hz c {:.4} rad/s stable {} floquet_max {:.6} zeros {} |λ0| {:.1e}",
-            wv.p_inf, wv.amplitude, wv.freq_hz(), wv.wave_speed, wv.stable, wv.floquet_max,
-            wv.zero_eigenvalues, wv.neutral.norm()
+            wv.p_inf,
+            wv.amplitude,
+            wv.freq_hz(),
+            wv.wave_speed,
+            wv.stable,
+            wv.floquet_max,
+            wv.zero_eigenvalues,
+            wv.neutral.norm()
         );
         assert_eq!(wv.zero_eigenvalues, 1);
-        assert!(wv.neutral_residual < 1e-8, "L G y0 {:e}", wv.neutral_residual);
+        assert!(
+            wv.neutral_residual < 1e-8,
+            "L G y0 {:e}",
+            wv.neutral_residual
+        );
     }
 
     // The wave in the fixed frame by harmonic balance, and static q_A.
@@ -157,9 +178,15 @@ fn seed_shell_waves_on_a_companion_basis() {
         period: wv.period() * 1.001,
         p_inf: wv.p_inf,
     };
-    let o = hb::solve(&c, &sc, guess, Closure::FixedP(wv.p_inf), &Default::default())
-        .unwrap()
-        .unwrap();
+    let o = hb::solve(
+        &c,
+        &sc,
+        guess,
+        Closure::FixedP(wv.p_inf),
+        &Default::default(),
+    )
+    .unwrap()
+    .unwrap();
     let (da, df) = (
         (o.amplitude - wv.amplitude).abs() / wv.amplitude,
         (o.freq_hz() - wv.freq_hz()).abs() / wv.freq_hz(),
@@ -178,8 +205,14 @@ fn seed_shell_waves_on_a_companion_basis() {
     let q0 = qa(0.0);
     let size = q0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     for phi in [0.013, 0.4, 1.7] {
-        let d = qa(phi).iter().zip(&q0).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
-        assert!(d < 1e-10 * size, "q_A moved by {d:e} of {size:e} at phi = {phi}");
+        let d = qa(phi)
+            .iter()
+            .zip(&q0)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(
+            d < 1e-10 * size,
+            "q_A moved by {d:e} of {size:e} at phi = {phi}"
+        );
     }
 
     // Standing waves: today's branch on the subspace, multipliers in the full basis.
@@ -189,12 +222,22 @@ fn seed_shell_waves_on_a_companion_basis() {
         let comp = st.companion.iter().map(|z| z.norm()).fold(0.0, f64::max);
         println!(
             "  SW p {:.6} A/h {:.4} stable (subspace) {} full {} floquet_max sym-subspace {:.6} companion {:.6} trivial {:.1e} {:.1e}",
-            o.p_inf, o.amplitude, o.stable, st.stable, o.floquet_max, comp,
-            (st.trivial[0] - 1.0).norm(), (st.trivial[1] - 1.0).norm()
+            o.p_inf,
+            o.amplitude,
+            o.stable,
+            st.stable,
+            o.floquet_max,
+            comp,
+            (st.trivial[0] - 1.0).norm(),
+            (st.trivial[1] - 1.0).norm()
         );
         // The symmetric block is the subspace's own monodromy.
         let sym = st.symmetric.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        assert!((sym - o.floquet_max).abs() < 1e-6, "{sym} vs {}", o.floquet_max);
+        assert!(
+            (sym - o.floquet_max).abs() < 1e-6,
+            "{sym} vs {}",
+            o.floquet_max
+        );
         assert!((st.trivial[1] - 1.0).norm() < 1e-5);
     }
 }

@@ -1,4 +1,4 @@
-//! The shell's geometric nonlinearity in the modal basis (issue 9 items 1–3):
+//! The shell's geometric nonlinearity in the modal basis:
 //! `src/nonlinear/structure.rs`.
 //!
 //! Sources and tolerances (each test says which applies):
@@ -10,15 +10,15 @@
 //!   forces are the potential's gradient (central differences, 1e-6) and the
 //!   force Jacobian is symmetric (1e-12 relative: derivatives of one potential).
 //! - Energy: flow off, no damping, kinetic + quadratic + cubic + quartic energy
-//!   constant to 1e-8 relative over 100 lead periods at the default step
-//!   (issue 9), from the quasi-static start at A/h = 0.5 and 1. RK4's energy
+//!   constant to 1e-8 relative over 100 lead periods at the default step,
+//!   from the quasi-static start at A/h = 0.5 and 1. RK4's energy
 //!   error is O(dt⁵) and set by the fastest (n = 0, ring-frequency) modes; the
 //!   default step of a nonlinear structure (150 steps per fastest period from
 //!   the quasi-static start, 700 from the lead-only one,
 //!   `nonlinear::default_steps_per_period`) is chosen from the measured drift,
 //!   and both starts at A/h = 0.5, 1, 2 are checked in
 //!   `tests/nonlinear_energy_step.rs` (which prints the drift against the step).
-//! - In-plane relaxation (issue 9 item 2): the locked single mode hardens like
+//! - In-plane relaxation: the locked single mode hardens like
 //!   Duffing with the cubic of ½ D ∫∫ ε_N,θ² (checked against the hand formula
 //!   `C̃ = D (n/R)⁴ · (3/8)(3/8)·… ` by its ratio to the relaxed one: with v, u
 //!   relaxed only the θ-constant hoop strain remains, 2/3 of ε_N,θ² at (1 − ν²)

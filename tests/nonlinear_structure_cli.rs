@@ -1,5 +1,5 @@
 //! `[nonlinear] structure`, `axisymmetric_modes`, `double_modes`, `start` through the study
-//! engine (issue 9): bad values exit 2 naming the key and the value before any
+//! engine: bad values exit 2 naming the key and the value before any
 //! work; a backbone study at p∞ = 0 writes `structure` in its records and its
 //! omega_ratio equals the kernel's (same model: to the ulp of the JSON parse).
 

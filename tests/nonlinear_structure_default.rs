@@ -1,5 +1,5 @@
 //! Which structure a nonlinear study takes when `[nonlinear] structure` is not
-//! given (issue 9 item 1: "make the validated one the default for limit
+//! given ("make the validated one the default for limit
 //! cycles"): `donnell` for limit cycles (`lco = true` or `"continuation"`),
 //! `linear` for everything else (frequency–amplitude studies such as seed
 //! Fig. 3/4), with the default RK4 step of that structure

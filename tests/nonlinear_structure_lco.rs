@@ -1,4 +1,4 @@
-//! Limit cycles with the Donnell structure (issue 9), by the existing time
+//! Limit cycles with the Donnell structure, by the existing time
 //! simulation (`lco = true` semantics, `NonlinearModalSystem::limit_cycle`):
 //! the seed's shell, SS, 40 elements, pm = 0.5 psi, n = 23, Mach 3, basis of
 //! 2 axial modes of cos nθ and cos 2nθ and 3 axisymmetric (Ritz) modes.

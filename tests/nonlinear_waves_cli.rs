@@ -54,7 +54,13 @@ steps_per_period = 100
 fn run_study(dir: &std::path::Path, name: &str, text: &str) -> serde_json::Value {
     let s = write(dir, &format!("{name}.toml"), text);
     let out = dir.join(format!("{name}.jsonl"));
-    run_ok(&["run", s.to_str().unwrap(), "--out", out.to_str().unwrap(), "--fresh"]);
+    run_ok(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--fresh",
+    ]);
     let r = records(&[&out]).into_values().next().unwrap();
     assert_eq!(r["status"], "ok", "{r}");
     r
@@ -68,37 +74,65 @@ fn f(v: &serde_json::Value) -> f64 {
 fn both_waves_and_the_boundary_in_the_record() {
     let dir = tmpdir("waves-cli");
     let both = run_study(&dir, "both", &study(""));
-    let cos = run_study(&dir, "cos", &study("companions = false\nwaves = [\"standing\"]"));
+    let cos = run_study(
+        &dir,
+        "cos",
+        &study("companions = false\nwaves = [\"standing\"]"),
+    );
     assert_ne!(both["id"], cos["id"], "companions are part of the physics");
     assert!(cos.get("branches").is_none() && cos.get("lowest_stable_lco").is_none());
-    assert_eq!(both["basis_size"], 11, "2 + 2 of n, 2 + 2 of 2n, 3 axisymmetric");
+    assert_eq!(
+        both["basis_size"], 11,
+        "2 + 2 of n, 2 + 2 of 2n, 3 axisymmetric"
+    );
     assert_eq!(cos["basis_size"], 7);
 
     let branches = both["branches"].as_array().unwrap();
     assert_eq!(branches.len(), 2);
     let (sw, tw) = (&branches[0], &branches[1]);
-    assert_eq!((sw["wave"].as_str(), tw["wave"].as_str()), (Some("standing"), Some("travelling")));
+    assert_eq!(
+        (sw["wave"].as_str(), tw["wave"].as_str()),
+        (Some("standing"), Some("travelling"))
+    );
     let pc = f(&cos["hopf_p_inf"]);
     for b in branches {
-        assert!((f(&b["hopf_p_inf"]) / pc - 1.0).abs() < 1e-6, "{}", b["hopf_p_inf"]);
+        assert!(
+            (f(&b["hopf_p_inf"]) / pc - 1.0).abs() < 1e-6,
+            "{}",
+            b["hopf_p_inf"]
+        );
         assert!(b["bifurcations"].is_array() && b["fold"].is_array());
     }
     // Top level: the standing wave's.
-    assert_eq!(both["branch"], sw["branch"].as_array().unwrap().iter().map(|o| {
-        let mut o = o.clone();
-        o.as_object_mut().unwrap().remove("floquet_max_subspace");
-        o
-    }).collect::<serde_json::Value>());
+    assert_eq!(
+        both["branch"],
+        sw["branch"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| {
+                let mut o = o.clone();
+                o.as_object_mut().unwrap().remove("floquet_max_subspace");
+                o
+            })
+            .collect::<serde_json::Value>()
+    );
     assert_eq!(both["hopf_type"], sw["hopf_type"]);
     assert_eq!(both["fold"], sw["fold"]);
 
     // The standing wave is the branch without companions; stable there,
     // unstable to the companions.
-    let (a, b) = (sw["branch"].as_array().unwrap(), cos["branch"].as_array().unwrap());
+    let (a, b) = (
+        sw["branch"].as_array().unwrap(),
+        cos["branch"].as_array().unwrap(),
+    );
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(b) {
         for key in ["p_inf", "amplitude"] {
-            assert!((f(&x[key]) / f(&y[key]) - 1.0).abs() < 1e-9, "{key}: {x} vs {y}");
+            assert!(
+                (f(&x[key]) / f(&y[key]) - 1.0).abs() < 1e-9,
+                "{key}: {x} vs {y}"
+            );
         }
         assert!((f(&x["floquet_max_subspace"]) - f(&y["floquet_max"])).abs() < 1e-9);
         assert_eq!(y["stable"], true, "{y}");
@@ -125,7 +159,10 @@ fn both_waves_and_the_boundary_in_the_record() {
     assert_eq!(sw_only["branches"].as_array().unwrap().len(), 1);
     assert!(sw_only["lowest_stable_lco"].is_null());
     let note = sw_only["note"].as_str().unwrap();
-    assert!(note.contains("no standing orbit stable in the whole basis"), "{note}");
+    assert!(
+        note.contains("no standing orbit stable in the whole basis"),
+        "{note}"
+    );
     // The travelling wave alone: the top level is its branch (the same
     // waves to round-off: the condensed solve starts from the last state it
     // solved, which the standing wave's orbits moved).
@@ -140,15 +177,27 @@ fn bad_wave_keys_exit_2_naming_the_key() {
     for (extra, key, what) in [
         ("waves = []", "nonlinear.waves", "non-empty list"),
         ("waves = [\"rotating\"]", "nonlinear.waves", "\"rotating\""),
-        ("waves = [\"standing\", \"standing\"]", "nonlinear.waves", "distinct"),
+        (
+            "waves = [\"standing\", \"standing\"]",
+            "nonlinear.waves",
+            "distinct",
+        ),
         ("waves = \"standing\"", "nonlinear.waves", "list"),
         (
             "companions = false\nwaves = [\"travelling\"]",
             "nonlinear.waves",
             "need the companions",
         ),
-        ("companions = false\nwaves = [\"standing\", \"travelling\"]", "nonlinear.waves", "companions = true"),
-        ("periodic_solver = \"shooting\"", "nonlinear.periodic_solver", "companions = false"),
+        (
+            "companions = false\nwaves = [\"standing\", \"travelling\"]",
+            "nonlinear.waves",
+            "companions = true",
+        ),
+        (
+            "periodic_solver = \"shooting\"",
+            "nonlinear.periodic_solver",
+            "companions = false",
+        ),
         ("companions = \"yes\"", "companions", "bool"),
     ] {
         let p = write(&dir, "bad.toml", &study(extra));
@@ -158,7 +207,10 @@ fn bad_wave_keys_exit_2_naming_the_key() {
         assert!(err.contains(key) && err.contains(what), "{extra}: {err}");
     }
     // The keys belong to a continuation.
-    for (extra, key) in [("waves = [\"standing\"]", "nonlinear.waves"), ("companions = true", "nonlinear.companions")] {
+    for (extra, key) in [
+        ("waves = [\"standing\"]", "nonlinear.waves"),
+        ("companions = true", "nonlinear.companions"),
+    ] {
         let text = study(extra)
             .replace("lco = \"continuation\"", "lco = true")
             .replace("continuation_orbits = 5\ncontinuation_step = 0.1\n", "")
@@ -167,7 +219,10 @@ fn bad_wave_keys_exit_2_naming_the_key() {
         let o = run(&["plan", p.to_str().unwrap()]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{extra}: {err}");
-        assert!(err.contains(key) && err.contains("only with lco"), "{extra}: {err}");
+        assert!(
+            err.contains(key) && err.contains("only with lco"),
+            "{extra}: {err}"
+        );
     }
 }
 
@@ -219,17 +274,38 @@ fn boundary_table_and_plot_across_n() {
         .filter(|l| l.starts_with("| 2"))
         .collect();
     assert_eq!(rows.len(), 4, "{md}");
-    assert!(rows[0].starts_with("| 20 | 0 |") && rows[0].contains("| 0.9000 | travelling |"), "{md}");
+    assert!(
+        rows[0].starts_with("| 20 | 0 |") && rows[0].contains("| 0.9000 | travelling |"),
+        "{md}"
+    );
     assert!(rows[1].starts_with("| 21 | 0 |"), "{md}");
-    assert!(rows[2].starts_with("| 20 | 0.5 |") && rows[2].contains("none") && rows[2].contains("no standing orbit"), "{md}");
+    assert!(
+        rows[2].starts_with("| 20 | 0.5 |")
+            && rows[2].contains("none")
+            && rows[2].contains("no standing orbit"),
+        "{md}"
+    );
     let csv = render(&res, Format::Csv);
-    let block: Vec<&str> = csv.lines().skip_while(|l| !l.contains("lowest_stable_p_inf")).collect();
+    let block: Vec<&str> = csv
+        .lines()
+        .skip_while(|l| !l.contains("lowest_stable_p_inf"))
+        .collect();
     assert_eq!(block.len(), 5, "{csv}");
-    assert!(block[1].starts_with("20,0,0,3,0.7,subcritical,supercritical,0.63,0.9,travelling,0,600,"), "{csv}");
-    assert!(block[3].starts_with("20,0.5,0,3,1.2,subcritical,supercritical,,,,,,"), "{csv}");
+    assert!(
+        block[1].starts_with("20,0,0,3,0.7,subcritical,supercritical,0.63,0.9,travelling,0,600,"),
+        "{csv}"
+    );
+    assert!(
+        block[3].starts_with("20,0.5,0,3,1.2,subcritical,supercritical,,,,,,"),
+        "{csv}"
+    );
 
     let fig = figure(&res).unwrap();
-    assert!(fig.title.starts_with("Nonlinear flutter boundary"), "{}", fig.title);
+    assert!(
+        fig.title.starts_with("Nonlinear flutter boundary"),
+        "{}",
+        fig.title
+    );
     assert!(fig.x_is_n);
     assert_eq!(fig.curves.len(), 4);
     let pts = |what: &str, pm: &str| {

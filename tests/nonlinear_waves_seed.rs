@@ -35,8 +35,8 @@ use std::time::Instant;
 fn small() -> NonlinearModalSystem {
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys =
-        StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
     let opts = NonlinearOptions {
         basis: BasisSpec {
             axial_modes: 2,
@@ -49,8 +49,14 @@ fn small() -> NonlinearModalSystem {
         steps_per_period: Some(100),
         ..Default::default()
     };
-    NonlinearModalSystem::new(&sys, Prestress::new(0.5, 0.0), &seed_flow(), NonlinearModel::Coupled, &opts)
-        .unwrap()
+    NonlinearModalSystem::new(
+        &sys,
+        Prestress::new(0.5, 0.0),
+        &seed_flow(),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap()
 }
 
 /// Both branches of a companion basis, printed; returns the boundary.
@@ -76,7 +82,8 @@ fn both_waves(m: &NonlinearModalSystem, opts: &ContinuationOptions, label: &str)
     }
     // The full-basis monodromies run on the full operators' subspace view:
     // the same orbit (the reflection-fixed operators are exact there).
-    let (stab, sw_bif) = standing_in_full_basis(&full, &full_sub, &branch, &folds, pc, w, opts).unwrap();
+    let (stab, sw_bif) =
+        standing_in_full_basis(&full, &full_sub, &branch, &folds, pc, w, opts).unwrap();
     let t_full = t.elapsed().as_secs_f64() - t_sw;
     let (waves, tw_side, tw_bif) = match travelling_branch(&full, &act, pc, w, opts) {
         Ok(b) => b,
@@ -86,39 +93,85 @@ fn both_waves(m: &NonlinearModalSystem, opts: &ContinuationOptions, label: &str)
         }
     };
     let t_tw = t.elapsed().as_secs_f64() - t_sw - t_full;
-    println!("{label}: Hopf p_c {pc:.6} ({:.3} Hz); SW {:.1} s, full-basis multipliers {:.1} s, TW {:.3} s", w / 6.283185307179586, t_sw, t_full, t_tw);
+    println!(
+        "{label}: Hopf p_c {pc:.6} ({:.3} Hz); SW {:.1} s, full-basis multipliers {:.1} s, TW {:.3} s",
+        w / 6.283185307179586,
+        t_sw,
+        t_full,
+        t_tw
+    );
     for (o, s) in branch.iter().zip(&stab) {
         let comp = s.companion.iter().map(|z| z.norm()).fold(0.0, f64::max);
         println!(
             "  SW p/pc {:.5} A/h {:.4} subspace {} full {} (companion |mu| {:.6})",
-            o.p_inf / pc, o.amplitude, o.stable, s.stable, comp
+            o.p_inf / pc,
+            o.amplitude,
+            o.stable,
+            s.stable,
+            comp
         );
     }
     for b in &sw_bif {
-        println!("  SW {} after orbit {} p/pc {:.6} A/h {:.4} mu {:.6}", b.kind.as_str(), b.orbit, b.p_inf / pc, b.amplitude, b.multiplier);
+        println!(
+            "  SW {} after orbit {} p/pc {:.6} A/h {:.4} mu {:.6}",
+            b.kind.as_str(),
+            b.orbit,
+            b.p_inf / pc,
+            b.amplitude,
+            b.multiplier
+        );
     }
     println!("  TW {}:", tw_side.as_str());
     for wv in &waves {
-        println!("  TW p/pc {:.5} A/h {:.4} f {:.3} Hz stable {} floquet_max {:.6}", wv.p_inf / pc, wv.amplitude, wv.freq_hz(), wv.stable, wv.floquet_max);
+        println!(
+            "  TW p/pc {:.5} A/h {:.4} f {:.3} Hz stable {} floquet_max {:.6}",
+            wv.p_inf / pc,
+            wv.amplitude,
+            wv.freq_hz(),
+            wv.stable,
+            wv.floquet_max
+        );
     }
     for b in &tw_bif {
-        println!("  TW {} after wave {} p/pc {:.6} A/h {:.4} mu {:.6}", b.kind.as_str(), b.orbit, b.p_inf / pc, b.amplitude, b.multiplier);
+        println!(
+            "  TW {} after wave {} p/pc {:.6} A/h {:.4} mu {:.6}",
+            b.kind.as_str(),
+            b.orbit,
+            b.p_inf / pc,
+            b.amplitude,
+            b.multiplier
+        );
     }
     let boundary = lowest_stable(&[
         BranchStability {
             wave: Wave::Standing,
-            hopf: (pc, w / 6.283185307179586, HopfType::from_first_orbit(pc, branch[0].p_inf)),
-            orbits: branch.iter().zip(&stab).map(|(o, s)| (o.p_inf, o.amplitude, o.freq_hz(), s.stable)).collect(),
+            hopf: (
+                pc,
+                w / 6.283185307179586,
+                HopfType::from_first_orbit(pc, branch[0].p_inf),
+            ),
+            orbits: branch
+                .iter()
+                .zip(&stab)
+                .map(|(o, s)| (o.p_inf, o.amplitude, o.freq_hz(), s.stable))
+                .collect(),
             bifurcations: &sw_bif,
         },
         BranchStability {
             wave: Wave::Travelling,
             hopf: (pc, w / 6.283185307179586, tw_side),
-            orbits: waves.iter().map(|w| (w.p_inf, w.amplitude, w.freq_hz(), w.stable)).collect(),
+            orbits: waves
+                .iter()
+                .map(|w| (w.p_inf, w.amplitude, w.freq_hz(), w.stable))
+                .collect(),
             bifurcations: &tw_bif,
         },
     ]);
-    println!("  lowest stable LCO: {:?} (p/pc {:?})", boundary, boundary.map(|b| b.p_inf / pc));
+    println!(
+        "  lowest stable LCO: {:?} (p/pc {:?})",
+        boundary,
+        boundary.map(|b| b.p_inf / pc)
+    );
 }
 
 #[test]
@@ -141,7 +194,12 @@ fn reflection_fixed_operators_give_the_subspace_field() {
     let ba = continue_branch(&a, pc, w, &opts).unwrap();
     let bb = continue_branch(&b, pc, w, &opts).unwrap();
     for (x, y) in ba.iter().zip(&bb) {
-        assert!((x.p_inf - y.p_inf).abs() < 1e-10 * x.p_inf, "{} {}", x.p_inf, y.p_inf);
+        assert!(
+            (x.p_inf - y.p_inf).abs() < 1e-10 * x.p_inf,
+            "{} {}",
+            x.p_inf,
+            y.p_inf
+        );
         assert!((x.amplitude - y.amplitude).abs() < 1e-10 * x.amplitude);
     }
     let (stab, _) = standing_in_full_basis(&full, &b, &ba, &[], pc, w, &opts).unwrap();
@@ -158,7 +216,11 @@ fn shipped_basis_both_waves() {
     for (n, pm) in [(24, 0.0), (24, 0.5), (26, 0.0), (26, 0.5)] {
         let t = Instant::now();
         let m = seed_continuation_basis_with_companions(n, pm, 20).unwrap();
-        println!("n = {n}, pm = {pm}: basis of {} modes built in {:.1} s", m.basis_size(), t.elapsed().as_secs_f64());
+        println!(
+            "n = {n}, pm = {pm}: basis of {} modes built in {:.1} s",
+            m.basis_size(),
+            t.elapsed().as_secs_f64()
+        );
         let opts = ContinuationOptions {
             orbits: 26,
             step: 0.1,

@@ -32,9 +32,9 @@
 
 use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
 use shellflutter::nonlinear::continuation::{ContinuationOptions, PeriodicSystem, hopf_point};
+use shellflutter::nonlinear::harmonic_balance::Closure;
 use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
 use shellflutter::nonlinear::travelling::{WaveGuess, WaveProblem, WaveScales};
-use shellflutter::nonlinear::harmonic_balance::Closure;
 use shellflutter::nonlinear::waves::{Wave, WitnessEnd, simulation_witness};
 use shellflutter::nonlinear::{
     BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
@@ -46,8 +46,8 @@ use std::time::Instant;
 fn small() -> NonlinearModalSystem {
     let shell = seed_shell();
     let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys =
-        StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23).unwrap();
+    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
+        .unwrap();
     let opts = NonlinearOptions {
         basis: BasisSpec {
             axial_modes: 2,
@@ -60,8 +60,14 @@ fn small() -> NonlinearModalSystem {
         steps_per_period: Some(100),
         ..Default::default()
     };
-    NonlinearModalSystem::new(&sys, Prestress::new(0.5, 0.0), &seed_flow(), NonlinearModel::Coupled, &opts)
-        .unwrap()
+    NonlinearModalSystem::new(
+        &sys,
+        Prestress::new(0.5, 0.0),
+        &seed_flow(),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -93,12 +99,21 @@ fn random_disturbance_settles_on_the_stable_travelling_wave() {
             .solve(&sc, &WaveGuess::of(near), Closure::FixedP(p), 1e-12, 30)
             .unwrap()
             .unwrap();
-        assert!(tw.stable, "the travelling wave at p/p_c = {ratio} is stable");
+        assert!(
+            tw.stable,
+            "the travelling wave at p/p_c = {ratio} is stable"
+        );
         let n = full.coordinates();
         let h = full.length_scale();
         let mut rng = Rng(20 + (ratio * 1e3) as u64);
         let y0: Vec<f64> = (0..2 * n)
-            .map(|i| if i < n { 0.01 * h * rng.uniform(-1.0, 1.0) } else { 0.0 })
+            .map(|i| {
+                if i < n {
+                    0.01 * h * rng.uniform(-1.0, 1.0)
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let t = Instant::now();
         let w = simulation_witness(&full, p, companion, y0, 1e-5, 100_000);

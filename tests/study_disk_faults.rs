@@ -1,4 +1,4 @@
-//! Disk faults through the real binary (issue 10): an output directory that
+//! Disk faults through the real binary: an output directory that
 //! is missing (created) or cannot be (a path under a regular file), an
 //! output that is not a regular file (`/dev/full`, a directory), a
 //! read-only file system, the file-size limit (`ulimit -f`) and a full disk.

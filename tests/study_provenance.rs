@@ -1,4 +1,4 @@
-//! Provenance through the real binary (issue 10, SPEC §3 "Provenance"):
+//! Provenance through the real binary (SPEC §3 "Provenance"):
 //! `<out>.meta.json` is written before the first record and names the
 //! canonical study, plan hash, version, build commit and start time; every
 //! record carries the short plan hash; a changed plan is refused (exit 2)

@@ -1,4 +1,4 @@
-//! OS locks and interruption through the real binary (issue 10):
+//! OS locks and interruption through the real binary:
 //! - two runs started together on one output: exactly one writes, the other
 //!   exits 1 naming the lock; a writer killed with SIGKILL leaves its lock
 //!   free at once (the OS drops an flock with its process);

@@ -1,4 +1,4 @@
-//! Robust parsing at scale (issue 10): 10 000 random mutations of the
+//! Robust parsing at scale: 10 000 random mutations of the
 //! shipped studies (`studies/*.toml`): keys deleted, duplicated, renamed,
 //! added or retyped; values swapped for NaN, ±inf, huge, negative, zero,
 //! empty lists, strings; ranges given in wrong forms (`from` alone, both

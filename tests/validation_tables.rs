@@ -175,7 +175,7 @@ fn numerics_map() {
     }
 }
 
-/// The seed shell's dense band (issue 8, item 4): for n ≤ 14 the onset comes
+/// The seed shell's dense band: for n ≤ 14 the onset comes
 /// from the crowded axial modes near the ring frequency. Onset p∞ (psi) and
 /// frequency against the basis size (ζ = 0) and against modal damping ζ
 /// (largest basis), 160 elements, Mach 3, pm = 0 and 0.5 psi; printed as the

@@ -130,7 +130,13 @@ pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
         Error::Other("standing wave in the full basis: the orbit has no Fourier series".into())
     })?;
     let n = full.coordinates();
-    let m = monodromy(full, orbit.p_inf, &embedded(sub, n, series), orbit.period, steps);
+    let m = monodromy(
+        full,
+        orbit.p_inf,
+        &embedded(sub, n, series),
+        orbit.period,
+        steps,
+    );
     let sym: Vec<usize> = sub
         .kept()
         .iter()
@@ -191,9 +197,7 @@ fn standing_test(kind: BifurcationKind, st: &StandingWaveStability) -> Option<f6
     let all: Vec<Complex64> = st.symmetric.iter().chain(&st.companion).copied().collect();
     match kind {
         BifurcationKind::Fold => mean_product_complex(st.symmetric.iter().map(|z| z - 1.0)),
-        BifurcationKind::BranchPoint => {
-            mean_product_complex(st.companion.iter().map(|z| z - 1.0))
-        }
+        BifurcationKind::BranchPoint => mean_product_complex(st.companion.iter().map(|z| z - 1.0)),
         BifurcationKind::PeriodDoubling => mean_product_complex(all.iter().map(|z| z + 1.0)),
         BifurcationKind::Torus => mean_product_complex(pairs(&all).map(|(a, b)| a * b - 1.0)),
     }
@@ -214,7 +218,9 @@ fn standing_critical(kind: BifurcationKind, st: &StandingWaveStability) -> Optio
         BifurcationKind::PeriodDoubling => nearest(&all, -1.0),
         BifurcationKind::Torus => {
             let (a, _) = pairs(&all).min_by(|x, y| {
-                (x.0 * x.1 - 1.0).norm().total_cmp(&(y.0 * y.1 - 1.0).norm())
+                (x.0 * x.1 - 1.0)
+                    .norm()
+                    .total_cmp(&(y.0 * y.1 - 1.0).norm())
             })?;
             (a.im.abs() > 1e-6 * a.norm()).then_some(if a.im < 0.0 { a.conj() } else { a })
         }

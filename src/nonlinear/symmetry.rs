@@ -65,7 +65,10 @@ impl O2Action {
             .collect();
         Self {
             wave: factors.iter().map(|f| f.0).collect(),
-            odd: factors.iter().map(|&(k, t, _)| k != 0 && t == Trig::Sin).collect(),
+            odd: factors
+                .iter()
+                .map(|&(k, t, _)| k != 0 && t == Trig::Sin)
+                .collect(),
             partner,
         }
     }
@@ -160,7 +163,11 @@ impl O2Action {
                 if let Some(j) = self.partner[i] {
                     let k = self.wave[i] as f64;
                     // cos: (G q)_a = −k b; sin: (G q)_b = k a.
-                    out[off + i] = if self.odd[i] { k * z[off + j] } else { -k * z[off + j] };
+                    out[off + i] = if self.odd[i] {
+                        k * z[off + j]
+                    } else {
+                        -k * z[off + j]
+                    };
                 }
             }
         }
@@ -198,7 +205,9 @@ impl<'a, S: PeriodicSystem + ?Sized> FixedSubspace<'a, S> {
         let lead = keep
             .iter()
             .position(|&i| i == system.lead())
-            .ok_or_else(|| Error::Other("fixed subspace: the lead coordinate is not in it".into()))?;
+            .ok_or_else(|| {
+                Error::Other("fixed subspace: the lead coordinate is not in it".into())
+            })?;
         Ok(Self { system, keep, lead })
     }
 
@@ -283,7 +292,9 @@ impl<S: PeriodicSystem + ?Sized> PeriodicSystem for FixedSubspace<'_, S> {
         let full = self.embed(y);
         let mut df = vec![0.0; full.len()];
         let mut dp = dfdp.as_ref().map(|_| vec![0.0; full.len()]);
-        let j = self.system.linearization(p, &full, &mut df, dp.as_deref_mut());
+        let j = self
+            .system
+            .linearization(p, &full, &mut df, dp.as_deref_mut());
         self.extract(&df, dy);
         if let (Some(out), Some(d)) = (dfdp, dp) {
             self.extract(&d, out);

@@ -85,14 +85,24 @@ impl TravellingWave {
     /// The state `y₀ = (q₀, c G q₀)` at t = 0 in the fixed frame.
     pub fn state(&self, action: &O2Action) -> Vec<f64> {
         let mut y = self.q0.clone();
-        y.extend(action.generate(&self.q0).iter().map(|v| v * self.wave_speed));
+        y.extend(
+            action
+                .generate(&self.q0)
+                .iter()
+                .map(|v| v * self.wave_speed),
+        );
         y
     }
 
     /// The same orbit as a Fourier series in τ = k |c| t (harmonic m for
     /// the families of wave number m k; a family of another wave number is
     /// an error), with `harmonics` ≥ the highest m.
-    pub fn series(&self, action: &O2Action, lead: usize, harmonics: usize) -> Result<FourierSeries> {
+    pub fn series(
+        &self,
+        action: &O2Action,
+        lead: usize,
+        harmonics: usize,
+    ) -> Result<FourierSeries> {
         let n = self.q0.len();
         let k = action.wave(lead);
         let sign = self.wave_speed.signum();
@@ -115,7 +125,9 @@ impl TravellingWave {
             }
             let m = w / k;
             let j = action.partner(i).ok_or_else(|| {
-                Error::Other(format!("travelling wave as a series: coordinate {i} has no partner"))
+                Error::Other(format!(
+                    "travelling wave as a series: coordinate {i} has no partner"
+                ))
             })?;
             // R(±mτ) of (a, b): a cos mτ ∓ b sin mτ (cos), b cos mτ ± a sin mτ (sin).
             let (a, b) = (self.q0[i], self.q0[j]);
@@ -213,7 +225,9 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
         let g = a.generator();
         // J_q̇ G (n × n)
         let jvg = Mat::from_fn(n, n, |r, col| {
-            (0..n).map(|k| jm[(n + r, n + k)] * g[(k, col)]).sum::<f64>()
+            (0..n)
+                .map(|k| jm[(n + r, n + k)] * g[(k, col)])
+                .sum::<f64>()
         });
         let gg = &g * &g;
         let fq = Mat::from_fn(n, n, |r, col| {
@@ -221,13 +235,11 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
         });
         let f: Vec<f64> = (0..n).map(|r| dy[n + r] - c * c * ggq[r]).collect();
         let fc: Vec<f64> = (0..n)
-            .map(|r| {
-                (0..n).map(|k| jm[(n + r, n + k)] * gq[k]).sum::<f64>() - 2.0 * c * ggq[r]
-            })
+            .map(|r| (0..n).map(|k| jm[(n + r, n + k)] * gq[k]).sum::<f64>() - 2.0 * c * ggq[r])
             .collect();
         let fp = dfdp[n..].to_vec();
-        let finite = f.iter().chain(&fc).chain(&fp).all(|v| v.is_finite())
-            && fq.norm_max().is_finite();
+        let finite =
+            f.iter().chain(&fc).chain(&fp).all(|v| v.is_finite()) && fq.norm_max().is_finite();
         finite.then_some(Linearised {
             f,
             fq,
@@ -272,7 +284,9 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
             let obs = [q0[lead] / h, c / sc.c0, p / sc.p_c];
             let extra = match closure {
                 Closure::FixedP(_) => 0.0,
-                Closure::Linear { c: w, rhs } => w[0] * obs[0] + w[1] * obs[1] + w[2] * obs[2] - rhs,
+                Closure::Linear { c: w, rhs } => {
+                    w[0] * obs[0] + w[1] * obs[1] + w[2] * obs[2] - rhs
+                }
             };
             let phase = q0[self.companion] / h;
             let norm = lin
@@ -373,14 +387,20 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
         // The rotation's direction G y₀ is neutral: L G y₀ = 0 to round-off.
         let gy = self.action.generate(&w.state(self.action));
         let lgy: f64 = (0..2 * n)
-            .map(|r| (0..2 * n).map(|col| l[(r, col)] * gy[col]).sum::<f64>().powi(2))
+            .map(|r| {
+                (0..2 * n)
+                    .map(|col| l[(r, col)] * gy[col])
+                    .sum::<f64>()
+                    .powi(2)
+            })
             .sum::<f64>()
             .sqrt();
         let gy_norm = gy.iter().map(|v| v * v).sum::<f64>().sqrt();
-        w.neutral_residual = lgy / (l.norm_l2().max(f64::MIN_POSITIVE) * gy_norm.max(f64::MIN_POSITIVE));
-        let ev = balanced(l, n).eigenvalues().map_err(|e| {
-            Error::Eigen(format!("travelling wave at p_inf = {}: {e:?}", w.p_inf))
-        })?;
+        w.neutral_residual =
+            lgy / (l.norm_l2().max(f64::MIN_POSITIVE) * gy_norm.max(f64::MIN_POSITIVE));
+        let ev = balanced(l, n)
+            .eigenvalues()
+            .map_err(|e| Error::Eigen(format!("travelling wave at p_inf = {}: {e:?}", w.p_inf)))?;
         let (k0, _) = ev
             .iter()
             .enumerate()
@@ -395,7 +415,11 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
             .filter(|(i, _)| *i != k0)
             .map(|(_, z)| *z)
             .collect();
-        let re = w.eigenvalues.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        let re = w
+            .eigenvalues
+            .iter()
+            .map(|z| z.re)
+            .fold(f64::NEG_INFINITY, f64::max);
         w.floquet_max = (re * w.period()).exp();
         w.stable = w.floquet_max < 1.0 + 1e-6;
         Ok(w)
@@ -491,7 +515,8 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
         g.p_inf = p_c + 2.0 * (first.p_inf - p_c);
         let second = self.wave_with_amplitude(&sc, &g, a2, opts)?;
         let mut branch = vec![first, second];
-        let observed = |w: &TravellingWave| [w.q0[lead] / h, w.wave_speed / sc.c0, w.p_inf / sc.p_c];
+        let observed =
+            |w: &TravellingWave| [w.q0[lead] / h, w.wave_speed / sc.c0, w.p_inf / sc.p_c];
         let mut shrink = 1.0f64;
         while branch.len() < opts.orbits {
             let k = branch.len();
@@ -508,13 +533,24 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
             let ds = full * shrink;
             let f = ds / norm;
             let guess = WaveGuess {
-                q0: wb.q0.iter().zip(&wa.q0).map(|(b, a)| b + f * (b - a)).collect(),
+                q0: wb
+                    .q0
+                    .iter()
+                    .zip(&wa.q0)
+                    .map(|(b, a)| b + f * (b - a))
+                    .collect(),
                 wave_speed: wb.wave_speed + f * (wb.wave_speed - wa.wave_speed),
                 p_inf: wb.p_inf + f * (wb.p_inf - wa.p_inf),
             };
             let rhs = tau.iter().zip(&xb).map(|(t, o)| t * o).sum::<f64>() + ds;
             let closure = Closure::Linear { c: tau, rhs };
-            let failure = match self.solve(&sc, &guess, closure, WAVE_TOL, opts.max_iterations.max(20)) {
+            let failure = match self.solve(
+                &sc,
+                &guess,
+                closure,
+                WAVE_TOL,
+                opts.max_iterations.max(20),
+            ) {
                 Ok(Some(w)) if w.amplitude < 1e-3 * wb.amplitude || w.amplitude < 1e-9 => format!(
                     "the corrector fell onto the trivial equilibrium after wave {k} (p_inf = {:.6})",
                     wb.p_inf
@@ -562,7 +598,13 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
         let (lo, hi) = (&branch[k], &branch[k + 1]);
         let left = solve(lo, lo.amplitude)?;
         let right = solve(hi, hi.amplitude)?;
-        illinois(left, right, |w| w.dp_dclosure, |w| w.amplitude, |near, a| solve(near, a))
+        illinois(
+            left,
+            right,
+            |w| w.dp_dclosure,
+            |w| w.amplitude,
+            |near, a| solve(near, a),
+        )
     }
 }
 
@@ -598,7 +640,11 @@ pub fn illinois<T: Clone>(
         if !(xm.is_finite() && (xm - xa) * (xm - xb) < 0.0) {
             xm = 0.5 * (xa + xb);
         }
-        let near = if (xm - xa).abs() < (xm - xb).abs() { &a } else { &b };
+        let near = if (xm - xa).abs() < (xm - xb).abs() {
+            &a
+        } else {
+            &b
+        };
         let m = at(near, xm)?;
         let gm = g(&m);
         if gm.abs() < 1e-12 * scale {

@@ -472,7 +472,10 @@ fn flutter_boundary(results: &Results) -> Figure {
         label: format!("{what}, {}", c.label),
         ..c
     };
-    let mut all: Vec<Curve> = onset.into_iter().map(|c| named(c, "linear onset p_c")).collect();
+    let mut all: Vec<Curve> = onset
+        .into_iter()
+        .map(|c| named(c, "linear onset p_c"))
+        .collect();
     all.extend(lowest.into_iter().map(|c| {
         // Dashed: the boundary lies below the onset where a subcritical
         // wave's stable large orbits reach below p_c.

@@ -732,12 +732,15 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         // the bisections of 3 bifurcations, ~17 min of CPU),
                         // about a shooting orbit of the whole basis; the
                         // tensors of twice the modes of n cost ~4x.
-                        let whole = (modes + nl.axial_modes + nl.double_modes.unwrap_or(nl.axial_modes))
-                            as f64
-                            / 48.0;
+                        let whole =
+                            (modes + nl.axial_modes + nl.double_modes.unwrap_or(nl.axial_modes))
+                                as f64
+                                / 48.0;
                         3.0 * solve
                             + 4.0 * tensors
-                            + (c.orbits as f64 + 10.0) * 28.0 * whole.powf(3.5)
+                            + (c.orbits as f64 + 10.0)
+                                * 28.0
+                                * whole.powf(3.5)
                                 * (nl.steps_per_period as f64 / 100.0)
                     } else {
                         let orbit = 0.5 * (modes as f64 / 34.0).powf(3.5);

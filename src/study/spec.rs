@@ -839,7 +839,10 @@ impl Study {
                 }
                 // Without companions a job is what it was before them.
                 if c.companions {
-                    k.push_str(&format!(";companions=true;waves={}", c.waves.names().join(",")));
+                    k.push_str(&format!(
+                        ";companions=true;waves={}",
+                        c.waves.names().join(",")
+                    ));
                 }
             }
         }
@@ -1426,7 +1429,9 @@ impl Validator<'_> {
             if waves.travelling && !companions {
                 return Err(self.invalid(
                     "nonlinear.waves",
-                    n.waves.as_ref().map_or("[\"travelling\"]".into(), |v| v.to_string()),
+                    n.waves
+                        .as_ref()
+                        .map_or("[\"travelling\"]".into(), |v| v.to_string()),
                     "travelling waves need the companions sin nθ (companions = true)",
                 ));
             }

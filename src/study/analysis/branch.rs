@@ -434,7 +434,14 @@ fn boundary(
             orbits: r
                 .orbits
                 .iter()
-                .map(|o| (o.point.p_inf, o.point.amplitude, o.point.lco_freq_hz, o.point.stable))
+                .map(|o| {
+                    (
+                        o.point.p_inf,
+                        o.point.amplitude,
+                        o.point.lco_freq_hz,
+                        o.point.stable,
+                    )
+                })
                 .collect(),
             bifurcations: &r.bifurcations,
         })
@@ -452,11 +459,12 @@ fn boundary(
                 )
             })
             .collect();
-        why.extend(
-            branches
-                .iter()
-                .filter_map(|b| b.result.as_ref().err().map(|e| format!("{} wave failed: {e}", b.wave.as_str()))),
-        );
+        why.extend(branches.iter().filter_map(|b| {
+            b.result
+                .as_ref()
+                .err()
+                .map(|e| format!("{} wave failed: {e}", b.wave.as_str()))
+        }));
         why.join("; ")
     })
 }
