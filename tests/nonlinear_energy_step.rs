@@ -57,6 +57,7 @@ fn modal(
             axisymmetric_modes: Some(3),
             double_modes: None,
             axisymmetric_ritz: true,
+            double_companion: false,
         },
         structure: StructureOptions::donnell(),
         steps_per_period: steps,

@@ -59,6 +59,7 @@ fn basis(axi: usize, companion: bool, double: bool) -> BasisSpec {
         axisymmetric_modes: Some(axi.max(1)),
         double_modes: None,
         axisymmetric_ritz: true,
+        double_companion: false,
     }
 }
 
