@@ -21,7 +21,9 @@
 //! - on a travelling wave the condensed axisymmetric coordinates are static:
 //!   q_A at the pattern rotated by any angle equal to 1e-10 relative.
 
-use shellflutter::nonlinear::bifurcation::standing_wave_stability;
+use shellflutter::nonlinear::bifurcation::{
+    standing_wave_stability, standing_wave_stability_evaluated,
+};
 use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
 use shellflutter::nonlinear::continuation::{
     ContinuationOptions, PeriodicSystem, Scales, continue_branch, hopf_point,
@@ -220,6 +222,18 @@ fn seed_shell_waves_on_a_companion_basis() {
     for o in &branch {
         let st = standing_wave_stability(&c, &sub, o, sc.steps).unwrap();
         let comp = st.companion.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        // The blocks' monodromies on the interpolated samples against the
+        // whole basis' monodromy on Jacobians evaluated at every step.
+        let ev = standing_wave_stability_evaluated(&c, &sub, o, sc.steps).unwrap();
+        let comp_ev = ev.companion.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        println!(
+            "    interpolated blocks vs evaluated: floquet_max {:.1e}, companion {:.1e}",
+            st.floquet_max - ev.floquet_max,
+            comp - comp_ev
+        );
+        assert!((st.floquet_max - ev.floquet_max).abs() < 1e-6);
+        assert!((comp - comp_ev).abs() < 1e-6);
+        assert_eq!(st.stable, ev.stable);
         println!(
             "  SW p {:.6} A/h {:.4} stable (subspace) {} full {} floquet_max sym-subspace {:.6} companion {:.6} trivial {:.1e} {:.1e}",
             o.p_inf,

@@ -33,7 +33,7 @@
 //! whose nearest factor is such a pair is dropped.
 
 use super::continuation::{ContinuationOptions, PeriodicOrbit, orbit_with_amplitude_near};
-use super::harmonic_balance::{FourierSeries, monodromy};
+use super::harmonic_balance::{FourierSeries, monodromy, monodromy_interpolated};
 use super::periodic::{PeriodicSystem, floquet_multipliers};
 use super::symmetry::FixedSubspace;
 use super::travelling::{TravellingWave, WaveProblem, illinois};
@@ -119,16 +119,76 @@ fn embedded<S: PeriodicSystem + ?Sized>(
 }
 
 /// The full-basis multipliers of a standing-wave orbit of `sub` (a
-/// harmonic-balance orbit: its series), the monodromy in `steps` RK4 steps.
+/// harmonic-balance orbit: its series). The whole basis' Jacobian is
+/// evaluated at the harmonic balance's N = 4H + 1 samples of the orbit only;
+/// each block's monodromy is integrated in `steps` RK4 steps on the
+/// trigonometric interpolant of its samples (as the subspace orbit's own
+/// multipliers are: exact for cubic forces), the companion block at the size
+/// of the sin families. Where the samples are not block-diagonal to 1e-9 of
+/// their largest entry (a state off the fixed subspace), the whole basis'
+/// monodromy is integrated on evaluated Jacobians instead
+/// ([`standing_wave_stability_evaluated`]).
 pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
     full: &S,
     sub: &FixedSubspace<'_, S>,
     orbit: &PeriodicOrbit,
     steps: usize,
 ) -> Result<StandingWaveStability> {
-    let series = orbit.series.as_ref().ok_or_else(|| {
-        Error::Other("standing wave in the full basis: the orbit has no Fourier series".into())
-    })?;
+    let series = sw_series(orbit)?;
+    let n = full.coordinates();
+    let (sym, comp) = sw_blocks(sub, n);
+    let embedded = embedded(sub, n, series);
+    let samples = 4 * series.harmonics + 1;
+    let omega = 2.0 * std::f64::consts::PI / orbit.period;
+    let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
+    let (mut js, mut jc) = (
+        Vec::with_capacity(samples * sym.len() * sym.len()),
+        Vec::with_capacity(samples * comp.len() * comp.len()),
+    );
+    let (mut largest, mut coupling) = (0.0f64, 0.0f64);
+    for k in 0..samples {
+        embedded.eval(
+            2.0 * std::f64::consts::PI * k as f64 / samples as f64,
+            &mut q,
+            &mut dq,
+        );
+        let mut y = q.clone();
+        y.extend(dq.iter().map(|v| omega * v));
+        let j = full.vector_field_jacobian(orbit.p_inf, &y);
+        for r in 0..2 * n {
+            for c in 0..2 * n {
+                largest = largest.max(j[(r, c)].abs());
+            }
+        }
+        for &r in &sym {
+            for &c in &comp {
+                coupling = coupling.max(j[(r, c)].abs()).max(j[(c, r)].abs());
+            }
+        }
+        for (idx, out) in [(&sym, &mut js), (&comp, &mut jc)] {
+            for &r in idx.iter() {
+                out.extend(idx.iter().map(|&c| j[(r, c)]));
+            }
+        }
+    }
+    if coupling > 1e-9 * largest {
+        return standing_wave_stability_evaluated(full, sub, orbit, steps);
+    }
+    let m_sym = monodromy_interpolated(sym.len() / 2, &js, samples, orbit.period, steps);
+    let m_comp = monodromy_interpolated(comp.len() / 2, &jc, samples, orbit.period, steps);
+    sw_stability(orbit, m_sym, (!comp.is_empty()).then_some(m_comp))
+}
+
+/// [`standing_wave_stability`] by the whole basis' monodromy in `steps` RK4
+/// steps with the Jacobian evaluated at every step (two evaluations a step):
+/// the independent check of the interpolated blocks.
+pub fn standing_wave_stability_evaluated<S: PeriodicSystem + ?Sized>(
+    full: &S,
+    sub: &FixedSubspace<'_, S>,
+    orbit: &PeriodicOrbit,
+    steps: usize,
+) -> Result<StandingWaveStability> {
+    let series = sw_series(orbit)?;
     let n = full.coordinates();
     let m = monodromy(
         full,
@@ -137,14 +197,43 @@ pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
         orbit.period,
         steps,
     );
+    let (sym, comp) = sw_blocks(sub, n);
+    let block = |idx: &[usize]| Mat::from_fn(idx.len(), idx.len(), |r, c| m[(idx[r], idx[c])]);
+    sw_stability(orbit, block(&sym), (!comp.is_empty()).then(|| block(&comp)))
+}
+
+fn sw_series(orbit: &PeriodicOrbit) -> Result<&FourierSeries> {
+    orbit.series.as_ref().ok_or_else(|| {
+        Error::Other("standing wave in the full basis: the orbit has no Fourier series".into())
+    })
+}
+
+/// The state indices (coordinates, then their velocities) of the symmetric
+/// block (the subspace's) and of the companion block (the rest).
+fn sw_blocks<S: PeriodicSystem + ?Sized>(
+    sub: &FixedSubspace<'_, S>,
+    n: usize,
+) -> (Vec<usize>, Vec<usize>) {
     let sym: Vec<usize> = sub
         .kept()
         .iter()
         .copied()
         .chain(sub.kept().iter().map(|i| n + i))
         .collect();
-    let comp: Vec<usize> = (0..2 * n).filter(|i| !sym.contains(i)).collect();
-    let block = |idx: &[usize]| Mat::from_fn(idx.len(), idx.len(), |r, c| m[(idx[r], idx[c])]);
+    let comp: Vec<usize> = (0..n)
+        .filter(|i| !sub.kept().contains(i))
+        .chain((0..n).filter(|i| !sub.kept().contains(i)).map(|i| n + i))
+        .collect();
+    (sym, comp)
+}
+
+/// The multipliers of the two blocks' monodromies, the trivial one of each
+/// set aside.
+fn sw_stability(
+    orbit: &PeriodicOrbit,
+    m_sym: Mat<f64>,
+    m_comp: Option<Mat<f64>>,
+) -> Result<StandingWaveStability> {
     let eig = |b: Mat<f64>| {
         floquet_multipliers(&b, orbit.period).ok_or_else(|| {
             Error::Eigen(format!(
@@ -153,11 +242,10 @@ pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
             ))
         })
     };
-    let (symmetric, t0) = without_trivial(eig(block(&sym))?);
-    let (companion, t1) = if comp.is_empty() {
-        (Vec::new(), Complex64::new(1.0, 0.0))
-    } else {
-        without_trivial(eig(block(&comp))?)
+    let (symmetric, t0) = without_trivial(eig(m_sym)?);
+    let (companion, t1) = match m_comp {
+        None => (Vec::new(), Complex64::new(1.0, 0.0)),
+        Some(m) => without_trivial(eig(m)?),
     };
     let floquet_max = symmetric
         .iter()
