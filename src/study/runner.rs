@@ -725,12 +725,13 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                     if c.shooting {
                         3.0 * solve + c.orbits as f64 * shooting_orbit
                     } else if c.companions && c.waves.standing {
-                        // With companions the standing wave's orbits take a
-                        // monodromy in the whole basis (twice the modes of n
-                        // and 2n): ~30 s an orbit with the shipped basis (12 + 12,
-                        // 2 + 2, 20 condensed; n = 24, pm = 0: 26 orbits and
-                        // the bisections of 3 bifurcations, ~17 min of CPU),
-                        // about a shooting orbit of the whole basis; the
+                        // With companions the standing wave's orbits take
+                        // their multipliers in the whole basis (twice the
+                        // modes of n and 2n), and the travelling wave its own
+                        // branch: the shipped basis (12 + 12, 2 + 2, 20
+                        // condensed; n = 24, pm = 0: 26 orbits of each wave
+                        // and the bisections of 7 bifurcations) took 275 s of
+                        // CPU, ~7.4 s an orbit of the standing wave; the
                         // tensors of twice the modes of n cost ~4x.
                         let whole =
                             (modes + nl.axial_modes + nl.double_modes.unwrap_or(nl.axial_modes))
@@ -739,7 +740,7 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         3.0 * solve
                             + 4.0 * tensors
                             + (c.orbits as f64 + 10.0)
-                                * 28.0
+                                * 7.4
                                 * whole.powf(3.5)
                                 * (nl.steps_per_period as f64 / 100.0)
                     } else {
