@@ -438,29 +438,6 @@ fn travelling_wave_point_shipped_basis(bencher: divan::Bencher) {
 
 #[divan::bench(sample_count = 20, sample_size = 5)]
 fn travelling_wave_point_small_basis(bencher: divan::Bencher) {
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
-        .unwrap();
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 2,
-            companion: true,
-            double_companion: true,
-            axisymmetric_modes: Some(3),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        steps_per_period: Some(100),
-        ..Default::default()
-    };
-    let m = NonlinearModalSystem::new(
-        &sys,
-        Prestress::new(0.5, 0.0),
-        &Flow::classical(3.0, 8400.0),
-        NonlinearModel::Coupled,
-        &opts,
-    )
-    .unwrap();
+    let m = shellflutter::samples::seed_small_companion_basis().unwrap();
     travelling_point(bencher, m);
 }

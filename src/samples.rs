@@ -219,6 +219,21 @@ pub fn seed_continuation_basis_with_companions(
     seed_donnell_system(n, pm, 160, basis, 0.0, Some(100))
 }
 
+/// The small companion basis of the wave tests and benches: the seed shell
+/// on 40 elements, n = 23, pm = 0.5, 2 radial modes of each of cos nθ,
+/// sin nθ, cos 2nθ and sin 2nθ, 3 axisymmetric, no damping, 100 RK4 steps
+/// per shortest period.
+pub fn seed_small_companion_basis() -> crate::Result<crate::nonlinear::NonlinearModalSystem> {
+    let basis = crate::nonlinear::BasisSpec {
+        axial_modes: 2,
+        companion: true,
+        double_companion: true,
+        axisymmetric_modes: Some(3),
+        ..Default::default()
+    };
+    seed_donnell_system(23, 0.5, 40, basis, 0.0, Some(100))
+}
+
 /// The seed shell's Donnell modal system on any basis: simply supported,
 /// `elements` uniform elements, wave number `n`, internal pressure `pm`,
 /// Mach 3, modal damping ζ = `zeta`, RK4 at `steps_per_period`.

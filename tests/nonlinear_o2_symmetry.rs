@@ -21,6 +21,7 @@
 //! - on a travelling wave the condensed axisymmetric coordinates are static:
 //!   q_A at the pattern rotated by any angle equal to 1e-10 relative.
 
+use shellflutter::nonlinear::NonlinearModalSystem;
 use shellflutter::nonlinear::bifurcation::{
     standing_wave_stability, standing_wave_stability_evaluated,
 };
@@ -31,38 +32,11 @@ use shellflutter::nonlinear::continuation::{
 use shellflutter::nonlinear::harmonic_balance::{self as hb, Closure, HbGuess};
 use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
 use shellflutter::nonlinear::travelling::WaveProblem;
-use shellflutter::nonlinear::{
-    BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
-};
-use shellflutter::samples::{Rng, seed_flow, seed_shell};
-use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
+use shellflutter::samples::Rng;
 use std::f64::consts::PI;
 
 fn companion_basis() -> NonlinearModalSystem {
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
-        .unwrap();
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 2,
-            companion: true,
-            double_companion: true,
-            axisymmetric_modes: Some(3),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        steps_per_period: Some(100),
-        ..Default::default()
-    };
-    NonlinearModalSystem::new(
-        &sys,
-        Prestress::new(0.5, 0.0),
-        &seed_flow(),
-        NonlinearModel::Coupled,
-        &opts,
-    )
-    .unwrap()
+    shellflutter::samples::seed_small_companion_basis().unwrap()
 }
 
 fn check_equivariance<S: PeriodicSystem + ?Sized>(s: &S, act: &O2Action, p: f64, seed: u64) {

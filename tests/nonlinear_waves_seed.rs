@@ -17,6 +17,7 @@
 //! pm = 0, 0.5, their verdicts and cost printed;
 //! `cargo test --release --test nonlinear_waves_seed -- --ignored --nocapture`.
 
+use shellflutter::nonlinear::NonlinearModalSystem;
 use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
 use shellflutter::nonlinear::continuation::{
     ContinuationOptions, HopfType, continue_branch, fold_point, hopf_point,
@@ -25,38 +26,11 @@ use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action, reflection_fixe
 use shellflutter::nonlinear::waves::{
     BranchStability, Wave, lowest_stable, standing_in_full_basis, travelling_branch,
 };
-use shellflutter::nonlinear::{
-    BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
-};
-use shellflutter::samples::{seed_continuation_basis_with_companions, seed_flow, seed_shell};
-use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
+use shellflutter::samples::seed_continuation_basis_with_companions;
 use std::time::Instant;
 
 fn small() -> NonlinearModalSystem {
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
-        .unwrap();
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 2,
-            companion: true,
-            double_companion: true,
-            axisymmetric_modes: Some(3),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        steps_per_period: Some(100),
-        ..Default::default()
-    };
-    NonlinearModalSystem::new(
-        &sys,
-        Prestress::new(0.5, 0.0),
-        &seed_flow(),
-        NonlinearModel::Coupled,
-        &opts,
-    )
-    .unwrap()
+    shellflutter::samples::seed_small_companion_basis().unwrap()
 }
 
 /// Both branches of a companion basis, printed; returns the boundary.

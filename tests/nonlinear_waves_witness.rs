@@ -30,44 +30,18 @@
 //! cycles of the condensed field are integrated:
 //! `cargo test --release --test nonlinear_waves_witness -- --ignored --nocapture`.
 
+use shellflutter::nonlinear::NonlinearModalSystem;
 use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
 use shellflutter::nonlinear::continuation::{ContinuationOptions, PeriodicSystem, hopf_point};
 use shellflutter::nonlinear::harmonic_balance::Closure;
 use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
 use shellflutter::nonlinear::travelling::{WaveGuess, WaveProblem, WaveScales};
 use shellflutter::nonlinear::waves::{Wave, WitnessEnd, simulation_witness};
-use shellflutter::nonlinear::{
-    BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
-};
-use shellflutter::samples::{Rng, seed_flow, seed_shell};
-use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
+use shellflutter::samples::Rng;
 use std::time::Instant;
 
 fn small() -> NonlinearModalSystem {
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 40).unwrap();
-    let sys = StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, 23)
-        .unwrap();
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 2,
-            companion: true,
-            double_companion: true,
-            axisymmetric_modes: Some(3),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        steps_per_period: Some(100),
-        ..Default::default()
-    };
-    NonlinearModalSystem::new(
-        &sys,
-        Prestress::new(0.5, 0.0),
-        &seed_flow(),
-        NonlinearModel::Coupled,
-        &opts,
-    )
-    .unwrap()
+    shellflutter::samples::seed_small_companion_basis().unwrap()
 }
 
 #[test]
