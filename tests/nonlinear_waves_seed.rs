@@ -56,11 +56,19 @@ fn both_waves(m: &NonlinearModalSystem, opts: &ContinuationOptions, label: &str)
     }
     // The full-basis monodromies run on the full operators' subspace view:
     // the same orbit (the reflection-fixed operators are exact there).
-    let (stab, sw_bif) =
-        standing_in_full_basis(&full, &full_sub, &branch, &folds, pc, w, opts).unwrap();
+    let sw = standing_in_full_basis(&full, &full_sub, &branch, &folds, pc, w, opts).unwrap();
+    let (stab, sw_bif) = (sw.stability, sw.bifurcations);
+    for note in &sw.notes {
+        println!("  SW note: {note}");
+    }
     let t_full = t.elapsed().as_secs_f64() - t_sw;
     let (waves, tw_side, tw_bif) = match travelling_branch(&full, &act, pc, w, opts) {
-        Ok(b) => b,
+        Ok(b) => {
+            for note in &b.notes {
+                println!("  TW note: {note}");
+            }
+            (b.waves, b.hopf_type, b.bifurcations)
+        }
         Err(e) => {
             println!("  TW branch failed: {e}");
             (Vec::new(), HopfType::Supercritical, Vec::new())
@@ -176,7 +184,9 @@ fn reflection_fixed_operators_give_the_subspace_field() {
         );
         assert!((x.amplitude - y.amplitude).abs() < 1e-10 * x.amplitude);
     }
-    let (stab, _) = standing_in_full_basis(&full, &b, &ba, &[], pc, w, &opts).unwrap();
+    let stab = standing_in_full_basis(&full, &b, &ba, &[], pc, w, &opts)
+        .unwrap()
+        .stability;
     for (o, s) in ba.iter().zip(&stab) {
         let sym = s.symmetric.iter().map(|z| z.norm()).fold(0.0, f64::max);
         assert!((sym - o.floquet_max).abs() < 1e-6);

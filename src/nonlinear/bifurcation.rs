@@ -14,10 +14,16 @@
 //! stable in the full basis: every other |μ| < 1
 //! ```
 //!
+//! The trivial multipliers are set aside by deflating each block's monodromy
+//! by its known eigenvector ([`deflated`]): picking the multiplier nearest 1
+//! would take a critical one for it near a branch point.
+//!
 //! Test functions (continuous in the multipliers μ, or the rotating frame's
 //! eigenvalues λ of a travelling wave; the trivial ones left out), each
-//! changing sign where its bifurcation lies, written as sign(∏)·|∏|^{1/m}
-//! (the geometric mean of the m factors, to keep them of order one):
+//! changing sign where its bifurcation lies, written as sign(∏)·min |factor|
+//! (zero where a factor is and linear in it there, so the bracketing secant
+//! converges in a few orbits; a geometric mean |∏|^{1/m} of m factors would
+//! flatten the critical one to its m-th root):
 //!
 //! ```text
 //! fold                 standing: ∏ (μ − 1) over M_sym     travelling: dp/ds = 0 (the bordered tangent)
@@ -29,12 +35,13 @@
 //! A sign change between two orbits of a branch is located by the
 //! bracketing secant ([`super::travelling::illinois`]) on q_lead(0)/h over
 //! amplitude-prescribed orbits. The torus functions also vanish at a real
-//! pair μ, 1/μ (λ, −λ: a neutral saddle, no bifurcation): a located point
-//! whose nearest factor is such a pair is dropped.
+//! pair μ, 1/μ (λ, −λ: a neutral saddle, no bifurcation): a sign change
+//! whose nearest factor is such a pair at both orbits is not located, and a
+//! located point whose nearest factor is one is dropped.
 
 use super::continuation::{ContinuationOptions, PeriodicOrbit, orbit_with_amplitude_near};
 use super::harmonic_balance::{FourierSeries, monodromy, monodromy_interpolated};
-use super::periodic::{PeriodicSystem, floquet_multipliers};
+use super::periodic::{PeriodicSystem, deflated, floquet_multipliers};
 use super::symmetry::FixedSubspace;
 use super::travelling::{TravellingWave, WaveProblem, illinois};
 use crate::error::{Error, Result};
@@ -73,6 +80,14 @@ pub struct Bifurcation {
     pub freq_hz: f64,
     /// The critical Floquet multiplier (a travelling wave's exp(λT)).
     pub multiplier: Complex64,
+}
+
+/// The bifurcations located along a branch, and why the location of the
+/// others failed (a sign change whose orbits did not converge).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Located {
+    pub bifurcations: Vec<Bifurcation>,
+    pub failed: Vec<String>,
 }
 
 /// A standing wave's Floquet multipliers in the full basis (module docs).
@@ -146,6 +161,7 @@ pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
         Vec::with_capacity(samples * comp.len() * comp.len()),
     );
     let (mut largest, mut coupling) = (0.0f64, 0.0f64);
+    let mut neutral = None;
     for k in 0..samples {
         embedded.eval(
             2.0 * std::f64::consts::PI * k as f64 / samples as f64,
@@ -154,7 +170,11 @@ pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
         );
         let mut y = q.clone();
         y.extend(dq.iter().map(|v| omega * v));
-        let j = full.vector_field_jacobian(orbit.p_inf, &y);
+        let mut f = vec![0.0; 2 * n];
+        let j = full.linearization(orbit.p_inf, &y, &mut f, None);
+        if k == 0 {
+            neutral = Some(neutral_directions(sub, &y, &f, &sym, &comp));
+        }
         for r in 0..2 * n {
             for c in 0..2 * n {
                 largest = largest.max(j[(r, c)].abs());
@@ -176,7 +196,12 @@ pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
     }
     let m_sym = monodromy_interpolated(sym.len() / 2, &js, samples, orbit.period, steps);
     let m_comp = monodromy_interpolated(comp.len() / 2, &jc, samples, orbit.period, steps);
-    sw_stability(orbit, m_sym, (!comp.is_empty()).then_some(m_comp))
+    let (v_sym, v_comp) = neutral.unwrap_or_default();
+    sw_stability(
+        orbit,
+        (m_sym, Some(v_sym)),
+        (!comp.is_empty()).then_some((m_comp, v_comp)),
+    )
 }
 
 /// [`standing_wave_stability`] by the whole basis' monodromy in `steps` RK4
@@ -190,16 +215,41 @@ pub fn standing_wave_stability_evaluated<S: PeriodicSystem + ?Sized>(
 ) -> Result<StandingWaveStability> {
     let series = sw_series(orbit)?;
     let n = full.coordinates();
-    let m = monodromy(
-        full,
-        orbit.p_inf,
-        &embedded(sub, n, series),
-        orbit.period,
-        steps,
-    );
+    let embedded = embedded(sub, n, series);
+    let m = monodromy(full, orbit.p_inf, &embedded, orbit.period, steps);
     let (sym, comp) = sw_blocks(sub, n);
+    let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
+    embedded.eval(0.0, &mut q, &mut dq);
+    let omega = 2.0 * std::f64::consts::PI / orbit.period;
+    let mut y = q;
+    y.extend(dq.iter().map(|v| omega * v));
+    let mut f = vec![0.0; 2 * n];
+    full.vector_field(orbit.p_inf, &y, &mut f);
+    let (v_sym, v_comp) = neutral_directions(sub, &y, &f, &sym, &comp);
     let block = |idx: &[usize]| Mat::from_fn(idx.len(), idx.len(), |r, c| m[(idx[r], idx[c])]);
-    sw_stability(orbit, block(&sym), (!comp.is_empty()).then(|| block(&comp)))
+    sw_stability(
+        orbit,
+        (block(&sym), Some(v_sym)),
+        (!comp.is_empty()).then(|| (block(&comp), v_comp)),
+    )
+}
+
+/// The trivial eigenvectors of the two blocks at the orbit's start y₀
+/// (f = ẏ₀): the time shift ẏ₀ of the symmetric block and the rotation
+/// G y₀ of the companion block (`None` without the subspace's symmetry).
+fn neutral_directions<S: PeriodicSystem + ?Sized>(
+    sub: &FixedSubspace<'_, S>,
+    y: &[f64],
+    f: &[f64],
+    sym: &[usize],
+    comp: &[usize],
+) -> (Vec<f64>, Option<Vec<f64>>) {
+    let v_sym = sym.iter().map(|&i| f[i]).collect();
+    let v_comp = sub.action().map(|a| {
+        let gy = a.generate(y);
+        comp.iter().map(|&i| gy[i]).collect()
+    });
+    (v_sym, v_comp)
 }
 
 fn sw_series(orbit: &PeriodicOrbit) -> Result<&FourierSeries> {
@@ -227,25 +277,49 @@ fn sw_blocks<S: PeriodicSystem + ?Sized>(
     (sym, comp)
 }
 
-/// The multipliers of the two blocks' monodromies, the trivial one of each
-/// set aside.
-fn sw_stability(
-    orbit: &PeriodicOrbit,
-    m_sym: Mat<f64>,
-    m_comp: Option<Mat<f64>>,
-) -> Result<StandingWaveStability> {
-    let eig = |b: Mat<f64>| {
-        floquet_multipliers(&b, orbit.period).ok_or_else(|| {
+/// The multipliers of a block's monodromy `m` (states: coordinates, then
+/// velocities; period `t`) without its trivial one, and the trivial one:
+/// the monodromy deflated by the trivial eigenvector `v` where it is known
+/// ([`deflated`], on velocities scaled by 1/ω₀ so the reflector mixes
+/// entries of one order), else the multiplier nearest 1.
+fn block_multipliers(
+    m: Mat<f64>,
+    v: Option<&[f64]>,
+    t: f64,
+    p_inf: f64,
+) -> Result<(Vec<Complex64>, Complex64)> {
+    let eig = |b: &Mat<f64>| {
+        floquet_multipliers(b, t).ok_or_else(|| {
             Error::Eigen(format!(
-                "Floquet multipliers at p_inf = {} (full basis): no convergence",
-                orbit.p_inf
+                "Floquet multipliers at p_inf = {p_inf} (full basis): no convergence"
             ))
         })
     };
-    let (symmetric, t0) = without_trivial(eig(m_sym)?);
-    let (companion, t1) = match m_comp {
+    let half = m.nrows() / 2;
+    let w0 = 2.0 * std::f64::consts::PI / t;
+    let s = |i: usize| if i < half { 1.0 } else { 1.0 / w0 };
+    if let Some(v) = v {
+        let scaled = Mat::from_fn(m.nrows(), m.ncols(), |r, c| m[(r, c)] * s(r) / s(c));
+        let sv: Vec<f64> = v.iter().enumerate().map(|(i, x)| x * s(i)).collect();
+        if let Some((trivial, rest, _)) = deflated(&scaled, &sv) {
+            return Ok((eig(&rest)?, Complex64::new(trivial, 0.0)));
+        }
+    }
+    Ok(without_trivial(eig(&m)?))
+}
+
+/// The multipliers of the two blocks' monodromies, each with its trivial
+/// eigenvector where known, the trivial one of each set aside.
+fn sw_stability(
+    orbit: &PeriodicOrbit,
+    sym: (Mat<f64>, Option<Vec<f64>>),
+    comp: Option<(Mat<f64>, Option<Vec<f64>>)>,
+) -> Result<StandingWaveStability> {
+    let (t, p) = (orbit.period, orbit.p_inf);
+    let (symmetric, t0) = block_multipliers(sym.0, sym.1.as_deref(), t, p)?;
+    let (companion, t1) = match comp {
         None => (Vec::new(), Complex64::new(1.0, 0.0)),
-        Some(m) => without_trivial(eig(m)?),
+        Some((m, v)) => block_multipliers(m, v.as_deref(), t, p)?,
     };
     let floquet_max = symmetric
         .iter()
@@ -261,19 +335,21 @@ fn sw_stability(
     })
 }
 
-/// sign(Re ∏ z)·|∏ z|^{1/m} of m factors whose product is real (closed
-/// under conjugation), None when there are none (module docs).
-fn mean_product_complex(factors: impl Iterator<Item = Complex64>) -> Option<f64> {
-    let (mut prod_arg, mut logs, mut m) = (0.0f64, 0.0f64, 0usize);
+/// sign(Re ∏ z)·min |z| over factors whose product is real (closed under
+/// conjugation), None when there are none (module docs): continuous, zero
+/// exactly where a factor is, and linear in the critical factor near its
+/// zero (the bracketing secant converges as on a smooth function).
+fn signed_nearest(factors: impl Iterator<Item = Complex64>) -> Option<f64> {
+    let (mut prod_arg, mut nearest, mut any) = (0.0f64, f64::INFINITY, false);
     for f in factors {
         if f.norm() == 0.0 {
             return Some(0.0);
         }
         prod_arg += f.arg();
-        logs += f.norm().ln();
-        m += 1;
+        nearest = nearest.min(f.norm());
+        any = true;
     }
-    (m > 0).then(|| prod_arg.cos().signum() * (logs / m as f64).exp())
+    any.then(|| prod_arg.cos().signum() * nearest)
 }
 
 fn pairs(z: &[Complex64]) -> impl Iterator<Item = (Complex64, Complex64)> + '_ {
@@ -284,10 +360,10 @@ fn pairs(z: &[Complex64]) -> impl Iterator<Item = (Complex64, Complex64)> + '_ {
 fn standing_test(kind: BifurcationKind, st: &StandingWaveStability) -> Option<f64> {
     let all: Vec<Complex64> = st.symmetric.iter().chain(&st.companion).copied().collect();
     match kind {
-        BifurcationKind::Fold => mean_product_complex(st.symmetric.iter().map(|z| z - 1.0)),
-        BifurcationKind::BranchPoint => mean_product_complex(st.companion.iter().map(|z| z - 1.0)),
-        BifurcationKind::PeriodDoubling => mean_product_complex(all.iter().map(|z| z + 1.0)),
-        BifurcationKind::Torus => mean_product_complex(pairs(&all).map(|(a, b)| a * b - 1.0)),
+        BifurcationKind::Fold => signed_nearest(st.symmetric.iter().map(|z| z - 1.0)),
+        BifurcationKind::BranchPoint => signed_nearest(st.companion.iter().map(|z| z - 1.0)),
+        BifurcationKind::PeriodDoubling => signed_nearest(all.iter().map(|z| z + 1.0)),
+        BifurcationKind::Torus => signed_nearest(pairs(&all).map(|(a, b)| a * b - 1.0)),
     }
 }
 
@@ -329,10 +405,10 @@ pub fn standing_wave_bifurcations<S: PeriodicSystem + ?Sized>(
     omega: f64,
     steps: usize,
     opts: &ContinuationOptions,
-) -> Result<Vec<Bifurcation>> {
+) -> Result<Located> {
     let lead = sub.lead();
     let h = sub.length_scale();
-    let mut out = Vec::new();
+    let mut out = Located::default();
     for kind in [
         BifurcationKind::BranchPoint,
         BifurcationKind::PeriodDoubling,
@@ -345,7 +421,13 @@ pub fn standing_wave_bifurcations<S: PeriodicSystem + ?Sized>(
             ) else {
                 continue;
             };
-            if ga * gb >= 0.0 {
+            // A torus factor through 0 whose pair is real at both ends is a
+            // neutral saddle (no bifurcation): not located.
+            if ga * gb >= 0.0
+                || (kind == BifurcationKind::Torus
+                    && standing_critical(kind, &stability[k]).is_none()
+                    && standing_critical(kind, &stability[k + 1]).is_none())
+            {
                 continue;
             }
             type Point = (PeriodicOrbit, StandingWaveStability);
@@ -354,15 +436,21 @@ pub fn standing_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                 let st = standing_wave_stability(full, sub, &o, steps)?;
                 Ok((o, st))
             };
-            let located = illinois(
+            let located = match illinois(
                 (branch[k].clone(), stability[k].clone()),
                 (branch[k + 1].clone(), stability[k + 1].clone()),
                 |pt: &Point| standing_test(kind, &pt.1).unwrap_or(0.0),
                 |pt: &Point| pt.0.y0[lead] / h,
                 at,
-            )?;
+            ) {
+                Ok(l) => l,
+                Err(e) => {
+                    out.failed.push(not_located(kind, k, &e));
+                    continue;
+                }
+            };
             if let Some(mu) = standing_critical(kind, &located.1) {
-                out.push(Bifurcation {
+                out.bifurcations.push(Bifurcation {
                     kind,
                     orbit: k,
                     p_inf: located.0.p_inf,
@@ -373,18 +461,38 @@ pub fn standing_wave_bifurcations<S: PeriodicSystem + ?Sized>(
             }
         }
     }
-    out.sort_by_key(|b| b.orbit);
+    out.bifurcations.sort_by_key(|b| b.orbit);
     Ok(out)
+}
+
+/// Why the bifurcation of `kind` between orbits k and k + 1 was not located.
+fn not_located(kind: BifurcationKind, k: usize, e: &Error) -> String {
+    format!(
+        "{} between orbits {k} and {} not located: {e}",
+        kind.as_str(),
+        k + 1
+    )
 }
 
 /// The travelling wave's test function of `kind` (module docs; folds by dp/ds).
 fn travelling_test(kind: BifurcationKind, w: &TravellingWave) -> Option<f64> {
     match kind {
         BifurcationKind::Fold => Some(w.dp_dclosure),
-        BifurcationKind::BranchPoint => mean_product_complex(w.eigenvalues.iter().copied()),
-        BifurcationKind::Torus => mean_product_complex(pairs(&w.eigenvalues).map(|(a, b)| a + b)),
+        BifurcationKind::BranchPoint => signed_nearest(w.eigenvalues.iter().copied()),
+        BifurcationKind::Torus => signed_nearest(pairs(&w.eigenvalues).map(|(a, b)| a + b)),
         BifurcationKind::PeriodDoubling => None,
     }
+}
+
+/// The eigenvalue (Im > 0) of the pair nearest a torus of a travelling
+/// wave (the pair λ_i + λ_j nearest 0), `None` when that pair is real (a
+/// neutral saddle).
+fn torus_pair(w: &TravellingWave) -> Option<Complex64> {
+    pairs(&w.eigenvalues)
+        .min_by(|x, y| (x.0 + x.1).norm().total_cmp(&(y.0 + y.1).norm()))
+        .map(|(a, _)| a)
+        .filter(|a| a.im.abs() > 1e-6 * a.norm())
+        .map(|a| if a.im < 0.0 { a.conj() } else { a })
 }
 
 /// The folds, branch points and tori of a travelling-wave branch (module
@@ -396,8 +504,8 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
     p_c: f64,
     omega: f64,
     opts: &ContinuationOptions,
-) -> Result<Vec<Bifurcation>> {
-    let mut out = Vec::new();
+) -> Result<Located> {
+    let mut out = Located::default();
     let sc = super::travelling::WaveScales {
         p_c,
         omega0: omega,
@@ -413,17 +521,27 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
     for k in 1..dp.len() {
         if dp[k - 1] * dp[k] < 0.0 {
             // The extremum of p lies between waves k − 1 and k + 1.
-            let a = solve(&branch[k - 1], branch[k - 1].amplitude)?;
-            let b = solve(&branch[k], branch[k].amplitude)?;
-            let c = solve(&branch[k + 1], branch[k + 1].amplitude)?;
-            let (lo, hi, at) = if a.dp_dclosure * b.dp_dclosure <= 0.0 {
-                (a, b, k - 1)
-            } else {
-                (b, c, k)
+            let located = (|| {
+                let a = solve(&branch[k - 1], branch[k - 1].amplitude)?;
+                let b = solve(&branch[k], branch[k].amplitude)?;
+                let c = solve(&branch[k + 1], branch[k + 1].amplitude)?;
+                let (lo, hi, at) = if a.dp_dclosure * b.dp_dclosure <= 0.0 {
+                    (a, b, k - 1)
+                } else {
+                    (b, c, k)
+                };
+                Ok((illinois(lo, hi, |w| w.dp_dclosure, |w| w.amplitude, solve)?, at))
+            })();
+            let (w, at) = match located {
+                Ok(l) => l,
+                Err(e) => {
+                    folds.extend([k - 1, k]);
+                    out.failed.push(not_located(BifurcationKind::Fold, k - 1, &e));
+                    continue;
+                }
             };
-            let w = illinois(lo, hi, |w| w.dp_dclosure, |w| w.amplitude, solve)?;
             folds.push(at);
-            out.push(Bifurcation {
+            out.bifurcations.push(Bifurcation {
                 kind: BifurcationKind::Fold,
                 orbit: at,
                 p_inf: w.p_inf,
@@ -445,16 +563,27 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
             ) else {
                 continue;
             };
-            if ga * gb >= 0.0 || (kind == BifurcationKind::BranchPoint && folds.contains(&k)) {
+            if ga * gb >= 0.0
+                || (kind == BifurcationKind::BranchPoint && folds.contains(&k))
+                || (kind == BifurcationKind::Torus
+                    && torus_pair(&branch[k]).is_none()
+                    && torus_pair(&branch[k + 1]).is_none())
+            {
                 continue;
             }
-            let w = illinois(
+            let w = match illinois(
                 branch[k].clone(),
                 branch[k + 1].clone(),
                 |w| travelling_test(kind, w).unwrap_or(0.0),
                 |w| w.amplitude,
                 solve,
-            )?;
+            ) {
+                Ok(w) => w,
+                Err(e) => {
+                    out.failed.push(not_located(kind, k, &e));
+                    continue;
+                }
+            };
             let t = w.period();
             let critical = match kind {
                 BifurcationKind::BranchPoint => w
@@ -462,14 +591,10 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                     .iter()
                     .copied()
                     .min_by(|a, b| a.norm().total_cmp(&b.norm())),
-                _ => pairs(&w.eigenvalues)
-                    .min_by(|x, y| (x.0 + x.1).norm().total_cmp(&(y.0 + y.1).norm()))
-                    .map(|(a, _)| a)
-                    .filter(|a| a.im.abs() > 1e-6 * a.norm())
-                    .map(|a| if a.im < 0.0 { a.conj() } else { a }),
+                _ => torus_pair(&w),
             };
             if let Some(l) = critical {
-                out.push(Bifurcation {
+                out.bifurcations.push(Bifurcation {
                     kind,
                     orbit: k,
                     p_inf: w.p_inf,
@@ -480,6 +605,6 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
             }
         }
     }
-    out.sort_by_key(|b| b.orbit);
+    out.bifurcations.sort_by_key(|b| b.orbit);
     Ok(out)
 }

@@ -145,3 +145,44 @@ pub struct Scales {
     pub t0: f64,
     pub steps: usize,
 }
+
+/// `a` on the quotient by its eigenvector `v` (`a v = λ v` to round-off):
+/// with the Householder reflector P taking v to a multiple of e₁, P a P is
+/// block upper triangular, λ its (0, 0) entry and the other eigenvalues
+/// those of its trailing block. Returns (λ, the trailing block, |a v − λ v|
+/// / (‖a‖ |v|)); `None` for a zero or non-finite v. Identifies a known
+/// neutral direction (a time shift, a rotation) where picking the
+/// eigenvalue nearest its value would mistake a critical one for it.
+pub fn deflated(a: &Mat<f64>, v: &[f64]) -> Option<(f64, Mat<f64>, f64)> {
+    let m = a.nrows();
+    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(norm.is_finite() && norm > 0.0) || v.len() != m || m < 2 {
+        return None;
+    }
+    // w = u + sign(u₀) e₁ for u = v/|v|: P = I − 2 w wᵀ / wᵀw maps u to ∓e₁.
+    let mut w: Vec<f64> = v.iter().map(|x| x / norm).collect();
+    w[0] += if w[0] >= 0.0 { 1.0 } else { -1.0 };
+    let ww: f64 = w.iter().map(|x| x * x).sum();
+    // P a P = (a − 2 w (wᵀa)/ww) − 2 ((a − …) w) wᵀ/ww.
+    let wa: Vec<f64> = (0..m)
+        .map(|c| (0..m).map(|r| w[r] * a[(r, c)]).sum::<f64>())
+        .collect();
+    let left = Mat::from_fn(m, m, |r, c| a[(r, c)] - 2.0 * w[r] * wa[c] / ww);
+    let lw: Vec<f64> = (0..m)
+        .map(|r| (0..m).map(|c| left[(r, c)] * w[c]).sum::<f64>())
+        .collect();
+    let b = Mat::from_fn(m, m, |r, c| left[(r, c)] - 2.0 * lw[r] * w[c] / ww);
+    let lambda = b[(0, 0)];
+    let av_minus: f64 = (0..m)
+        .map(|r| {
+            ((0..m).map(|c| a[(r, c)] * v[c]).sum::<f64>() - lambda * v[r]).powi(2)
+        })
+        .sum::<f64>()
+        .sqrt();
+    let residual = av_minus / (a.norm_l2().max(f64::MIN_POSITIVE) * norm);
+    Some((
+        lambda,
+        Mat::from_fn(m - 1, m - 1, |r, c| b[(r + 1, c + 1)]),
+        residual,
+    ))
+}

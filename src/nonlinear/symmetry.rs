@@ -196,6 +196,8 @@ pub struct FixedSubspace<'a, S: PeriodicSystem + ?Sized> {
     system: &'a S,
     keep: Vec<usize>,
     lead: usize,
+    /// The symmetry whose reflection fixes the subspace, when known.
+    action: Option<O2Action>,
 }
 
 impl<'a, S: PeriodicSystem + ?Sized> FixedSubspace<'a, S> {
@@ -208,12 +210,25 @@ impl<'a, S: PeriodicSystem + ?Sized> FixedSubspace<'a, S> {
             .ok_or_else(|| {
                 Error::Other("fixed subspace: the lead coordinate is not in it".into())
             })?;
-        Ok(Self { system, keep, lead })
+        Ok(Self {
+            system,
+            keep,
+            lead,
+            action: None,
+        })
     }
 
     /// The reflection-fixed subspace of `system` under `action`.
     pub fn reflection_fixed(system: &'a S, action: &O2Action) -> Result<Self> {
-        Self::new(system, action.even())
+        let mut sub = Self::new(system, action.even())?;
+        sub.action = Some(action.clone());
+        Ok(sub)
+    }
+
+    /// The symmetry whose reflection fixes the subspace
+    /// ([`Self::reflection_fixed`]; `None` for [`Self::new`]).
+    pub fn action(&self) -> Option<&O2Action> {
+        self.action.as_ref()
     }
 
     /// Indices (of the whole system's coordinates) of the kept ones.

@@ -31,7 +31,7 @@
 //! |amplitude| of every family is constant, so the axisymmetric coordinates
 //! are static and the quasi-static condensation (q̇_A = 0) loses nothing.
 
-use super::continuation::{ContinuationOptions, HopfType, balanced};
+use super::continuation::{ContinuationOptions, HopfType};
 use super::harmonic_balance::{Closure, FourierSeries};
 use super::periodic::PeriodicSystem;
 use super::symmetry::{FixedSubspace, O2Action};
@@ -372,7 +372,7 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
     }
 
     /// The rotating frame's eigenvalues of a solved wave (module docs), the
-    /// rotation's neutral one identified as the eigenvalue nearest 0.
+    /// rotation's neutral one set aside by deflation along G y₀.
     fn with_stability(&self, mut w: TravellingWave, jac: &Mat<f64>) -> Result<TravellingWave> {
         let n = self.system.coordinates();
         let g = self.action.generator();
@@ -398,23 +398,35 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
         let gy_norm = gy.iter().map(|v| v * v).sum::<f64>().sqrt();
         w.neutral_residual =
             lgy / (l.norm_l2().max(f64::MIN_POSITIVE) * gy_norm.max(f64::MIN_POSITIVE));
-        let ev = balanced(l, n)
+        // The rotation's eigenvalue set aside by deflating L by G y₀, on the
+        // balanced matrix (displacement rows scaled by √|K_ii|, as the
+        // eigenvalues are taken).
+        let scale_of = |i: usize| {
+            let k = l[(n + i, i)].abs().sqrt();
+            if k.is_finite() && k > 0.0 { k } else { 1.0 }
+        };
+        let d: Vec<f64> = (0..2 * n)
+            .map(|r| if r < n { scale_of(r) } else { 1.0 })
+            .collect();
+        let lb = Mat::from_fn(2 * n, 2 * n, |r, col| l[(r, col)] * d[r] / d[col]);
+        let gyb: Vec<f64> = gy.iter().zip(&d).map(|(v, s)| v * s).collect();
+        let (neutral, rest, _) = super::periodic::deflated(&lb, &gyb).ok_or_else(|| {
+            Error::Eigen(format!(
+                "travelling wave at p_inf = {}: no rotation direction (G y0 = 0)",
+                w.p_inf
+            ))
+        })?;
+        let ev = rest
             .eigenvalues()
             .map_err(|e| Error::Eigen(format!("travelling wave at p_inf = {}: {e:?}", w.p_inf)))?;
-        let (k0, _) = ev
+        let scale = ev.iter().map(|z| z.norm()).fold(neutral.abs(), f64::max);
+        w.zero_eigenvalues = ev
             .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))
-            .ok_or_else(|| Error::Eigen("travelling wave: no eigenvalues".into()))?;
-        let scale = ev.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        w.zero_eigenvalues = ev.iter().filter(|z| z.norm() < 1e-9 * scale).count();
-        w.neutral = ev[k0];
-        w.eigenvalues = ev
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != k0)
-            .map(|(_, z)| *z)
-            .collect();
+            .chain(std::iter::once(&Complex64::new(neutral, 0.0)))
+            .filter(|z| z.norm() < 1e-9 * scale)
+            .count();
+        w.neutral = Complex64::new(neutral, 0.0);
+        w.eigenvalues = ev;
         let re = w
             .eigenvalues
             .iter()
@@ -488,13 +500,29 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
 
     /// The branch of rotating waves born at the Hopf point `(p_c, ω)` by
     /// pseudo-arclength continuation (module docs) with the orbits' options
-    /// (`orbits`, `step`, `first_amplitude`), and its Hopf type.
+    /// (`orbits`, `step`, `first_amplitude`), and its Hopf type; an error
+    /// when it stops short of `orbits` ([`Self::continue_branch_partial`]).
     pub fn continue_branch(
         &self,
         p_c: f64,
         omega: f64,
         opts: &ContinuationOptions,
     ) -> Result<(Vec<TravellingWave>, HopfType)> {
+        match self.continue_branch_partial(p_c, omega, opts)? {
+            (branch, side, None) => Ok((branch, side)),
+            (_, _, Some(why)) => Err(Error::Other(why)),
+        }
+    }
+
+    /// [`Self::continue_branch`], keeping the waves found when the corrector
+    /// fails past the first two: those, the Hopf type, and why the branch
+    /// stopped short (`None`: all `orbits` waves).
+    pub fn continue_branch_partial(
+        &self,
+        p_c: f64,
+        omega: f64,
+        opts: &ContinuationOptions,
+    ) -> Result<(Vec<TravellingWave>, HopfType, Option<String>)> {
         let h = self.system.length_scale();
         let lead = self.system.lead();
         let sc = WaveScales {
@@ -567,13 +595,14 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
                 Err(e) => return Err(e),
             };
             if shrink <= 1.0 / 32.0 {
-                return Err(Error::Other(format!(
+                let why = format!(
                     "travelling-wave continuation: {failure}, down to 1/32 of the arclength step"
-                )));
+                );
+                return Ok((branch, side, Some(why)));
             }
             shrink *= 0.5;
         }
-        Ok((branch, side))
+        Ok((branch, side, None))
     }
 
     /// The fold of a branch between its waves k and k + 1 (where dp/ds
@@ -614,8 +643,8 @@ pub const WAVE_TOL: f64 = 1e-12;
 /// The zero of `g` between two solutions with g of opposite signs, by the
 /// bracketing secant with the Illinois modification, on the coordinate
 /// `x` of the solutions; `at(near, x)` solves at x from the solution near it.
-/// Stops when the bracket is within 1e-9 (1 + |x|) or |g| < 1e-12 of the
-/// ends' scale; an error when g has one sign at both ends.
+/// Stops when the bracket or the last step is within 1e-9 (1 + |x|), or
+/// |g| < 1e-12 of the ends' scale; an error when g has one sign at both ends.
 pub fn illinois<T: Clone>(
     left: T,
     right: T,
@@ -647,8 +676,10 @@ pub fn illinois<T: Clone>(
         };
         let m = at(near, xm)?;
         let gm = g(&m);
-        if gm.abs() < 1e-12 * scale {
-            return Ok(m);
+        // Converged: g at round-off, or the secant's step below the
+        // tolerance (g's noise floor can lie above 1e-12 of the ends').
+        if gm.abs() < 1e-12 * scale || (xm - xb).abs() < 1e-9 * (1.0 + xb.abs()) {
+            return Ok(if gm.abs() <= gb.abs() { m } else { b });
         }
         // Illinois: the end kept twice in a row has its value halved.
         if gm * gb < 0.0 {

@@ -61,6 +61,17 @@ pub fn monodromy_steps<S: PeriodicSystem + ?Sized>(s: &S, omega: f64) -> usize {
     ((2.0 * PI / omega / s.time_step()).ceil() as usize).max(50)
 }
 
+/// A standing-wave branch in the full basis ([`standing_in_full_basis`]).
+#[derive(Debug, Clone)]
+pub struct StandingBranch {
+    /// Each orbit's multipliers in the full basis.
+    pub stability: Vec<StandingWaveStability>,
+    /// Its folds, branch points, period doublings and tori, by orbit.
+    pub bifurcations: Vec<Bifurcation>,
+    /// Why a bifurcation between two orbits was not located.
+    pub notes: Vec<String>,
+}
+
 /// The standing-wave branch's multipliers in the full basis, orbit by orbit,
 /// and its bifurcations: the folds (the refined fold orbits `folds`, each
 /// with the index of its sampled orbit) and the branch points, period
@@ -74,14 +85,15 @@ pub fn standing_in_full_basis<S: PeriodicSystem + ?Sized>(
     p_c: f64,
     omega: f64,
     opts: &ContinuationOptions,
-) -> Result<(Vec<StandingWaveStability>, Vec<Bifurcation>)> {
+) -> Result<StandingBranch> {
     let steps = monodromy_steps(sub, omega);
     let stability = branch
         .iter()
         .map(|o| standing_wave_stability(full, sub, o, steps))
         .collect::<Result<Vec<_>>>()?;
-    let mut bifurcations =
+    let located =
         standing_wave_bifurcations(full, sub, branch, &stability, p_c, omega, steps, opts)?;
+    let mut bifurcations = located.bifurcations;
     for (k, o) in folds {
         let st = standing_wave_stability(full, sub, o, steps)?;
         let mu = st
@@ -100,22 +112,44 @@ pub fn standing_in_full_basis<S: PeriodicSystem + ?Sized>(
         });
     }
     bifurcations.sort_by_key(|b| b.orbit);
-    Ok((stability, bifurcations))
+    Ok(StandingBranch {
+        stability,
+        bifurcations,
+        notes: located.failed,
+    })
+}
+
+/// A travelling-wave branch ([`travelling_branch`]).
+#[derive(Debug, Clone)]
+pub struct TravellingBranch {
+    pub waves: Vec<TravellingWave>,
+    pub hopf_type: HopfType,
+    pub bifurcations: Vec<Bifurcation>,
+    /// Why the branch stopped short of its orbits, and why a bifurcation
+    /// between two waves was not located.
+    pub notes: Vec<String>,
 }
 
 /// The travelling-wave branch born at the Hopf point `(p_c, ω)` of `full`
-/// (a basis with companions), its Hopf type and bifurcations.
+/// (a basis with companions), its Hopf type and bifurcations. A corrector
+/// that fails past the first two waves ends the branch there (the waves
+/// found are kept, the reason is a note).
 pub fn travelling_branch<S: PeriodicSystem + ?Sized>(
     full: &S,
     action: &O2Action,
     p_c: f64,
     omega: f64,
     opts: &ContinuationOptions,
-) -> Result<(Vec<TravellingWave>, HopfType, Vec<Bifurcation>)> {
+) -> Result<TravellingBranch> {
     let problem = WaveProblem::new(full, action)?;
-    let (waves, side) = problem.continue_branch(p_c, omega, opts)?;
-    let bifurcations = travelling_wave_bifurcations(&problem, &waves, p_c, omega, opts)?;
-    Ok((waves, side, bifurcations))
+    let (waves, hopf_type, stopped) = problem.continue_branch_partial(p_c, omega, opts)?;
+    let located = travelling_wave_bifurcations(&problem, &waves, p_c, omega, opts)?;
+    Ok(TravellingBranch {
+        waves,
+        hopf_type,
+        bifurcations: located.bifurcations,
+        notes: stopped.into_iter().chain(located.failed).collect(),
+    })
 }
 
 /// A point of the nonlinear flutter boundary.

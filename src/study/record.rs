@@ -319,6 +319,9 @@ fn waves_json(b: &ContinuedBranch, w: &Waves) -> Vec<serde_json::Value> {
                             })
                         })
                         .collect();
+                    if !r.notes.is_empty() {
+                        v["note"] = r.notes.join("; ").into();
+                    }
                 }
             }
             v

@@ -106,6 +106,9 @@ pub struct WaveOrbits {
     pub fold_points: Vec<std::result::Result<OrbitPoint, String>>,
     /// Located folds, branch points, period doublings and tori.
     pub bifurcations: Vec<Bifurcation>,
+    /// Why the branch stopped short of its orbits or a bifurcation was not
+    /// located (the record's `note` of the wave).
+    pub notes: Vec<String>,
 }
 
 /// One orbit of a wave branch.
@@ -285,7 +288,6 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
             _ => (system, &even_ops, O2Action::of_system(system)),
         };
     let sub = FixedSubspace::reflection_fixed(even, &action)?;
-    let full_sub = FixedSubspace::reflection_fixed(full, &action)?;
     let (p_c, omega) =
         hopf_point(&sub, opts.p_inf_max, 1e-10).map_err(AnalysisError::NoHopfPoint)?;
     let hopf_hz = omega / (2.0 * std::f64::consts::PI);
@@ -304,12 +306,11 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
             .zip(&refined)
             .filter_map(|(&k, r)| r.as_ref().ok().map(|o| (k, o.clone())))
             .collect();
-        let (stability, bifurcations) =
-            standing_in_full_basis(full, &full_sub, &orbits, &at_folds, p_c, omega, &copts)
-                .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
+        let sw = standing_in_full_basis(full, &sub, &orbits, &at_folds, p_c, omega, &copts)
+            .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
         let orbits = points
             .iter()
-            .zip(&stability)
+            .zip(&sw.stability)
             .map(|(o, st)| WaveOrbit {
                 point: OrbitPoint {
                     floquet_max: st.floquet_max,
@@ -330,14 +331,16 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
                     .into_iter()
                     .map(|r| r.map(|o| (&o).into()).map_err(|e| e.to_string()))
                     .collect(),
-                bifurcations,
+                bifurcations: sw.bifurcations,
+                notes: sw.notes,
             }),
         });
     }
     if c.waves.travelling {
         let result = travelling_branch(full, &action, p_c, omega, &copts)
-            .map(|(waves, side, bifurcations)| {
-                let orbits: Vec<WaveOrbit> = waves
+            .map(|tw| {
+                let orbits: Vec<WaveOrbit> = tw
+                    .waves
                     .iter()
                     .map(|w| WaveOrbit {
                         point: OrbitPoint {
@@ -354,12 +357,13 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
                         subspace_floquet_max: None,
                     })
                     .collect();
-                let located: Vec<&Bifurcation> = bifurcations
+                let located: Vec<&Bifurcation> = tw
+                    .bifurcations
                     .iter()
                     .filter(|b| b.kind == BifurcationKind::Fold)
                     .collect();
                 WaveOrbits {
-                    hopf_type: side,
+                    hopf_type: tw.hopf_type,
                     folds: located.iter().map(|b| b.orbit).collect(),
                     fold_points: located
                         .iter()
@@ -377,7 +381,8 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
                         })
                         .collect(),
                     orbits,
-                    bifurcations,
+                    bifurcations: tw.bifurcations.clone(),
+                    notes: tw.notes.clone(),
                 }
             })
             .map_err(|e| e.to_string());
