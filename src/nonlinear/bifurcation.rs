@@ -39,7 +39,7 @@
 //! whose nearest factor is such a pair at both orbits is not located, and a
 //! located point whose nearest factor is one is dropped.
 
-use super::continuation::{ContinuationOptions, PeriodicOrbit, orbit_with_amplitude_near};
+use super::continuation::{ContinuationOptions, PeriodicOrbit, orbit_with_amplitude_between};
 use super::harmonic_balance::{FourierSeries, monodromy, monodromy_interpolated};
 use super::periodic::{PeriodicSystem, deflated, floquet_multipliers};
 use super::symmetry::FixedSubspace;
@@ -431,8 +431,8 @@ pub fn standing_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                 continue;
             }
             type Point = (PeriodicOrbit, StandingWaveStability);
-            let at = |near: &Point, a: f64| -> Result<Point> {
-                let o = orbit_with_amplitude_near(sub, &near.0, a, p_c, omega, opts)?;
+            let at = |near: &Point, other: &Point, a: f64| -> Result<Point> {
+                let o = orbit_with_amplitude_between(sub, &near.0, &other.0, a, p_c, omega, opts)?;
                 let st = standing_wave_stability(full, sub, &o, steps)?;
                 Ok((o, st))
             };
@@ -530,7 +530,10 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                 } else {
                     (b, c, k)
                 };
-                Ok((illinois(lo, hi, |w| w.dp_dclosure, |w| w.amplitude, solve)?, at))
+                Ok((
+                    illinois(lo, hi, |w| w.dp_dclosure, |w| w.amplitude, |n, _, a| solve(n, a))?,
+                    at,
+                ))
             })();
             let (w, at) = match located {
                 Ok(l) => l,
@@ -576,7 +579,7 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                 branch[k + 1].clone(),
                 |w| travelling_test(kind, w).unwrap_or(0.0),
                 |w| w.amplitude,
-                solve,
+                |near, _, a| solve(near, a),
             ) {
                 Ok(w) => w,
                 Err(e) => {

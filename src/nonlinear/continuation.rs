@@ -281,8 +281,35 @@ fn orbit_with_amplitude<S: PeriodicSystem + ?Sized>(
 }
 
 /// One pseudo-arclength step of length `ds` past `b` along the secant from
-/// `a`; `None` when the corrector does not converge.
+/// `a`; `None` when the corrector does not converge, or converges farther
+/// than 2 ds from `b` (the arclength condition is a hyperplane, which a
+/// turning branch can cross again elsewhere: the corrector has jumped to
+/// another part of the branch, and the step is halved as for a failure).
 fn arclength_step<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    a: &PeriodicOrbit,
+    b: &PeriodicOrbit,
+    tau: [f64; 3],
+    ds: f64,
+    opts: &ContinuationOptions,
+) -> Result<Option<PeriodicOrbit>> {
+    let ob = observed(s, sc, b);
+    Ok(arclength_corrector(s, sc, a, b, tau, ds, opts)?
+        .filter(|o| distance(&observed(s, sc, o), &ob) <= 2.0 * ds))
+}
+
+/// The Euclidean distance of two observed triples.
+pub(crate) fn distance(x: &[f64; 3], y: &[f64; 3]) -> f64 {
+    x.iter()
+        .zip(y)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// [`arclength_step`]'s corrector.
+fn arclength_corrector<S: PeriodicSystem + ?Sized>(
     s: &S,
     sc: &Scales,
     a: &PeriodicOrbit,
@@ -726,6 +753,21 @@ pub fn continue_branch<S: PeriodicSystem + ?Sized>(
     omega: f64,
     opts: &ContinuationOptions,
 ) -> Result<Vec<PeriodicOrbit>> {
+    match continue_branch_partial(s, p_c, omega, opts)? {
+        (branch, None) => Ok(branch),
+        (_, Some(why)) => Err(Error::Other(why)),
+    }
+}
+
+/// [`continue_branch`], keeping the orbits found when the corrector fails
+/// past the first two: those, and why the branch stopped short (`None`:
+/// all `orbits` orbits).
+pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+) -> Result<(Vec<PeriodicOrbit>, Option<String>)> {
     let h = s.length_scale();
     let lead = s.lead();
     let t0 = 2.0 * PI / omega;
@@ -875,19 +917,20 @@ pub fn continue_branch<S: PeriodicSystem + ?Sized>(
                 continue;
             }
             None => format!(
-                "corrector did not converge after orbit {k} (p_inf = {:.6})",
+                "corrector did not converge within 2 steps of orbit {k} (p_inf = {:.6})",
                 branch[k - 1].p_inf
             ),
         };
         if shrink <= 1.0 / 32.0 {
-            return Err(Error::Other(format!(
+            let why = format!(
                 "continuation: {failure}, down to 1/32 of the arclength step; use a smaller \
                  continuation_step"
-            )));
+            );
+            return Ok((branch, Some(why)));
         }
         shrink *= 0.5;
     }
-    Ok(branch)
+    Ok((branch, None))
 }
 
 /// The orbit with q_lead(0)/h = `a` and p free, by the solver of `opts`
@@ -906,6 +949,48 @@ pub fn orbit_with_amplitude_near<S: PeriodicSystem + ?Sized>(
     let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
     let sc = Scales { p_c, t0, steps };
     orbit_with_amplitude(s, &sc, &Guess::of(near), a, opts)
+}
+
+/// The orbit with q_lead(0)/h = `a` between two orbits `lo` and `hi` of a
+/// branch (harmonic-balance orbits: `a` between their amplitudes), from
+/// their linear interpolation in q_lead(0)/h: a start second-order close
+/// where [`orbit_with_amplitude_near`]'s is first-order.
+pub fn orbit_with_amplitude_between<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    lo: &PeriodicOrbit,
+    hi: &PeriodicOrbit,
+    a: f64,
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+) -> Result<PeriodicOrbit> {
+    let (lead, h) = (s.lead(), s.length_scale());
+    let (xa, xb) = (lo.y0[lead] / h, hi.y0[lead] / h);
+    let near = if (a - xa).abs() <= (a - xb).abs() { lo } else { hi };
+    let t = (a - xa) / (xb - xa);
+    let (Some(sa), Some(sb)) = (&lo.series, &hi.series) else {
+        return orbit_with_amplitude_near(s, near, a, p_c, omega, opts);
+    };
+    if !(t.is_finite() && (0.0..=1.0).contains(&t)) {
+        return orbit_with_amplitude_near(s, near, a, p_c, omega, opts);
+    }
+    let harmonics = sa.harmonics.max(sb.harmonics);
+    let (ra, rb) = (sa.resized(harmonics), sb.resized(harmonics));
+    let mix = |x: f64, y: f64| x + t * (y - x);
+    let mut series = ra.clone();
+    for (c, (x, y)) in series.coef.iter_mut().zip(ra.coef.iter().zip(&rb.coef)) {
+        *c = mix(*x, *y);
+    }
+    let guess = Guess {
+        y0: lo.y0.iter().zip(&hi.y0).map(|(x, y)| mix(*x, *y)).collect(),
+        series: Some(series),
+        period: mix(lo.period, hi.period),
+        p_inf: mix(lo.p_inf, hi.p_inf),
+    };
+    let t0 = 2.0 * PI / omega;
+    let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
+    let sc = Scales { p_c, t0, steps };
+    orbit_with_amplitude(s, &sc, &guess, a, opts)
 }
 
 /// The fold of a branch near its orbit `k` (an extremum of p along it, as

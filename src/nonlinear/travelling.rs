@@ -583,6 +583,16 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
                     "the corrector fell onto the trivial equilibrium after wave {k} (p_inf = {:.6})",
                     wb.p_inf
                 ),
+                // The arclength condition is a hyperplane: a corrector
+                // farther than 2 ds from the last wave has jumped to another
+                // part of the branch (a failed step).
+                Ok(Some(w)) if super::continuation::distance(&observed(&w), &xb) > 2.0 * ds => {
+                    format!(
+                        "the corrector jumped {:.3} (step {ds:.3}) from wave {k} (p_inf = {:.6})",
+                        super::continuation::distance(&observed(&w), &xb),
+                        wb.p_inf
+                    )
+                }
                 Ok(Some(w)) => {
                     branch.push(w);
                     shrink = (2.0 * shrink).min(1.0);
@@ -632,7 +642,7 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
             right,
             |w| w.dp_dclosure,
             |w| w.amplitude,
-            |near, a| solve(near, a),
+            |near, _, a| solve(near, a),
         )
     }
 }
@@ -642,7 +652,8 @@ pub const WAVE_TOL: f64 = 1e-12;
 
 /// The zero of `g` between two solutions with g of opposite signs, by the
 /// bracketing secant with the Illinois modification, on the coordinate
-/// `x` of the solutions; `at(near, x)` solves at x from the solution near it.
+/// `x` of the solutions; `at(near, other, x)` solves at x from the bracket's
+/// end near it (`other` the far end).
 /// Stops when the bracket or the last step is within 1e-9 (1 + |x|), or
 /// |g| < 1e-12 of the ends' scale; an error when g has one sign at both ends.
 pub fn illinois<T: Clone>(
@@ -650,7 +661,7 @@ pub fn illinois<T: Clone>(
     right: T,
     g: impl Fn(&T) -> f64,
     x: impl Fn(&T) -> f64,
-    mut at: impl FnMut(&T, f64) -> Result<T>,
+    mut at: impl FnMut(&T, &T, f64) -> Result<T>,
 ) -> Result<T> {
     let (mut a, mut b) = (left, right);
     let (mut ga, mut gb) = (g(&a), g(&b));
@@ -669,12 +680,12 @@ pub fn illinois<T: Clone>(
         if !(xm.is_finite() && (xm - xa) * (xm - xb) < 0.0) {
             xm = 0.5 * (xa + xb);
         }
-        let near = if (xm - xa).abs() < (xm - xb).abs() {
-            &a
+        let (near, other) = if (xm - xa).abs() < (xm - xb).abs() {
+            (&a, &b)
         } else {
-            &b
+            (&b, &a)
         };
-        let m = at(near, xm)?;
+        let m = at(near, other, xm)?;
         let gm = g(&m);
         // Converged: g at round-off, or the secant's step below the
         // tolerance (g's noise floor can lie above 1e-12 of the ends').

@@ -24,8 +24,8 @@ use super::{AnalysisError, Conditions, OnMesh, Result, ShellModel, WaveContext};
 use crate::nonlinear::bifurcation::{Bifurcation, BifurcationKind};
 use crate::nonlinear::condensed::QuasiStaticAxisymmetric;
 use crate::nonlinear::continuation::{
-    ContinuationOptions, HopfType, PeriodicSolver, PeriodicSystem, continue_branch, fold_point,
-    hopf_point,
+    ContinuationOptions, HopfType, PeriodicSolver, PeriodicSystem, continue_branch,
+    continue_branch_partial, fold_point, hopf_point,
 };
 use crate::nonlinear::symmetry::{FixedSubspace, O2Action, reflection_fixed_operators};
 use crate::nonlinear::waves::{
@@ -293,7 +293,7 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
     let hopf_hz = omega / (2.0 * std::f64::consts::PI);
     let mut branches = Vec::new();
     if c.waves.standing {
-        let orbits = continue_branch(&sub, p_c, omega, &copts)
+        let (orbits, stopped) = continue_branch_partial(&sub, p_c, omega, &copts)
             .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
         let points: Vec<OrbitPoint> = orbits.iter().map(Into::into).collect();
         let folds = ContinuedBranch::find_folds(&points);
@@ -332,7 +332,7 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
                     .map(|r| r.map(|o| (&o).into()).map_err(|e| e.to_string()))
                     .collect(),
                 bifurcations: sw.bifurcations,
-                notes: sw.notes,
+                notes: stopped.into_iter().chain(sw.notes).collect(),
             }),
         });
     }
@@ -455,12 +455,14 @@ fn boundary(
         let mut why: Vec<String> = ok
             .iter()
             .map(|(wave, r)| {
-                let last = r.orbits.iter().map(|o| o.point.p_inf).fold(p_c, f64::max);
+                let p = r.orbits.iter().map(|o| o.point.p_inf / p_c);
+                let (lo, hi) = p.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                    (lo.min(x), hi.max(x))
+                });
                 format!(
-                    "no {} orbit stable in the whole basis ({} orbits, p/p_c up to {:.4})",
+                    "no {} orbit stable in the whole basis ({} orbits, p/p_c {lo:.4} to {hi:.4})",
                     wave.as_str(),
                     r.orbits.len(),
-                    last / p_c
                 )
             })
             .collect();
