@@ -728,11 +728,12 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         // With companions the standing wave's orbits take
                         // their multipliers in the whole basis (twice the
                         // modes of n and 2n), and the travelling wave its own
-                        // branch: the shipped basis (12 + 12, 2 + 2, 20
-                        // condensed; n = 24, pm = 0: 26 orbits of each wave
-                        // and the bisections of 7 bifurcations) took 275 s of
-                        // CPU, ~7.4 s an orbit of the standing wave; the
-                        // tensors of twice the modes of n cost ~4x.
+                        // branch: the boundary study (the shipped basis with
+                        // companions, 12 + 12, 2 + 2, 20 condensed; 22 jobs
+                        // of 26 orbits of each wave and the bisections of
+                        // their bifurcations) took 890 s of CPU, ~0.84 s an
+                        // orbit of the standing wave; the tensors of twice
+                        // the modes of n cost ~4x.
                         let whole =
                             (modes + nl.axial_modes + nl.double_modes.unwrap_or(nl.axial_modes))
                                 as f64
@@ -740,7 +741,7 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         3.0 * solve
                             + 4.0 * tensors
                             + (c.orbits as f64 + 10.0)
-                                * 7.4
+                                * 0.84
                                 * whole.powf(3.5)
                                 * (nl.steps_per_period as f64 / 100.0)
                     } else {
@@ -850,6 +851,7 @@ mod tests {
             ("olson-fung-fig3-geometric", 107.6),
             ("olson-fung-fig4-geometric", 64.0),
             ("olson-fung-lco-continuation", 101.2),
+            ("olson-fung-flutter-boundary", 890.1),
         ];
         for (name, cpu) in measured {
             let path = format!("{}/studies/{name}.toml", env!("CARGO_MANIFEST_DIR"));

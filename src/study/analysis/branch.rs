@@ -459,10 +459,18 @@ fn boundary(
                 let (lo, hi) = p.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
                     (lo.min(x), hi.max(x))
                 });
+                // A branch that stopped short may have stable orbits beyond.
+                let stopped = r.notes.iter().any(|n| n.contains("continuation:"));
                 format!(
-                    "no {} orbit stable in the whole basis ({} orbits, p/p_c {lo:.4} to {hi:.4})",
+                    "no {} orbit stable in the whole basis ({} orbits, p/p_c {lo:.4} to \
+                     {hi:.4}{})",
                     wave.as_str(),
                     r.orbits.len(),
+                    if stopped {
+                        "; the branch stopped short, its note says where"
+                    } else {
+                        ""
+                    }
                 )
             })
             .collect();
