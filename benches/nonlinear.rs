@@ -379,9 +379,9 @@ fn harmonic_balance_orbit_shipped_basis(bencher: divan::Bencher) {
 }
 
 /// One travelling wave with its stability (a relative equilibrium:
-/// `nonlinear::travelling`): Newton on (pattern, wave speed) at a p∞ 0.1 %
-/// above a solved wave of the branch, from it, then the rotating frame's
-/// eigenvalues, as a continuation step does. Target ≤ 5 ms on one core.
+/// `nonlinear::travelling`): one arclength step of the branch past its third
+/// wave (Newton on pattern, wave speed and p∞ from the secant predictor),
+/// then the rotating frame's eigenvalues, as the continuation takes it. Target ≤ 5 ms on one core.
 /// `basis`: the shipped continuation basis with companions at n = 24, pm = 0
 /// (12 + 12 modes of cos/sin nθ, 2 + 2 of cos/sin 2nθ, 20 axisymmetric
 /// condensed: 28 dynamic coordinates, 56 states), or the small one of
@@ -405,20 +405,36 @@ fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
         ..Default::default()
     };
     let (waves, _) = problem.continue_branch(pc, omega, &opts).unwrap();
-    let w = waves.last().unwrap();
     let sc = WaveScales {
         p_c: pc,
         omega0: omega,
         c0: omega / act.wave(c.lead()) as f64,
     };
-    let guess = WaveGuess::of(w);
-    let p = w.p_inf * 1.001;
+    // The next wave's arclength step from the last two, as the branch takes
+    // it: the secant predictor of length `step` in (q_lead/h, c/c0, p/p_c)
+    // and the linear closure through it.
+    let h = c.length_scale();
+    let observed = |w: &shellflutter::nonlinear::travelling::TravellingWave| {
+        [w.q0[c.lead()] / h, w.wave_speed / sc.c0, w.p_inf / sc.p_c]
+    };
+    let (wa, wb) = (&waves[waves.len() - 2], &waves[waves.len() - 1]);
+    let (xa, xb) = (observed(wa), observed(wb));
+    let mut tau = [xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]];
+    let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
+    tau.iter_mut().for_each(|v| *v /= norm);
+    let f = opts.step / norm;
+    let guess = WaveGuess {
+        q0: wb.q0.iter().zip(&wa.q0).map(|(b, a)| b + f * (b - a)).collect(),
+        wave_speed: wb.wave_speed + f * (wb.wave_speed - wa.wave_speed),
+        p_inf: wb.p_inf + f * (wb.p_inf - wa.p_inf),
+    };
+    let rhs = tau.iter().zip(&xb).map(|(t, o)| t * o).sum::<f64>() + opts.step;
     bencher.bench_local(|| {
         let s = problem
             .solve(
                 &sc,
                 divan::black_box(&guess),
-                Closure::FixedP(p),
+                Closure::Linear { c: tau, rhs },
                 WAVE_TOL,
                 20,
             )
@@ -440,4 +456,36 @@ fn travelling_wave_point_shipped_basis(bencher: divan::Bencher) {
 fn travelling_wave_point_small_basis(bencher: divan::Bencher) {
     let m = shellflutter::samples::seed_small_companion_basis().unwrap();
     travelling_point(bencher, m);
+}
+
+/// The floor of `travelling_wave_point_shipped_basis`: one linearisation of
+/// the condensed field with companions (f, ∂f/∂y from one quasi-static
+/// solve of the 20 axisymmetric coordinates) at a solved wave's state, what
+/// each of its Newton iterations evaluates once.
+#[divan::bench(sample_count = 20, sample_size = 2)]
+fn travelling_wave_linearization_shipped_basis(bencher: divan::Bencher) {
+    use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
+    use shellflutter::nonlinear::continuation::{ContinuationOptions, PeriodicSystem, hopf_point};
+    use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
+    use shellflutter::nonlinear::travelling::WaveProblem;
+    let m = shellflutter::samples::seed_continuation_basis_with_companions(24, 0.0, 20).unwrap();
+    let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+    let act = O2Action::of_condensed(&c);
+    let sub = FixedSubspace::reflection_fixed(&c, &act).unwrap();
+    let (pc, omega) = hopf_point(&sub, 4.0, 1e-10).unwrap();
+    let problem = WaveProblem::new(&c, &act).unwrap();
+    let opts = ContinuationOptions {
+        orbits: 3,
+        step: 0.1,
+        ..Default::default()
+    };
+    let (waves, _) = problem.continue_branch(pc, omega, &opts).unwrap();
+    let w = waves.last().unwrap();
+    let y = w.state(&act);
+    let mut dy = vec![0.0; y.len()];
+    let mut dfdp = vec![0.0; y.len()];
+    bencher.bench_local(|| {
+        let j = c.linearization(w.p_inf, divan::black_box(&y), &mut dy, Some(&mut dfdp));
+        j[(0, 0)]
+    });
 }
