@@ -611,3 +611,25 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
     out.bifurcations.sort_by_key(|b| b.orbit);
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// sign(∏)·min |factor|: a conjugate pair counts positive, a real
+    /// negative factor flips the sign, and the value is the critical factor
+    /// itself near its zero (linear in it, where the geometric mean of m
+    /// factors would be its m-th root).
+    #[test]
+    fn the_test_function_is_the_nearest_factor_signed_by_the_product() {
+        let z = |re: f64, im: f64| Complex64::new(re, im);
+        let pair = [z(0.1, 0.3), z(0.1, -0.3)];
+        let g = |x: f64| signed_nearest(pair.iter().copied().chain([z(-0.5, 0.0), z(x, 0.0)]));
+        assert_eq!(g(0.2), Some(-0.2));
+        assert_eq!(g(-0.2), Some(0.2));
+        assert_eq!(g(1e-9), Some(-1e-9));
+        assert_eq!(g(-1e-9), Some(1e-9));
+        assert_eq!(g(0.0), Some(0.0));
+        assert_eq!(signed_nearest(std::iter::empty()), None);
+    }
+}

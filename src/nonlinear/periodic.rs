@@ -186,3 +186,35 @@ pub fn deflated(a: &Mat<f64>, v: &[f64]) -> Option<(f64, Mat<f64>, f64)> {
         residual,
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A = S D S⁻¹ with D = diag(1, 2, 3, −0.5) and S unit lower triangular:
+    /// deflated by S e₀ (the eigenvector of 1), the trailing block's
+    /// eigenvalues are 2, 3, −0.5 and λ = 1, to round-off.
+    #[test]
+    fn deflation_by_a_known_eigenvector_leaves_the_others() {
+        let d = [1.0, 2.0, 3.0, -0.5];
+        let s = Mat::from_fn(4, 4, |r, c| match r.cmp(&c) {
+            std::cmp::Ordering::Equal => 1.0,
+            std::cmp::Ordering::Greater => 0.3 * (r + 2 * c + 1) as f64,
+            std::cmp::Ordering::Less => 0.0,
+        });
+        let sd = Mat::from_fn(4, 4, |r, c| s[(r, c)] * d[c]);
+        use faer::linalg::solvers::Solve;
+        let s_inv = s.partial_piv_lu().solve(Mat::<f64>::identity(4, 4));
+        let a = &sd * &s_inv;
+        let v: Vec<f64> = (0..4).map(|r| s[(r, 0)]).collect();
+        let (lambda, rest, residual) = deflated(&a, &v).unwrap();
+        assert!((lambda - 1.0).abs() < 1e-13, "lambda {lambda}");
+        assert!(residual < 1e-14, "residual {residual}");
+        let mut ev: Vec<f64> = rest.eigenvalues().unwrap().iter().map(|z| z.re).collect();
+        ev.sort_by(f64::total_cmp);
+        for (got, want) in ev.iter().zip([-0.5, 2.0, 3.0]) {
+            assert!((got - want).abs() < 1e-12, "{ev:?}");
+        }
+        assert!(deflated(&a, &[0.0; 4]).is_none());
+    }
+}
