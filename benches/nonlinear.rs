@@ -424,7 +424,12 @@ fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
     tau.iter_mut().for_each(|v| *v /= norm);
     let f = opts.step / norm;
     let guess = WaveGuess {
-        q0: wb.q0.iter().zip(&wa.q0).map(|(b, a)| b + f * (b - a)).collect(),
+        q0: wb
+            .q0
+            .iter()
+            .zip(&wa.q0)
+            .map(|(b, a)| b + f * (b - a))
+            .collect(),
         wave_speed: wb.wave_speed + f * (wb.wave_speed - wa.wave_speed),
         p_inf: wb.p_inf + f * (wb.p_inf - wa.p_inf),
     };

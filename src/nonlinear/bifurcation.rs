@@ -531,7 +531,13 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                     (b, c, k)
                 };
                 Ok((
-                    illinois(lo, hi, |w| w.dp_dclosure, |w| w.amplitude, |n, _, a| solve(n, a))?,
+                    illinois(
+                        lo,
+                        hi,
+                        |w| w.dp_dclosure,
+                        |w| w.amplitude,
+                        |n, _, a| solve(n, a),
+                    )?,
                     at,
                 ))
             })();
@@ -539,7 +545,8 @@ pub fn travelling_wave_bifurcations<S: PeriodicSystem + ?Sized>(
                 Ok(l) => l,
                 Err(e) => {
                     folds.extend([k - 1, k]);
-                    out.failed.push(not_located(BifurcationKind::Fold, k - 1, &e));
+                    out.failed
+                        .push(not_located(BifurcationKind::Fold, k - 1, &e));
                     continue;
                 }
             };

@@ -966,7 +966,11 @@ pub fn orbit_with_amplitude_between<S: PeriodicSystem + ?Sized>(
 ) -> Result<PeriodicOrbit> {
     let (lead, h) = (s.lead(), s.length_scale());
     let (xa, xb) = (lo.y0[lead] / h, hi.y0[lead] / h);
-    let near = if (a - xa).abs() <= (a - xb).abs() { lo } else { hi };
+    let near = if (a - xa).abs() <= (a - xb).abs() {
+        lo
+    } else {
+        hi
+    };
     let t = (a - xa) / (xb - xa);
     let (Some(sa), Some(sb)) = (&lo.series, &hi.series) else {
         return orbit_with_amplitude_near(s, near, a, p_c, omega, opts);

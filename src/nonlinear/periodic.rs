@@ -174,9 +174,7 @@ pub fn deflated(a: &Mat<f64>, v: &[f64]) -> Option<(f64, Mat<f64>, f64)> {
     let b = Mat::from_fn(m, m, |r, c| left[(r, c)] - 2.0 * lw[r] * w[c] / ww);
     let lambda = b[(0, 0)];
     let av_minus: f64 = (0..m)
-        .map(|r| {
-            ((0..m).map(|c| a[(r, c)] * v[c]).sum::<f64>() - lambda * v[r]).powi(2)
-        })
+        .map(|r| ((0..m).map(|c| a[(r, c)] * v[c]).sum::<f64>() - lambda * v[r]).powi(2))
         .sum::<f64>()
         .sqrt();
     let residual = av_minus / (a.norm_l2().max(f64::MIN_POSITIVE) * norm);
