@@ -390,21 +390,14 @@ fn harmonic_balance_orbit_shipped_basis(bencher: divan::Bencher) {
 /// built outside the timing.
 fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
     use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-    use shellflutter::nonlinear::continuation::{ContinuationOptions, PeriodicSystem, hopf_point};
+    use shellflutter::nonlinear::continuation::{PeriodicSystem, unit_secant};
     use shellflutter::nonlinear::harmonic_balance::Closure;
-    use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
+    use shellflutter::nonlinear::symmetry::O2Action;
     use shellflutter::nonlinear::travelling::{WAVE_TOL, WaveGuess, WaveProblem, WaveScales};
     let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let act = O2Action::of_condensed(&c);
-    let sub = FixedSubspace::reflection_fixed(&c, &act).unwrap();
-    let (pc, omega) = hopf_point(&sub, 4.0, 1e-10).unwrap();
+    let (pc, omega, waves, step) = first_waves(&c, &act);
     let problem = WaveProblem::new(&c, &act).unwrap();
-    let opts = ContinuationOptions {
-        orbits: 3,
-        step: 0.1,
-        ..Default::default()
-    };
-    let (waves, _) = problem.continue_branch(pc, omega, &opts).unwrap();
     let sc = WaveScales {
         p_c: pc,
         omega0: omega,
@@ -419,10 +412,8 @@ fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
     };
     let (wa, wb) = (&waves[waves.len() - 2], &waves[waves.len() - 1]);
     let (xa, xb) = (observed(wa), observed(wb));
-    let mut tau = [xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]];
-    let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
-    tau.iter_mut().for_each(|v| *v /= norm);
-    let f = opts.step / norm;
+    let (tau, norm) = unit_secant(&xa, &xb);
+    let f = step / norm;
     let guess = WaveGuess {
         q0: wb
             .q0
@@ -433,7 +424,7 @@ fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
         wave_speed: wb.wave_speed + f * (wb.wave_speed - wa.wave_speed),
         p_inf: wb.p_inf + f * (wb.p_inf - wa.p_inf),
     };
-    let rhs = tau.iter().zip(&xb).map(|(t, o)| t * o).sum::<f64>() + opts.step;
+    let rhs = tau.iter().zip(&xb).map(|(t, o)| t * o).sum::<f64>() + step;
     bencher.bench_local(|| {
         let s = problem
             .solve(
@@ -447,6 +438,35 @@ fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
             .unwrap();
         (s.floquet_max, s.iterations)
     });
+}
+
+/// The Hopf point (p_c, ω) of a condensed basis with companions and the
+/// first three travelling waves of its branch (arclength step 0.1, also
+/// returned), outside any timing.
+fn first_waves(
+    c: &shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric,
+    act: &shellflutter::nonlinear::symmetry::O2Action,
+) -> (
+    f64,
+    f64,
+    Vec<shellflutter::nonlinear::travelling::TravellingWave>,
+    f64,
+) {
+    use shellflutter::nonlinear::continuation::{ContinuationOptions, hopf_point};
+    use shellflutter::nonlinear::symmetry::FixedSubspace;
+    use shellflutter::nonlinear::travelling::WaveProblem;
+    let sub = FixedSubspace::reflection_fixed(c, act).unwrap();
+    let (pc, omega) = hopf_point(&sub, 4.0, 1e-10).unwrap();
+    let opts = ContinuationOptions {
+        orbits: 3,
+        step: 0.1,
+        ..Default::default()
+    };
+    let (waves, _) = WaveProblem::new(c, act)
+        .unwrap()
+        .continue_branch(pc, omega, &opts)
+        .unwrap();
+    (pc, omega, waves, opts.step)
 }
 
 #[divan::bench(sample_count = 10, sample_size = 1)]
@@ -470,21 +490,12 @@ fn travelling_wave_point_small_basis(bencher: divan::Bencher) {
 #[divan::bench(sample_count = 20, sample_size = 2)]
 fn travelling_wave_linearization_shipped_basis(bencher: divan::Bencher) {
     use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-    use shellflutter::nonlinear::continuation::{ContinuationOptions, PeriodicSystem, hopf_point};
-    use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
-    use shellflutter::nonlinear::travelling::WaveProblem;
+    use shellflutter::nonlinear::continuation::PeriodicSystem;
+    use shellflutter::nonlinear::symmetry::O2Action;
     let m = shellflutter::samples::seed_continuation_basis_with_companions(24, 0.0, 20).unwrap();
     let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let act = O2Action::of_condensed(&c);
-    let sub = FixedSubspace::reflection_fixed(&c, &act).unwrap();
-    let (pc, omega) = hopf_point(&sub, 4.0, 1e-10).unwrap();
-    let problem = WaveProblem::new(&c, &act).unwrap();
-    let opts = ContinuationOptions {
-        orbits: 3,
-        step: 0.1,
-        ..Default::default()
-    };
-    let (waves, _) = problem.continue_branch(pc, omega, &opts).unwrap();
+    let (_, _, waves, _) = first_waves(&c, &act);
     let w = waves.last().unwrap();
     let y = w.state(&act);
     let mut dy = vec![0.0; y.len()];

@@ -308,6 +308,13 @@ pub(crate) fn distance(x: &[f64; 3], y: &[f64; 3]) -> f64 {
         .sqrt()
 }
 
+/// The unit secant from the observed triple `xa` to `xb` and the chord's
+/// length: the tangent of an arclength step past `xb`.
+pub fn unit_secant(xa: &[f64; 3], xb: &[f64; 3]) -> ([f64; 3], f64) {
+    let norm = distance(xa, xb);
+    ([0, 1, 2].map(|i| (xb[i] - xa[i]) / norm), norm)
+}
+
 /// [`arclength_step`]'s corrector.
 fn arclength_corrector<S: PeriodicSystem + ?Sized>(
     s: &S,
@@ -335,12 +342,7 @@ fn arclength_corrector<S: PeriodicSystem + ?Sized>(
             let nh = ga.series.harmonics.max(gb.series.harmonics);
             let (sa, sb) = (ga.series.resized(nh), gb.series.resized(nh));
             let (oa, ob) = (observed(s, sc, a), observed(s, sc, b));
-            let chord = oa
-                .iter()
-                .zip(&ob)
-                .map(|(x, y)| (y - x) * (y - x))
-                .sum::<f64>()
-                .sqrt();
+            let chord = distance(&oa, &ob);
             let f = ds / chord;
             let mut series = sb.clone();
             for (v, (x, y)) in series.coef.iter_mut().zip(sa.coef.iter().zip(&sb.coef)) {
@@ -770,9 +772,7 @@ pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
 ) -> Result<(Vec<PeriodicOrbit>, Option<String>)> {
     let h = s.length_scale();
     let lead = s.lead();
-    let t0 = 2.0 * PI / omega;
-    let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
-    let sc = Scales { p_c, t0, steps };
+    let sc = Scales::of_hopf(s, p_c, omega);
     let v = hopf_state(s, p_c, omega)?;
     let vel = s.coordinates() + lead;
     // The lowest Hopf point of a basis may belong to another family (the
@@ -801,7 +801,7 @@ pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
     let hopf = Guess {
         y0: v.clone(),
         series: None,
-        period: t0,
+        period: sc.t0,
         p_inf: p_c,
     };
     for _ in 0..3 {
@@ -888,9 +888,7 @@ pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
         // other coordinates include membrane-stiff modes whose multipliers
         // can lie near 1 (ring frequency ≈ 5 ω here), so their components of
         // the secant are ill-determined and would absorb the step.
-        let mut tau = [xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]];
-        let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
-        tau.iter_mut().for_each(|v| *v /= norm);
+        let (tau, norm) = unit_secant(&xa, &xb);
         let full = if k == 2 {
             norm.max(opts.step.min(norm * 4.0))
         } else {
@@ -945,9 +943,7 @@ pub fn orbit_with_amplitude_near<S: PeriodicSystem + ?Sized>(
     omega: f64,
     opts: &ContinuationOptions,
 ) -> Result<PeriodicOrbit> {
-    let t0 = 2.0 * PI / omega;
-    let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
-    let sc = Scales { p_c, t0, steps };
+    let sc = Scales::of_hopf(s, p_c, omega);
     orbit_with_amplitude(s, &sc, &Guess::of(near), a, opts)
 }
 
@@ -991,9 +987,7 @@ pub fn orbit_with_amplitude_between<S: PeriodicSystem + ?Sized>(
         period: mix(lo.period, hi.period),
         p_inf: mix(lo.p_inf, hi.p_inf),
     };
-    let t0 = 2.0 * PI / omega;
-    let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
-    let sc = Scales { p_c, t0, steps };
+    let sc = Scales::of_hopf(s, p_c, omega);
     orbit_with_amplitude(s, &sc, &guess, a, opts)
 }
 
@@ -1017,9 +1011,7 @@ pub fn fold_point<S: PeriodicSystem + ?Sized>(
         )));
     }
     let lead = s.lead();
-    let t0 = 2.0 * PI / omega;
-    let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
-    let sc = Scales { p_c, t0, steps };
+    let sc = Scales::of_hopf(s, p_c, omega);
     let h = s.length_scale();
     let mut pts: Vec<PeriodicOrbit> = branch[k - 1..=k + 1].to_vec();
     let a_of = |o: &PeriodicOrbit| o.y0[lead] / h;

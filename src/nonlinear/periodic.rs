@@ -146,6 +146,17 @@ pub struct Scales {
     pub steps: usize,
 }
 
+impl Scales {
+    /// The scales of the branch born at the Hopf point `(p_c, ω)` of `s`:
+    /// T₀ = 2π/ω, and a period of T₀ in steps of the system's time step, at
+    /// least 50.
+    pub fn of_hopf<S: PeriodicSystem + ?Sized>(s: &S, p_c: f64, omega: f64) -> Self {
+        let t0 = 2.0 * PI / omega;
+        let steps = ((t0 / s.time_step()).ceil() as usize).max(50);
+        Self { p_c, t0, steps }
+    }
+}
+
 /// `a` on the quotient by its eigenvector `v` (`a v = λ v` to round-off):
 /// with the Householder reflector P taking v to a multiple of e₁, P a P is
 /// block upper triangular, λ its (0, 0) entry and the other eigenvalues

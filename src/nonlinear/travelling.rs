@@ -550,9 +550,7 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
             let k = branch.len();
             let (wa, wb) = (&branch[k - 2], &branch[k - 1]);
             let (xa, xb) = (observed(wa), observed(wb));
-            let mut tau = [xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]];
-            let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
-            tau.iter_mut().for_each(|v| *v /= norm);
+            let (tau, norm) = super::continuation::unit_secant(&xa, &xb);
             let full = if k == 2 {
                 norm.max(opts.step.min(norm * 4.0))
             } else {

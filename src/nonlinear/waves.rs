@@ -58,7 +58,7 @@ impl std::str::FromStr for Wave {
 /// RK4 steps of a branch's monodromies: a Hopf period in steps of the
 /// system's time step, at least 50 (the continuation's).
 pub fn monodromy_steps<S: PeriodicSystem + ?Sized>(s: &S, omega: f64) -> usize {
-    ((2.0 * PI / omega / s.time_step()).ceil() as usize).max(50)
+    super::periodic::Scales::of_hopf(s, 0.0, omega).steps
 }
 
 /// A standing-wave branch in the full basis ([`standing_in_full_basis`]).
