@@ -281,7 +281,7 @@ fn boundary_table_and_plot_across_n() {
     assert!(rows[1].starts_with("| 21 | 0 |"), "{md}");
     assert!(
         rows[2].starts_with("| 20 | 0.5 |")
-            && rows[2].contains("none")
+            && rows[2].contains("not reached")
             && rows[2].contains("no standing orbit"),
         "{md}"
     );
@@ -324,4 +324,126 @@ fn boundary_table_and_plot_across_n() {
     svg_elements(&std::fs::read_to_string(&svg).unwrap());
     let diagram = branch_diagram(&res).unwrap();
     assert!(diagram.title.starts_with("Bifurcation diagram"));
+}
+
+/// The nonlinear critical n (hand-made records, pm = 0, n = 20..24): the
+/// lowest stable p∞ is n = 22's, established while its neighbours are
+/// answered (n = 21 with none up to the amplitude cap), not established
+/// once n = 23 is not reached (its branch used up its orbit budget); the
+/// plot never draws the boundary across a row without a stable cycle, and
+/// marks it at p_c.
+#[test]
+fn nonlinear_critical_n_in_table_plot_and_its_conditions() {
+    use shellflutter::study::plot::{Mark, figure};
+    use shellflutter::study::table::{Format, render};
+    let dir = tmpdir("waves-critical");
+    let orbit = |p: f64, a: f64, stable: bool| serde_json::json!({"p_inf": p, "amplitude": a, "lco_freq_hz": 600.0, "stable": stable, "floquet_max": if stable {0.9} else {1.1}});
+    let line = |n: usize, pc: f64, low: Option<f64>, end23: &str| {
+        let end = if n == 23 {
+            end23
+        } else if low.is_some() {
+            "stable-stretch-passed"
+        } else {
+            "amplitude-cap"
+        };
+        let wave = |w: &str| {
+            serde_json::json!({"wave": w, "hopf_p_inf": pc, "hopf_type": "subcritical",
+            "branch": [orbit(0.99 * pc, 0.1, false), orbit(0.8 * pc, 2.9, false)], "end": end})
+        };
+        let mut l = serde_json::json!({
+            "id": format!("{:016x}", n), "analysis": "nonlinear", "n": n, "pm": 0.0, "px": 0.0,
+            "mach": 3.0, "p_inf": pc, "amplitude": null, "status": "ok", "lco": "continuation",
+            "hopf_p_inf": pc, "hopf_freq_hz": 600.0, "hopf_type": "subcritical",
+            "branch": [orbit(0.99 * pc, 0.1, false)], "fold": [],
+            "branches": [wave("standing"), wave("travelling")],
+            "lowest_stable_lco": low.map(|p| serde_json::json!({"p_inf": p, "p_over_pc": p / pc,
+                "wave": "standing", "amplitude": 2.0, "lco_freq_hz": 600.0})),
+        });
+        if low.is_none() {
+            l["note"] = "no standing orbit stable in the whole basis".into();
+        }
+        l
+    };
+    let rows = |end23: &str| {
+        [
+            line(20, 0.76, Some(0.60), end23),
+            line(21, 0.69, None, end23),
+            line(22, 0.64, Some(0.45), end23),
+            line(23, 0.61, None, end23),
+            line(24, 0.60, Some(0.49), end23),
+        ]
+        .iter()
+        .map(|l| format!("{l}\n"))
+        .collect::<String>()
+    };
+    let md_of = |text: &str, name: &str| {
+        let path = write(&dir, name, text);
+        let res = shellflutter::study::results::read_results(&[path]).unwrap();
+        (
+            render(&res, Format::Markdown),
+            render(&res, Format::Csv),
+            res,
+        )
+    };
+    let critical_row = |md: &str| {
+        md.lines()
+            .skip_while(|l| !l.starts_with("## Nonlinear critical n"))
+            .find(|l| l.starts_with("| 0 |"))
+            .unwrap()
+            .to_string()
+    };
+    let (md, csv, res) = md_of(&rows("amplitude-cap"), "answered.jsonl");
+    let c = critical_row(&md);
+    assert!(
+        c.starts_with("| 0 | 0 | 3 | 22 | 0.45 |") && c.ends_with("| yes |"),
+        "{md}"
+    );
+    assert!(md.contains("none exists up to A/h 2.900"), "{md}");
+    assert!(md.contains("| 0.45 | 0.7031 | standing |"), "{md}");
+    // CSV: the critical row flagged, and established.
+    let row22 = csv
+        .lines()
+        .skip_while(|l| !l.contains("lowest_stable_p_inf"))
+        .find(|l| l.starts_with("22,"))
+        .unwrap();
+    assert!(row22.contains(",true,true,"), "{csv}");
+    // The plot: no segment across n = 21 or 23, both marked at p_c.
+    let fig = figure(&res).unwrap();
+    let low = fig
+        .curves
+        .iter()
+        .find(|c| c.label.starts_with("lowest stable"))
+        .unwrap();
+    assert_eq!(low.points, vec![(20.0, 0.60), (22.0, 0.45), (24.0, 0.49)]);
+    assert_eq!(low.breaks, vec![true, true, false]);
+    assert_eq!(
+        low.marks,
+        vec![
+            (21.0, 0.69, Mark::NoneExists),
+            (23.0, 0.61, Mark::NoneExists)
+        ]
+    );
+    assert_eq!(low.critical, Some((22.0, 0.45)));
+    let svg = dir.join("c.svg");
+    shellflutter::study::plot::write_svg(&fig, &svg).unwrap();
+    svg_elements(&std::fs::read_to_string(&svg).unwrap());
+
+    // n = 23 not reached: the minimum is no longer established, and says why.
+    let (md, _, res) = md_of(&rows("orbit-budget"), "short.jsonl");
+    let c = critical_row(&md);
+    assert!(
+        c.contains("| 22 |") && c.contains("**no**: n = 23 is not reached"),
+        "{md}"
+    );
+    let fig = figure(&res).unwrap();
+    let low = fig
+        .curves
+        .iter()
+        .find(|c| c.label.starts_with("lowest stable"))
+        .unwrap();
+    assert_eq!(low.marks[1], (23.0, 0.61, Mark::NotReached));
+    assert_eq!(
+        low.critical_label.as_deref(),
+        Some("n = 22: not established")
+    );
 }

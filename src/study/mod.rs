@@ -7,6 +7,7 @@
 
 pub mod allocator;
 pub mod analysis;
+pub mod boundary;
 pub mod collector;
 pub mod error;
 pub mod interrupt;

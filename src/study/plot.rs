@@ -20,7 +20,7 @@ use crate::study::spec::Analysis;
 use crate::study::table::{opt_cmp, sig};
 
 /// A labelled polyline.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Curve {
     pub label: String,
     pub points: Vec<(f64, f64)>,
@@ -34,6 +34,25 @@ pub struct Curve {
     pub folds: Vec<(f64, f64)>,
     /// A point ringed and named (the critical n of a stability map).
     pub critical: Option<(f64, f64)>,
+    /// The ring's name when not `critical n = …` (a nonlinear critical n
+    /// not established says so).
+    pub critical_label: Option<String>,
+    /// Per point: no segment from it to the next (a row between them has no
+    /// answer, and a line through it would claim one). Empty: none.
+    pub breaks: Vec<bool>,
+    /// Rows without a point, marked at their height (the linear onset of a
+    /// boundary row without a stable limit cycle).
+    pub marks: Vec<(f64, f64, Mark)>,
+}
+
+/// What a mark of [`Curve::marks`] says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    /// No stable limit cycle up to a physical limit (a filled triangle down).
+    NoneExists,
+    /// The boundary not reached: a branch ended before a physical limit (a
+    /// hollow square).
+    NotReached,
 }
 
 /// What a figure shows: the curves and their axes.
@@ -155,6 +174,7 @@ fn curves<K: PartialEq + Clone>(
                 unstable: Vec::new(),
                 folds: Vec::new(),
                 critical: None,
+                ..Default::default()
             }
         })
         .collect()
@@ -413,6 +433,7 @@ fn continued_branches(results: &Results) -> Figure {
                     .map(|f| (f.p_inf, f.amplitude))
                     .collect(),
                 critical: None,
+                ..Default::default()
             }
         })
         .collect();
@@ -445,9 +466,13 @@ pub fn branch_diagram(results: &Results) -> Result<Figure, StudyError> {
 /// The nonlinear flutter boundary of records with companions (the default
 /// figure of such records): against n, per (pm, px, mach), the linear
 /// onset p_c (the Hopf point of the basis) and the lowest p∞ of a limit
-/// cycle stable in the whole basis (a record without one has no point:
-/// the table says why).
+/// cycle stable in the whole basis, the nonlinear critical n ringed
+/// ([`crate::study::boundary`]). A row without a stable cycle has no point
+/// on that line, which is broken there: a filled triangle at its p_c when
+/// none exists up to a physical limit, a hollow square when not reached.
+/// Hollow points: not converged in the basis.
 fn flutter_boundary(results: &Results) -> Figure {
+    use crate::study::boundary::{RowAnswer, answer, nonlinear_critical};
     let lines: Vec<&ResultLine> = sorted(results, Analysis::Nonlinear)
         .into_iter()
         .filter(|l| l.is_ok() && l.branches.is_some())
@@ -463,28 +488,80 @@ fn flutter_boundary(results: &Results) -> Figure {
     let onset = curves(lines.clone(), key, parts, |l| {
         l.p_inf.map(|p| (l.n as f64, p, false))
     });
-    let lowest = curves(lines, key, parts, |l| {
-        l.lowest_stable_lco
-            .as_ref()
-            .map(|s| (l.n as f64, s.p_inf, false))
-    });
+    let criticals = nonlinear_critical(&lines);
     let named = |c: Curve, what: &str| Curve {
         label: format!("{what}, {}", c.label),
         ..c
     };
-    let mut all: Vec<Curve> = onset
-        .into_iter()
-        .map(|c| named(c, "linear onset p_c"))
-        .collect();
-    all.extend(lowest.into_iter().map(|c| {
+    let mut all: Vec<Curve> = Vec::new();
+    let mut lowest: Vec<Curve> = Vec::new();
+    // The rows of each onset curve: `curves` groups by key in order of
+    // first appearance, as here.
+    let mut groups: Vec<Vec<&ResultLine>> = Vec::new();
+    for l in lines.iter().copied().filter(|l| l.p_inf.is_some()) {
+        match groups.iter_mut().find(|g| key(g[0]) == key(l)) {
+            Some(g) => g.push(l),
+            None => groups.push(vec![l]),
+        }
+    }
+    for (c, rows) in onset.into_iter().zip(groups) {
+        let step = rows
+            .windows(2)
+            .map(|w| w[1].n - w[0].n)
+            .filter(|&d| d > 0)
+            .min();
+        let mut low = Curve {
+            label: c.label.clone(),
+            ..Default::default()
+        };
+        let mut gap = false;
+        for l in &rows {
+            // No line across a row without an answer, or a missing one.
+            let missing = low
+                .points
+                .last()
+                .is_some_and(|p| step.is_some_and(|s| l.n as f64 - p.0 > s as f64));
+            match answer(l) {
+                RowAnswer::Stable(s) => {
+                    if let Some(b) = low.breaks.last_mut() {
+                        *b = gap || missing;
+                    }
+                    gap = false;
+                    low.points.push((l.n as f64, s.p_inf));
+                    low.hollow.push(s.converged == Some(false));
+                    low.breaks.push(false);
+                }
+                a => {
+                    gap = true;
+                    let mark = match a {
+                        RowAnswer::NoneExists { .. } => Mark::NoneExists,
+                        _ => Mark::NotReached,
+                    };
+                    low.marks.push((l.n as f64, l.p_inf.unwrap_or(0.0), mark));
+                }
+            }
+        }
         // Dashed: the boundary lies below the onset where a subcritical
         // wave's stable large orbits reach below p_c.
-        let n = c.points.len();
-        Curve {
-            unstable: vec![true; n],
-            ..named(c, "lowest stable limit cycle")
+        low.unstable = vec![true; low.points.len()];
+        let (pm, px, mach) = key(rows[0]);
+        if let Some(k) = criticals
+            .iter()
+            .find(|k| (k.pm, k.px, k.mach) == (pm, px, mach))
+        {
+            if let (Some(n), Some(p)) = (k.n, k.p_inf) {
+                low.critical = Some((n as f64, p));
+                low.critical_label = Some(if k.established {
+                    format!("nonlinear critical n = {n}")
+                } else {
+                    format!("n = {n}: not established")
+                });
+            }
         }
-    }));
+        all.push(named(c, "linear onset p_c"));
+        lowest.push(named(low, "lowest stable limit cycle"));
+    }
+    all.extend(lowest);
     Figure {
         analysis: Analysis::Nonlinear,
         title: "Nonlinear flutter boundary: linear onset (solid) and lowest stable limit cycle (dashed)"
@@ -607,12 +684,17 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
         // Runs of segments of one kind: solid, or dashed where an end is unstable.
         let n = curve.points.len();
         let dashed = |k: usize| unstable(k) || unstable(k + 1);
+        let broken = |k: usize| curve.breaks.get(k).copied().unwrap_or(false);
         let mut runs: Vec<(usize, usize, bool)> = Vec::new();
         let mut start = 0;
         while start + 1 < n {
+            if broken(start) {
+                start += 1;
+                continue;
+            }
             let d = dashed(start);
             let mut end = start + 1;
-            while end + 1 < n && dashed(end) == d {
+            while end + 1 < n && dashed(end) == d && !broken(end) {
                 end += 1;
             }
             runs.push((start, end, d));
@@ -667,17 +749,51 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
                     .map(|&p| TriangleMarker::new(clip(p), 7, color.filled())),
             )
             .map_err(|e| err(&e))?;
+        chart
+            .draw_series(
+                curve
+                    .marks
+                    .iter()
+                    .filter(|m| m.2 == Mark::NoneExists)
+                    .map(|m| TriangleMarker::new(clip((m.0, m.1)), 7, color.filled())),
+            )
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(
+                curve
+                    .marks
+                    .iter()
+                    .filter(|m| m.2 == Mark::NotReached)
+                    .map(|m| {
+                        let (x, y) = clip((m.0, m.1));
+                        EmptyElement::at((x, y))
+                            + Rectangle::new([(-5, -5), (5, 5)], color.stroke_width(2))
+                    }),
+            )
+            .map_err(|e| err(&e))?;
         if let Some(c) = curve.critical.filter(|c| c.1 <= y1) {
             chart
                 .draw_series(std::iter::once(Circle::new(c, 8, BLACK.stroke_width(2))))
                 .map_err(|e| err(&e))?;
-            let name = format!("critical n = {}", c.0.round());
+            let name = curve
+                .critical_label
+                .clone()
+                .unwrap_or_else(|| format!("critical n = {}", c.0.round()));
             chart
                 .draw_series(std::iter::once(
                     EmptyElement::at(c) + Text::new(name, (10, 8), ("sans-serif", 13)),
                 ))
                 .map_err(|e| err(&e))?;
         }
+    }
+    if fig.curves.iter().any(|c| !c.marks.is_empty()) {
+        root.draw(&Text::new(
+            "at p_c, no stable limit cycle: triangle = none up to the branches' physical limits, \
+             square = not reached (a branch ended short); hollow dot = not converged in the basis",
+            (96, (640 + header - 40) as i32 - 28),
+            ("sans-serif", 12),
+        ))
+        .map_err(|e| err(&e))?;
     }
     if fig.curves.iter().any(|c| c.points.iter().any(|p| p.1 > y1)) {
         root.draw(&Text::new(

@@ -102,6 +102,16 @@ pub struct WaveBranchLine {
     pub hopf_type: Option<String>,
     #[serde(default)]
     pub error: Option<String>,
+    /// Why the branch ended (`stable-stretch-passed`, `p-floor`,
+    /// `amplitude-cap`, `orbit-budget`, `corrector-failed`; absent in files
+    /// of older versions, whose branches ran to their orbit count or
+    /// stopped short with a `note`).
+    #[serde(default)]
+    pub end: Option<String>,
+    #[serde(default)]
+    pub note: Option<String>,
+    #[serde(default)]
+    pub branch: Option<Vec<OrbitLine>>,
 }
 
 /// The lowest stable limit cycle of a record (`lowest_stable_lco`).
@@ -112,6 +122,14 @@ pub struct StableLine {
     pub wave: String,
     pub amplitude: f64,
     pub lco_freq_hz: f64,
+    /// The basis check: relative change of p∞ in the enlarged bases, and
+    /// whether it is within the tolerance (absent when not checked).
+    #[serde(default)]
+    pub basis_change: Option<f64>,
+    #[serde(default)]
+    pub converged: Option<bool>,
+    #[serde(default)]
+    pub unconverged: Option<Vec<String>>,
 }
 
 /// One orbit of a continued branch as read.

@@ -681,8 +681,11 @@ fn branches(lines: &[&ResultLine], format: Format, out: &mut String) {
 
 /// The nonlinear flutter boundary of records with companions: per (pm, px,
 /// mach) across n, the linear onset p_c (the Hopf point of the basis), the
-/// Hopf type of each wave, and the lowest p∞ of a limit cycle stable in the
-/// whole basis (its wave, A/h, frequency), or why there is none.
+/// Hopf type of each wave and why its branch ended, and the lowest p∞ of a
+/// limit cycle stable in the whole basis (its wave, A/h, frequency, basis
+/// check), or what the row answers instead (none up to a physical limit, or
+/// not reached); then the nonlinear critical n of each (pm, px, mach)
+/// ([`crate::study::boundary`]).
 fn boundary(lines: &[&ResultLine], format: Format, out: &mut String) {
     let mut lines: Vec<&ResultLine> = lines
         .iter()
@@ -695,17 +698,53 @@ fn boundary(lines: &[&ResultLine], format: Format, out: &mut String) {
             .then(opt_cmp(a.mach, b.mach))
             .then(a.n.cmp(&b.n))
     });
-    let hopf = |l: &ResultLine, wave: &str| -> String {
+    let criticals = crate::study::boundary::nonlinear_critical(&lines);
+    let critical_of = |l: &ResultLine| {
+        criticals
+            .iter()
+            .find(|c| (c.pm, c.px, c.mach) == (l.pm, l.px, l.mach))
+    };
+    let wave_of = |l: &ResultLine, wave: &str| {
         l.branches
             .as_deref()
             .unwrap_or_default()
             .iter()
             .find(|b| b.wave == wave)
-            .map_or(String::new(), |b| match (&b.hopf_type, &b.error) {
-                (_, Some(_)) => "failed".into(),
-                (Some(t), None) => t.clone(),
-                (None, None) => String::new(),
-            })
+            .cloned()
+    };
+    let hopf = |l: &ResultLine, wave: &str| -> String {
+        wave_of(l, wave).map_or(String::new(), |b| match (&b.hopf_type, &b.error) {
+            (_, Some(_)) => "failed".into(),
+            (Some(t), None) => t.clone(),
+            (None, None) => String::new(),
+        })
+    };
+    // Why a wave's branch ended, in words (older files: whether it stopped short).
+    let end = |l: &ResultLine, wave: &str| -> String {
+        let Some(b) = wave_of(l, wave) else {
+            return String::new();
+        };
+        if b.error.is_some() {
+            return String::new();
+        }
+        let orbits = b.branch.as_ref().map_or(0, |o| o.len());
+        let words = match b.end.as_deref() {
+            Some("stable-stretch-passed") => "past its stable stretch".to_string(),
+            Some("p-floor") => "p/p_c below the floor".to_string(),
+            Some("amplitude-cap") => "A/h above the cap".to_string(),
+            Some("orbit-budget") => "orbit budget used up".to_string(),
+            Some("corrector-failed") => "corrector failed".to_string(),
+            Some(other) => other.to_string(),
+            None if b
+                .note
+                .as_deref()
+                .is_some_and(|n| n.contains("continuation:")) =>
+            {
+                "stopped short".to_string()
+            }
+            None => "orbit count reached".to_string(),
+        };
+        format!("{orbits} orbits, {words}")
     };
     // Why a record has no stable limit cycle: its note, the failed waves' errors.
     let why = |l: &ResultLine| -> String {
@@ -720,17 +759,26 @@ fn boundary(lines: &[&ResultLine], format: Format, out: &mut String) {
             if let (Some(e), true) = (&b.error, l.lowest_stable_lco.is_some()) {
                 parts.push(format!("{} wave failed: {e}", b.wave));
             }
+            // A branch that stopped short says where in its note.
+            if let (Some(n), Some(e)) = (&b.note, &b.end) {
+                if e == "corrector-failed" {
+                    parts.push(format!("{}: {n}", b.wave));
+                }
+            }
         }
         parts.join("; ")
     };
+    let is_critical = |l: &ResultLine| critical_of(l).is_some_and(|c| c.n == Some(l.n));
     match format {
         Format::Csv => {
-            out.push_str("n,pm,px,mach,hopf_p_inf,standing_hopf_type,travelling_hopf_type,lowest_stable_p_inf,p_over_pc,wave,amplitude,lco_freq_hz,note\n");
+            out.push_str("n,pm,px,mach,hopf_p_inf,standing_hopf_type,travelling_hopf_type,lowest_stable_p_inf,p_over_pc,wave,amplitude,lco_freq_hz,basis_change,converged,standing_end,travelling_end,answer,critical,critical_established,note\n");
             for l in &lines {
                 let s = l.lowest_stable_lco.as_ref();
+                let crit = is_critical(l);
+                let wave_end = |w: &str| wave_of(l, w).and_then(|b| b.end).unwrap_or_default();
                 let _ = writeln!(
                     out,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     l.n,
                     l.pm,
                     l.px,
@@ -743,6 +791,18 @@ fn boundary(lines: &[&ResultLine], format: Format, out: &mut String) {
                     s.map_or("", |s| s.wave.as_str()),
                     csv_num(s.map(|s| s.amplitude)),
                     csv_num(s.map(|s| s.lco_freq_hz)),
+                    csv_num(s.and_then(|s| s.basis_change)),
+                    s.and_then(|s| s.converged)
+                        .map_or(String::new(), |c| c.to_string()),
+                    wave_end("standing"),
+                    wave_end("travelling"),
+                    csv_field(&crate::study::boundary::answer(l).describe()),
+                    crit,
+                    if crit {
+                        critical_of(l).map_or(String::new(), |c| c.established.to_string())
+                    } else {
+                        String::new()
+                    },
                     csv_field(&why(l))
                 );
             }
@@ -753,29 +813,85 @@ fn boundary(lines: &[&ResultLine], format: Format, out: &mut String) {
                 "p_c = linear onset of the basis (its Hopf point); lowest stable p_inf = the lowest \
                  p_inf at which a limit cycle stable in the whole basis (companion perturbations \
                  included) exists: a disturbed shell can flutter from there on. A/h = 0 at p_c: a \
-                 supercritical wave whose small orbits are stable.\n\n",
+                 supercritical wave whose small orbits are stable. Each wave: its Hopf type, its \
+                 orbits and why its branch ended. A row without a stable cycle either answers \
+                 `none exists up to A/h …` (every branch ended at a physical limit or past its \
+                 stable stretch) or is `not reached` (a branch ended at its orbit budget or a \
+                 failed corrector). basis: the lowest stable cycle's relative change of p∞ in \
+                 the enlarged bases, **no** where above the tolerance.\n\n",
             );
-            out.push_str("| n | pm | px | mach | p_c | standing | travelling | lowest stable p_inf | p/p_c | wave | A/h | lco_freq_hz | note |\n");
-            out.push_str("|---:|---:|---:|---:|---:|:---|:---|---:|---:|:---|---:|---:|:---|\n");
+            out.push_str("| n | pm | px | mach | p_c | standing | travelling | lowest stable p_inf | p/p_c | wave | A/h | lco_freq_hz | basis | note |\n");
+            out.push_str(
+                "|---:|---:|---:|---:|---:|:---|:---|---:|---:|:---|---:|---:|:---|:---|\n",
+            );
             let o = |x: Option<f64>| x.map_or("-".to_string(), sig);
+            let wave_cell = |l: &ResultLine, w: &str| {
+                let (t, e) = (hopf(l, w), end(l, w));
+                match (t.is_empty(), e.is_empty()) {
+                    (_, true) => t,
+                    (true, false) => e,
+                    (false, false) => format!("{t}; {e}"),
+                }
+            };
             for l in &lines {
                 let s = l.lowest_stable_lco.as_ref();
+                let basis = match s.map(|s| (s.basis_change, s.converged)) {
+                    Some((Some(c), Some(true))) => format!("{c:.1e}"),
+                    Some((Some(c), Some(false))) => format!("**no** ({c:.1e})"),
+                    Some((None, Some(false))) => "**no**".into(),
+                    _ => "-".into(),
+                };
+                let mark = if is_critical(l) { " **critical**" } else { "" };
                 let _ = writeln!(
                     out,
-                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {}{} |",
                     l.n,
                     sig(l.pm),
                     sig(l.px),
                     o(l.mach),
                     o(l.p_inf.filter(|_| l.is_ok())),
-                    hopf(l, "standing"),
-                    hopf(l, "travelling"),
+                    md_cell(&wave_cell(l, "standing")),
+                    md_cell(&wave_cell(l, "travelling")),
                     o(s.map(|s| s.p_inf)),
                     s.map_or("-".into(), |s| format!("{:.4}", s.p_over_pc)),
-                    s.map_or("none", |s| s.wave.as_str()),
+                    s.map_or_else(
+                        || crate::study::boundary::answer(l).describe(),
+                        |s| s.wave.clone()
+                    ),
                     o(s.map(|s| s.amplitude)),
                     o(s.map(|s| s.lco_freq_hz)),
-                    md_cell(&why(l))
+                    basis,
+                    md_cell(&why(l)),
+                    mark
+                );
+            }
+            out.push_str("\n## Nonlinear critical n\n\n");
+            out.push_str(
+                "The n of the lowest stable limit cycle per (pm, px, mach); established when \
+                 its neighbours are answered (and converged, where checked) and it is not on \
+                 the grid's edge.\n\n",
+            );
+            out.push_str("| pm | px | mach | critical n | lowest stable p_inf | p/p_c | p_c | wave | A/h | lco_freq_hz | established |\n");
+            out.push_str("|---:|---:|---:|---:|---:|---:|---:|:---|---:|---:|:---|\n");
+            for c in &criticals {
+                let _ = writeln!(
+                    out,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    sig(c.pm),
+                    sig(c.px),
+                    o(c.mach),
+                    c.n.map_or("none".to_string(), |n| n.to_string()),
+                    o(c.p_inf),
+                    c.p_over_pc.map_or("-".into(), |x| format!("{x:.4}")),
+                    o(c.p_c),
+                    c.wave.as_deref().unwrap_or("-"),
+                    o(c.amplitude),
+                    o(c.lco_freq_hz),
+                    if c.established {
+                        "yes".to_string()
+                    } else {
+                        format!("**no**: {}", md_cell(&c.why.join("; ")))
+                    }
                 );
             }
         }
