@@ -15,8 +15,12 @@
 //!   (standing and travelling waves, their stability) in closed form.
 //! - [`donnell_backbone`]: nonlinear free-vibration backbone, Donnell shallow-shell
 //!   theory with the Airy stress function (trigonometric Galerkin, exact integrals).
+//! - [`donnell_lco`]: standing-wave limit cycles in supersonic flow on the same
+//!   Donnell equations, third-order piston theory in closed form, the axisymmetric
+//!   family condensed, orbits by trigonometric collocation.
 
 pub mod donnell_backbone;
+pub mod donnell_lco;
 pub mod galerkin_flutter;
 pub mod o2_hopf;
 pub mod oscillators;
