@@ -17,47 +17,212 @@ fn comparison_basis(n: u32, axial: u32, double: u32, axisymmetric: u32) -> Donne
     }
 }
 
+/// The reference's branch on the comparison basis (4 axial modes of cos nθ,
+/// 2 of cos 2nθ, 12 axisymmetric), seed shell, n = 24, pm = 0: p_c, the fold
+/// and A/h past it at 0.85, 0.90, 0.95 p_c with their Floquet multipliers.
+/// `LCO_SANDERS=1` gives the non-axisymmetric modes Sanders' linear theory
+/// with in-plane inertia, `LCO_DOUBLE=0` drops the cos 2nθ family,
+/// `LCO_AXI=k` takes k axisymmetric modes, `LCO_NO_AXI_PISTON=1` drops the
+/// linear piston stiffness of the axisymmetric rows (docs/validation.md,
+/// limit cycles against the Donnell reference). The numbers it prints
+/// (defaults) reproduce the independent model of the same physics that
+/// first measured the gap: p_c 0.57231 psi, fold between 0.80 and 0.81 p_c,
+/// A/h 2.74 and 2.99 at 0.85 and 0.90 p_c; asserted to those digits.
 #[test]
 #[ignore]
 fn seed_n24_pm0_branch() {
+    let env = |k: &str, d: u32| std::env::var(k).map_or(d, |s| s.parse().unwrap());
     let t0 = Instant::now();
+    let model = LcoModel::new(
+        &DonnellShell::OLSON_FUNG,
+        &comparison_basis(24, 4, env("LCO_DOUBLE", 2), env("LCO_AXI", 12)),
+        PistonFlow::SEED,
+        LcoOptions {
+            axisymmetric_linear_piston: std::env::var("LCO_NO_AXI_PISTON").is_err(),
+            sanders_linear: std::env::var("LCO_SANDERS").is_ok(),
+            ..LcoOptions::default()
+        },
+    )
+    .unwrap();
+    let a_max = std::env::var("LCO_AMAX").map_or(3.6, |s| s.parse().unwrap());
+    let br = model.branch(4.0, 0.1, a_max).unwrap();
+    let pc = br.hopf.p_inf;
+    println!(
+        "p_c = {pc:.6} psi, {:.3} Hz",
+        br.hopf.omega / (2.0 * std::f64::consts::PI)
+    );
+    for o in br.orbits.iter().step_by(2) {
+        println!(
+            "q_lead(0)/h {:.2}: A/h {:.4}, p/p_c {:.6}, {:.3} Hz, top harmonic share {:.1e}",
+            o.a0,
+            o.amplitude,
+            o.p_inf / pc,
+            o.omega / (2.0 * std::f64::consts::PI),
+            o.top_share
+        );
+    }
+    let fold = model.fold(&br).unwrap();
+    println!(
+        "fold: p/p_c {:.6}, A/h {:.4}",
+        fold.p_inf / pc,
+        fold.amplitude
+    );
+    let mut past = Vec::new();
+    for r in [0.85, 0.90, 0.95] {
+        match model.orbit_at(&br, fold.a0, r * pc) {
+            Ok(o) => {
+                let fm = model.floquet_max(&o, 400).unwrap();
+                println!("p/p_c {r}: A/h {:.4}, floquet_max {fm:.6}", o.amplitude);
+                past.push((o.amplitude, fm));
+            }
+            Err(e) => println!("p/p_c {r}: {e}"),
+        }
+    }
+    println!("{:.0} s", t0.elapsed().as_secs_f64());
+    if std::env::vars().all(|(k, _)| !k.starts_with("LCO_")) {
+        assert!((pc - 0.57231).abs() < 1e-5, "{pc}");
+        assert!(fold.p_inf / pc > 0.80 && fold.p_inf / pc < 0.81);
+        assert!((past[0].0 - 2.74).abs() < 0.01 && (past[1].0 - 2.99).abs() < 0.01);
+        assert!(past.iter().all(|&(_, fm)| fm < 1.0), "stable past the fold");
+    }
+}
+
+/// The engine (through the binary, `studies/`-style file in a temporary
+/// directory: 160 elements, the comparison basis, continuation step 0.05)
+/// against the reference where the two models are the same physics: the
+/// Hopf point with the reference's modes given Sanders' linear theory
+/// (tolerance 1e-4; measured 2e-5), and the small-amplitude branch, where the
+/// cubic terms decide, p/p_c at the engine's orbit nearest A/h = 0.5 against
+/// the reference's orbit at that A/h (tolerance 1e-4; measured ~2e-5). Past
+/// A/h ≈ 1 the two part (docs/validation.md): printed, not asserted.
+#[test]
+#[ignore]
+fn engine_against_reference_n24_pm0() {
+    let dir = std::env::temp_dir().join(format!("sf-donnell-lco-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join("n24.toml");
+    std::fs::write(
+        &study,
+        r#"name = "donnell-lco-comparison"
+analysis = "nonlinear"
+[shell]
+E = 16.0e6
+nu = 0.35
+h = 0.004
+L = 15.4
+R = 8.0
+rho = 0.000833
+ends = ["simply-supported", "simply-supported"]
+elements = 160
+damping_ratio = 0.0
+[flow]
+a_inf = 8400.0
+gamma = 1.4
+piston_order = 3
+piston_model = "classical"
+[grid]
+n = [24]
+pm = [0.0]
+px = [0.0]
+mach = [3.0]
+[flutter]
+p_inf_max = 4.0
+[nonlinear]
+model = "coupled"
+structure = "donnell"
+axial_modes = 4
+double_modes = 2
+axisymmetric_modes = 12
+continuation_axisymmetric = "quasi-static"
+lco = "continuation"
+continuation_orbits = 90
+continuation_step = 0.05
+companions = false
+waves = ["standing"]
+steps_per_period = 100
+"#,
+    )
+    .unwrap();
+    let out = dir.join("n24.jsonl");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_shellflutter"))
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+        ])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let rec: serde_json::Value = serde_json::from_str(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap(),
+    )
+    .unwrap();
+    let pc_e = rec["hopf_p_inf"].as_f64().unwrap();
+    let branch = rec["branch"].as_array().unwrap();
     let model = LcoModel::new(
         &DonnellShell::OLSON_FUNG,
         &comparison_basis(24, 4, 2, 12),
         PistonFlow::SEED,
         LcoOptions {
-            axisymmetric_linear_piston: std::env::var("LCO_NO_AXI_PISTON").is_err(),
+            sanders_linear: true,
             ..LcoOptions::default()
         },
     )
     .unwrap();
-    eprintln!("model built in {:.1} s", t0.elapsed().as_secs_f64());
-    let br = model.branch(4.0, 0.1, 3.6).unwrap();
-    let pc = br.hopf.p_inf;
-    eprintln!(
-        "p_c = {pc:.6} psi, {:.3} Hz ({:.1} s)",
-        br.hopf.omega / (2.0 * std::f64::consts::PI),
-        t0.elapsed().as_secs_f64()
+    let hopf = model.hopf(4.0).unwrap();
+    println!(
+        "p_c: engine {pc_e:.6}, reference (Sanders linear) {:.6}",
+        hopf.p_inf
     );
-    for o in br.orbits.iter().step_by(4) {
-        eprintln!(
-            "a0 {:.3} A/h {:.4} p/pc {:.5} f {:.3} it {} share {:.1e}",
-            o.a0,
-            o.amplitude,
-            o.p_inf / pc,
-            o.omega / (2.0 * std::f64::consts::PI),
-            o.iterations,
-            o.top_share
+    assert!((hopf.p_inf / pc_e - 1.0).abs() < 1e-4);
+    let mut last = model.orbit(0.05, &model.hopf_guess(&hopf, 0.05)).unwrap();
+    for o in branch
+        .iter()
+        .step_by(10)
+        .chain(std::iter::once(&branch[branch.len() - 1]))
+    {
+        let (p, a) = (
+            o["p_inf"].as_f64().unwrap(),
+            o["amplitude"].as_f64().unwrap(),
         );
+        let guess = last.clone();
+        let r = model.orbit(a, &guess).unwrap();
+        println!(
+            "A/h {a:.4}: engine p/p_c {:.6}, reference {:.6} (A/h {:.4}): {:+.2e}",
+            p / pc_e,
+            r.p_inf / hopf.p_inf,
+            r.amplitude,
+            p / pc_e - r.p_inf / hopf.p_inf
+        );
+        last = r;
     }
-    let fold = model.fold(&br).unwrap();
-    eprintln!("fold p/pc {:.6} A/h {:.4}", fold.p_inf / pc, fold.amplitude);
-    for r in [0.85, 0.90, 0.95] {
-        let o = model.orbit_at(&br, fold.a0, r * pc).unwrap();
-        let fm = model.floquet_max(&o, 400).unwrap();
-        eprintln!("p/pc {r}: A/h {:.4} floquet_max {fm:.6}", o.amplitude);
-    }
-    eprintln!("total {:.1} s", t0.elapsed().as_secs_f64());
+    let o = branch
+        .iter()
+        .min_by(|x, y| {
+            let d = |v: &serde_json::Value| (v["amplitude"].as_f64().unwrap() - 0.5).abs();
+            d(x).total_cmp(&d(y))
+        })
+        .unwrap();
+    let (p, a) = (
+        o["p_inf"].as_f64().unwrap(),
+        o["amplitude"].as_f64().unwrap(),
+    );
+    let r = model.orbit(a, &model.hopf_guess(&hopf, a)).unwrap();
+    let gap = p / pc_e - r.p_inf / hopf.p_inf;
+    println!(
+        "A/h {a:.4}: p/p_c engine {:.7}, reference {:.7}",
+        p / pc_e,
+        r.p_inf / hopf.p_inf
+    );
+    assert!(gap.abs() < 1e-4, "{gap:e}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// A small basis of the same families: (1, 2) × cos nθ, 1 × cos 2nθ, k = 1..4 axisymmetric.

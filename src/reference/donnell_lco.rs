@@ -103,6 +103,14 @@ pub struct LcoOptions {
     pub axisymmetric_linear_piston: bool,
     /// Harmonics H of the collocation (N_s = 2H + 1 samples).
     pub harmonics: usize,
+    /// Give every non-axisymmetric mode the linear theory of Sanders' shell
+    /// with in-plane inertia ([`super::ss_closed_form`]: the lowest eigenpair
+    /// of the shear-diaphragm 3×3 problem, u = A cos mξ cos pθ, v = B sin mξ sin pθ,
+    /// w = sin mξ cos pθ) instead of Donnell's shallow shell with the in-plane
+    /// inertia neglected: `M_i ← M_i (1 + A² + B²)`, `K_ii ← M_i ω²_Sanders`.
+    /// The nonlinear terms stay Donnell's. (The FE modes of a hybrid Sanders
+    /// element are these exact shear-diaphragm modes.)
+    pub sanders_linear: bool,
 }
 
 impl Default for LcoOptions {
@@ -110,6 +118,7 @@ impl Default for LcoOptions {
         Self {
             axisymmetric_linear_piston: true,
             harmonics: 15,
+            sanders_linear: false,
         }
     }
 }
@@ -239,8 +248,33 @@ impl LcoModel {
                 reason: "must be ≥ 2",
             });
         }
-        let equations = modal_equations(shell, basis)?;
+        let mut equations = modal_equations(shell, basis)?;
         let nm = equations.len();
+        if options.sanders_linear {
+            let rs = super::ss_closed_form::RefShell {
+                e: shell.e,
+                nu: shell.nu,
+                h: shell.h,
+                length: shell.l,
+                radius: shell.r,
+                rho: shell.rho,
+            };
+            for i in 0..nm {
+                let md = equations.modes[i];
+                if md.kind == ModeKind::Axisymmetric {
+                    continue;
+                }
+                let k3 = super::ss_closed_form::ss_stiffness_3x3(&rs, md.p, md.m, 0.0, 0.0);
+                let evd = Mat::<f64>::from_fn(3, 3, |r, c| k3[r][c])
+                    .self_adjoint_eigen(faer::Side::Lower)
+                    .expect("3x3 symmetric eigen decomposition");
+                // The w-dominated pair: the largest |C| among the eigenvectors of the lowest ω².
+                let (lam, v) = (evd.S().column_vector()[0], evd.U().col(0));
+                let (a, b) = (v[0] / v[2], v[1] / v[2]);
+                equations.mass[i] *= 1.0 + a * a + b * b;
+                equations.stiffness[i * nm + i] = equations.mass[i] * lam / (shell.rho * shell.h);
+            }
+        }
         let (l, r) = (shell.l, shell.r);
         let kappa = PI / l;
         let dynamic: Vec<usize> = (0..nm)
@@ -400,6 +434,16 @@ impl LcoModel {
         (g, jac, dg_dp)
     }
 
+    /// `q̈ = −M⁻¹ g(y)` of every coordinate of the basis at the full state
+    /// `y = (q, q̇)` (no condensation: the rows as they are).
+    pub fn accelerations(&self, p: f64, y: &[f64]) -> Vec<f64> {
+        let (g, _, _) = self.residual(p, y);
+        g.iter()
+            .zip(&self.equations.mass)
+            .map(|(g, m)| -g / m)
+            .collect()
+    }
+
     /// The reduced field at p∞ and the dynamic state `yd = (q_D, q̇_D)`, the
     /// condensed coordinates solved by Newton from `qa0`.
     pub fn field(&self, p: f64, yd: &[f64], qa0: &[f64]) -> Result<Field, DonnellError> {
@@ -425,7 +469,7 @@ impl LcoModel {
                 .condensed
                 .iter()
                 .fold(0.0f64, |m, &i| m.max(g[i].abs()));
-            if na == 0 || res <= 1e-14 * scale {
+            if na == 0 || res <= 1e-12 * scale {
                 break (g, jac, dgp);
             }
             it += 1;
