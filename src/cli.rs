@@ -1,7 +1,7 @@
 //! The command line (SPEC §3). Arguments and the study file become typed
 //! options here, before any job runs.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use shellflutter::study::interrupt::{Interrupt, catch_file_size_signal};
 use shellflutter::study::plan::{Plan, Shard};
-use shellflutter::study::runner::{self, MetaAction, RunOptions};
+use shellflutter::study::runner::{self, MetaAction, RunOptions, RunSummary};
 use shellflutter::study::spec::{MeshChoice, Study, as_written};
 use shellflutter::study::{MAX_JOBS_WITHOUT_FORCE, counted, plot, results, table, template};
 
@@ -162,49 +162,7 @@ const JOB_DELAY_ENV: &str = "SHELLFLUTTER_TEST_JOB_DELAY_MS";
 
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
-        Command::New { analysis, file } => {
-            let kind = analysis.kind();
-            let file = file.unwrap_or_else(|| PathBuf::from(format!("{}.toml", kind.name())));
-            if file.as_os_str() == "-" {
-                print!("{}", template::template(kind, kind.name()));
-                return Ok(ExitCode::SUCCESS);
-            }
-            // The study's name is the file's (results/NAME.jsonl), when it is one.
-            let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or("");
-            let name = if !stem.is_empty()
-                && !stem.starts_with('.')
-                && stem
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
-            {
-                stem
-            } else {
-                kind.name()
-            };
-            let text = template::template(kind, name);
-            let written = std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&file)
-                .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()));
-            match written {
-                Ok(()) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    return Err(shellflutter::study::StudyError::Exists { path: file }.into());
-                }
-                Err(e) => {
-                    return Err(
-                        anyhow::Error::new(e).context(format!("writing {}", file.display()))
-                    );
-                }
-            }
-            eprintln!(
-                "wrote {f} ({} study of the seed shell): edit it, then `shellflutter plan {f}` and `shellflutter run {f}`",
-                kind.name(),
-                f = file.display()
-            );
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::New { analysis, file } => write_template(analysis.kind(), file),
         Command::Run {
             study,
             out,
@@ -212,135 +170,212 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             shard,
             fresh,
             force,
-        } => {
-            let file = study.display().to_string();
-            let study = Study::from_path(&study)?;
-            let shard = shard.unwrap_or(Shard::ALL);
-            let out = out.unwrap_or_else(|| runner::default_out(&study, shard));
-            let job_delay = std::env::var(JOB_DELAY_ENV)
-                .ok()
-                .and_then(|v| v.parse::<u64>().ok())
-                .map(Duration::from_millis);
-            // Ctrl-C and Slurm's SIGTERM stop the run cleanly (study::interrupt);
-            // a write past `ulimit -f` fails with EFBIG instead of killing it.
-            let interrupt = Interrupt::on_signals().context("installing signal handlers")?;
-            catch_file_size_signal().context("installing signal handlers")?;
-            let opts = RunOptions {
-                out,
-                threads: threads.map(|t| t as usize),
-                shard,
-                fresh,
-                force,
-                progress: true,
-                job_delay,
-                interrupt: Some(interrupt),
-            };
-            let summary = runner::run(&study, &file, &opts)?;
-            if summary.truncated_bytes > 0 {
-                eprintln!(
-                    "note: cut a truncated last line ({} bytes) from {} before resuming",
-                    summary.truncated_bytes,
-                    summary.out.display()
-                );
-            }
-            if !summary.rejected.is_empty() {
-                let aside = shellflutter::study::collector::rejected_path(&summary.out);
-                eprintln!(
-                    "warning: {} lines of {} are not records of this plan: moved to {} (nothing deleted), their jobs ran again",
-                    summary.rejected.len(),
-                    summary.out.display(),
-                    aside.display()
-                );
-                const NAMED: usize = 5;
-                for r in summary.rejected.iter().take(NAMED) {
-                    eprintln!("  line {}: {}", r.line, r.fault);
-                }
-                if summary.rejected.len() > NAMED {
-                    eprintln!("  ... and {} more", summary.rejected.len() - NAMED);
-                }
-            }
-            if summary.meta == MetaAction::Adopted {
-                eprintln!(
-                    "note: {} had no meta (an older shellflutter wrote it); its records are all jobs of this plan: wrote {}",
-                    summary.out.display(),
-                    shellflutter::study::provenance::meta_path(&summary.out).display()
-                );
-            }
-            if summary.foreign > 0 {
-                eprintln!(
-                    "note: {} records in {} are jobs of other shards of this plan",
-                    summary.foreign,
-                    summary.out.display()
-                );
-            }
-            eprintln!("{}: {}", study.name, summary.one_line());
-            if let Some(i) = summary.interrupted {
-                if i.dropped_in_flight {
-                    eprintln!(
-                        "interrupted again: the jobs in flight were dropped (they rerun on resume)"
-                    );
-                }
-                eprintln!(
-                    "interrupted: {} done, {} left; rerun the same command to resume",
-                    summary.done(),
-                    summary.left()
-                );
-                return Ok(ExitCode::from(i.exit_code));
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Plan { study, shard } => {
-            let file = study.display().to_string();
-            let study = Study::from_path(&study)?;
-            print!(
-                "{}",
-                describe_plan(&study, &file, shard.unwrap_or(Shard::ALL))?
-            );
-            Ok(ExitCode::SUCCESS)
-        }
+        } => run_study(&study, out, threads, shard, fresh, force),
+        Command::Plan { study, shard } => show_plan(&study, shard),
         Command::Table {
             results,
             format,
             require_complete,
-        } => {
-            let res = results::read_results(&results)?;
-            if res.lines.is_empty() {
-                anyhow::bail!("no records in {}", list(&results));
-            }
-            warn_unreadable(&res);
-            check_complete(&res, require_complete)?;
-            let format = match format {
-                TableFormat::Md => table::Format::Markdown,
-                TableFormat::Csv => table::Format::Csv,
-            };
-            print!("{}", table::render(&res, format));
-            Ok(ExitCode::SUCCESS)
-        }
+        } => print_table(&results, format, require_complete),
         Command::Plot {
             results,
             out,
             require_complete,
             axes,
-        } => {
-            let res = results::read_results(&results)?;
-            warn_unreadable(&res);
-            check_complete(&res, require_complete)?;
-            let fig = match axes {
-                PlotAxes::Default => plot::figure(&res),
-                PlotAxes::Seed => plot::seed_axes(&res),
-                PlotAxes::Branches => plot::branch_diagram(&res),
-            }
-            .with_context(|| list(&results))?;
-            plot::write_svg(&fig, &out)?;
-            eprintln!(
-                "wrote {} ({}: {})",
-                out.display(),
-                counted(fig.curves.len() as u64, "curve", "curves"),
-                fig.title
-            );
-            Ok(ExitCode::SUCCESS)
+        } => write_plot(&results, &out, require_complete, axes),
+    }
+}
+
+/// `new`: the template of `kind`, printed (`-`) or written to a new file.
+fn write_template(kind: template::Kind, file: Option<PathBuf>) -> Result<ExitCode> {
+    let file = file.unwrap_or_else(|| PathBuf::from(format!("{}.toml", kind.name())));
+    if file.as_os_str() == "-" {
+        print!("{}", template::template(kind, kind.name()));
+        return Ok(ExitCode::SUCCESS);
+    }
+    let text = template::template(kind, template_name(&file, kind));
+    let written = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&file)
+        .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()));
+    match written {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            return Err(shellflutter::study::StudyError::Exists { path: file }.into());
+        }
+        Err(e) => {
+            return Err(anyhow::Error::new(e).context(format!("writing {}", file.display())));
         }
     }
+    eprintln!(
+        "wrote {f} ({} study of the seed shell): edit it, then `shellflutter plan {f}` and `shellflutter run {f}`",
+        kind.name(),
+        f = file.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The study's name is the file's (results/NAME.jsonl), when it is one;
+/// else the kind's.
+fn template_name(file: &Path, kind: template::Kind) -> &str {
+    let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+    let is_name = !stem.is_empty()
+        && !stem.starts_with('.')
+        && stem
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
+    if is_name { stem } else { kind.name() }
+}
+
+/// `run`: the study validated, its jobs run (resuming), what was repaired
+/// and what was done reported.
+fn run_study(
+    path: &Path,
+    out: Option<PathBuf>,
+    threads: Option<u32>,
+    shard: Option<Shard>,
+    fresh: bool,
+    force: bool,
+) -> Result<ExitCode> {
+    let file = path.display().to_string();
+    let study = Study::from_path(path)?;
+    let shard = shard.unwrap_or(Shard::ALL);
+    let out = out.unwrap_or_else(|| runner::default_out(&study, shard));
+    let job_delay = std::env::var(JOB_DELAY_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .map(Duration::from_millis);
+    // Ctrl-C and Slurm's SIGTERM stop the run cleanly (study::interrupt);
+    // a write past `ulimit -f` fails with EFBIG instead of killing it.
+    let interrupt = Interrupt::on_signals().context("installing signal handlers")?;
+    catch_file_size_signal().context("installing signal handlers")?;
+    let opts = RunOptions {
+        out,
+        threads: threads.map(|t| t as usize),
+        shard,
+        fresh,
+        force,
+        progress: true,
+        job_delay,
+        interrupt: Some(interrupt),
+    };
+    let summary = runner::run(&study, &file, &opts)?;
+    report_repairs(&summary);
+    eprintln!("{}: {}", study.name, summary.one_line());
+    Ok(report_interruption(&summary))
+}
+
+/// What a resumed run found in its output and set right: a truncated last
+/// line, lines of another plan set aside, a meta written for an older file,
+/// records of other shards.
+fn report_repairs(summary: &RunSummary) {
+    if summary.truncated_bytes > 0 {
+        eprintln!(
+            "note: cut a truncated last line ({} bytes) from {} before resuming",
+            summary.truncated_bytes,
+            summary.out.display()
+        );
+    }
+    if !summary.rejected.is_empty() {
+        let aside = shellflutter::study::collector::rejected_path(&summary.out);
+        eprintln!(
+            "warning: {} lines of {} are not records of this plan: moved to {} (nothing deleted), their jobs ran again",
+            summary.rejected.len(),
+            summary.out.display(),
+            aside.display()
+        );
+        const NAMED: usize = 5;
+        for r in summary.rejected.iter().take(NAMED) {
+            eprintln!("  line {}: {}", r.line, r.fault);
+        }
+        if summary.rejected.len() > NAMED {
+            eprintln!("  ... and {} more", summary.rejected.len() - NAMED);
+        }
+    }
+    if summary.meta == MetaAction::Adopted {
+        eprintln!(
+            "note: {} had no meta (an older shellflutter wrote it); its records are all jobs of this plan: wrote {}",
+            summary.out.display(),
+            shellflutter::study::provenance::meta_path(&summary.out).display()
+        );
+    }
+    if summary.foreign > 0 {
+        eprintln!(
+            "note: {} records in {} are jobs of other shards of this plan",
+            summary.foreign,
+            summary.out.display()
+        );
+    }
+}
+
+/// The exit code of a run: success, or the signal's code with how to resume.
+fn report_interruption(summary: &RunSummary) -> ExitCode {
+    let Some(i) = summary.interrupted else {
+        return ExitCode::SUCCESS;
+    };
+    if i.dropped_in_flight {
+        eprintln!("interrupted again: the jobs in flight were dropped (they rerun on resume)");
+    }
+    eprintln!(
+        "interrupted: {} done, {} left; rerun the same command to resume",
+        summary.done(),
+        summary.left()
+    );
+    ExitCode::from(i.exit_code)
+}
+
+/// `plan`: the study validated and described, nothing run.
+fn show_plan(path: &Path, shard: Option<Shard>) -> Result<ExitCode> {
+    let file = path.display().to_string();
+    let study = Study::from_path(path)?;
+    print!(
+        "{}",
+        describe_plan(&study, &file, shard.unwrap_or(Shard::ALL))?
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `table`: the result files merged and rendered on stdout.
+fn print_table(paths: &[PathBuf], format: TableFormat, require_complete: bool) -> Result<ExitCode> {
+    let res = results::read_results(paths)?;
+    if res.lines.is_empty() {
+        anyhow::bail!("no records in {}", list(paths));
+    }
+    warn_unreadable(&res);
+    check_complete(&res, require_complete)?;
+    let format = match format {
+        TableFormat::Md => table::Format::Markdown,
+        TableFormat::Csv => table::Format::Csv,
+    };
+    print!("{}", table::render(&res, format));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `plot`: the result files merged into one SVG figure.
+fn write_plot(
+    paths: &[PathBuf],
+    out: &Path,
+    require_complete: bool,
+    axes: PlotAxes,
+) -> Result<ExitCode> {
+    let res = results::read_results(paths)?;
+    warn_unreadable(&res);
+    check_complete(&res, require_complete)?;
+    let fig = match axes {
+        PlotAxes::Default => plot::figure(&res),
+        PlotAxes::Seed => plot::seed_axes(&res),
+        PlotAxes::Branches => plot::branch_diagram(&res),
+    }
+    .with_context(|| list(paths))?;
+    plot::write_svg(&fig, out)?;
+    eprintln!(
+        "wrote {} ({}: {})",
+        out.display(),
+        counted(fig.curves.len() as u64, "curve", "curves"),
+        fig.title
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn list(paths: &[PathBuf]) -> String {

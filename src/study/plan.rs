@@ -55,7 +55,7 @@ fn fnv1a(mut state: u64, bytes: &[u8]) -> u64 {
     state
 }
 
-/// The same text as [`bits`], on the stack.
+/// The same text as [`bits`](crate::study::spec::identity::bits), on the stack.
 fn hex_bits(x: f64) -> [u8; 16] {
     let x = if x == 0.0 { 0.0 } else { x };
     let b = x.to_bits();
@@ -292,7 +292,7 @@ impl<'a> Plan<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::spec::bits;
+    use crate::study::spec::identity::bits;
     use std::collections::HashSet;
 
     fn study(grid: &str) -> Study {
