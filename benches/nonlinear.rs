@@ -144,7 +144,7 @@ fn backbone_point(bencher: divan::Bencher, steps: Option<usize>) {
 #[divan::bench(sample_count = 1, sample_size = 1)]
 fn continuation_branch_40_orbits_12_modes() -> f64 {
     let (m, pc, w) = continuation_system(4, 4, None);
-    let opts = shellflutter::nonlinear::continuation::ContinuationOptions {
+    let opts = shellflutter::nonlinear::orbits::continuation::ContinuationOptions {
         orbits: 40,
         ..Default::default()
     };
@@ -177,7 +177,7 @@ fn orbits(bencher: divan::Bencher, axial: usize, axi: usize, steps: Option<usize
         w / (2.0 * std::f64::consts::PI),
         m.dt
     );
-    let opts = shellflutter::nonlinear::continuation::ContinuationOptions {
+    let opts = shellflutter::nonlinear::orbits::continuation::ContinuationOptions {
         orbits: ORBITS,
         ..Default::default()
     };
@@ -310,9 +310,10 @@ fn structure_forces_rows_16_modes(bencher: divan::Bencher) {
 /// balance evaluate at every stage or time sample).
 #[divan::bench(sample_count = 10, sample_size = 10)]
 fn condensed_field_and_jacobian_continuation_basis(bencher: divan::Bencher) {
-    use shellflutter::nonlinear::continuation::PeriodicSystem;
+    use shellflutter::nonlinear::orbits::periodic::PeriodicSystem;
     let m = shellflutter::samples::seed_continuation_basis(26, 0.5, 20).unwrap();
-    let c = shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+    let c =
+        shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let nf = c.coordinates();
     let y: Vec<f64> = (0..2 * nf)
         .map(|i| {
@@ -337,11 +338,12 @@ fn condensed_field_and_jacobian_continuation_basis(bencher: divan::Bencher) {
 /// built outside the timing.
 #[divan::bench(sample_count = 5, sample_size = 1)]
 fn harmonic_balance_orbit_shipped_basis(bencher: divan::Bencher) {
-    use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-    use shellflutter::nonlinear::continuation::{
-        ContinuationOptions, PeriodicSolver, PeriodicSystem, Scales, continue_branch, hopf_point,
+    use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+    use shellflutter::nonlinear::orbits::continuation::{
+        ContinuationOptions, PeriodicSolver, continue_branch, hopf_point,
     };
-    use shellflutter::nonlinear::harmonic_balance::{self as hb, Closure, HbGuess};
+    use shellflutter::nonlinear::orbits::harmonic_balance::{self as hb, Closure, HbGuess};
+    use shellflutter::nonlinear::orbits::periodic::{PeriodicSystem, Scales};
     let m = shellflutter::samples::seed_continuation_basis(26, 0.5, 20).unwrap();
     let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
@@ -379,7 +381,7 @@ fn harmonic_balance_orbit_shipped_basis(bencher: divan::Bencher) {
 }
 
 /// One travelling wave with its stability (a relative equilibrium:
-/// `nonlinear::travelling`): one arclength step of the branch past its third
+/// `nonlinear::waves::travelling`): one arclength step of the branch past its third
 /// wave (Newton on pattern, wave speed and p∞ from the secant predictor),
 /// then the rotating frame's eigenvalues, as the continuation takes it. Target ≤ 5 ms on one core.
 /// `basis`: the shipped continuation basis with companions at n = 24, pm = 0
@@ -389,11 +391,14 @@ fn harmonic_balance_orbit_shipped_basis(bencher: divan::Bencher) {
 /// family, 3 axisymmetric). System, Hopf point and the first waves are
 /// built outside the timing.
 fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
-    use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-    use shellflutter::nonlinear::continuation::{PeriodicSystem, unit_secant};
-    use shellflutter::nonlinear::harmonic_balance::Closure;
-    use shellflutter::nonlinear::symmetry::O2Action;
-    use shellflutter::nonlinear::travelling::{WAVE_TOL, WaveGuess, WaveProblem, WaveScales};
+    use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+    use shellflutter::nonlinear::orbits::continuation::unit_secant;
+    use shellflutter::nonlinear::orbits::harmonic_balance::Closure;
+    use shellflutter::nonlinear::orbits::periodic::PeriodicSystem;
+    use shellflutter::nonlinear::waves::symmetry::O2Action;
+    use shellflutter::nonlinear::waves::travelling::{
+        WAVE_TOL, WaveGuess, WaveProblem, WaveScales,
+    };
     let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let act = O2Action::of_condensed(&c);
     let (pc, omega, waves, step) = first_waves(&c, &act);
@@ -407,7 +412,7 @@ fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
     // it: the secant predictor of length `step` in (q_lead/h, c/c0, p/p_c)
     // and the linear closure through it.
     let h = c.length_scale();
-    let observed = |w: &shellflutter::nonlinear::travelling::TravellingWave| {
+    let observed = |w: &shellflutter::nonlinear::waves::travelling::TravellingWave| {
         [w.q0[c.lead()] / h, w.wave_speed / sc.c0, w.p_inf / sc.p_c]
     };
     let (wa, wb) = (&waves[waves.len() - 2], &waves[waves.len() - 1]);
@@ -444,17 +449,17 @@ fn travelling_point(bencher: divan::Bencher, m: NonlinearModalSystem) {
 /// first three travelling waves of its branch (arclength step 0.1, also
 /// returned), outside any timing.
 fn first_waves(
-    c: &shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric,
-    act: &shellflutter::nonlinear::symmetry::O2Action,
+    c: &shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric,
+    act: &shellflutter::nonlinear::waves::symmetry::O2Action,
 ) -> (
     f64,
     f64,
-    Vec<shellflutter::nonlinear::travelling::TravellingWave>,
+    Vec<shellflutter::nonlinear::waves::travelling::TravellingWave>,
     f64,
 ) {
-    use shellflutter::nonlinear::continuation::{ContinuationOptions, hopf_point};
-    use shellflutter::nonlinear::symmetry::FixedSubspace;
-    use shellflutter::nonlinear::travelling::WaveProblem;
+    use shellflutter::nonlinear::orbits::continuation::{ContinuationOptions, hopf_point};
+    use shellflutter::nonlinear::waves::symmetry::FixedSubspace;
+    use shellflutter::nonlinear::waves::travelling::WaveProblem;
     let sub = FixedSubspace::reflection_fixed(c, act).unwrap();
     let (pc, omega) = hopf_point(&sub, 4.0, 1e-10).unwrap();
     let opts = ContinuationOptions {
@@ -489,9 +494,9 @@ fn travelling_wave_point_small_basis(bencher: divan::Bencher) {
 /// each of its Newton iterations evaluates once.
 #[divan::bench(sample_count = 20, sample_size = 2)]
 fn travelling_wave_linearization_shipped_basis(bencher: divan::Bencher) {
-    use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-    use shellflutter::nonlinear::continuation::PeriodicSystem;
-    use shellflutter::nonlinear::symmetry::O2Action;
+    use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+    use shellflutter::nonlinear::orbits::periodic::PeriodicSystem;
+    use shellflutter::nonlinear::waves::symmetry::O2Action;
     let m = shellflutter::samples::seed_continuation_basis_with_companions(24, 0.0, 20).unwrap();
     let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let act = O2Action::of_condensed(&c);

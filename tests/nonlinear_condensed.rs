@@ -1,5 +1,5 @@
 //! The axisymmetric family condensed quasi-statically for periodic orbits
-//! (`nonlinear::condensed`; converge the limit cycles in the
+//! (`nonlinear::model::condensed`; converge the limit cycles in the
 //! axisymmetric modes). Case: the seed shell, simply supported, 20 elements,
 //! n = 23, pm = 0.5, Mach 3, 4 axial modes of cos nθ and of cos 2nθ plus
 //! axisymmetric modes, Donnell structure, ζ = 0.002.
@@ -40,10 +40,11 @@
 //!   amplitudes.
 
 use shellflutter::nonlinear::NonlinearModalSystem;
-use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-use shellflutter::nonlinear::continuation::{
-    ContinuationOptions, PeriodicSystem, continue_branch, hopf_point,
+use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+use shellflutter::nonlinear::orbits::continuation::{
+    ContinuationOptions, continue_branch, hopf_point,
 };
+use shellflutter::nonlinear::orbits::periodic::PeriodicSystem;
 
 fn modal(axi: usize) -> NonlinearModalSystem {
     shellflutter::samples::seed_donnell_basis(23, 0.5, 20, 4, axi, 0.002, None).unwrap()
@@ -175,7 +176,8 @@ fn parameter_derivative_matches_central_differences() {
 
 #[test]
 fn stable_condensed_orbit_matches_the_settled_run() {
-    use shellflutter::nonlinear::{LcoOptions, LcoStatus, lco::settle};
+    use shellflutter::nonlinear::time::lco::settle;
+    use shellflutter::nonlinear::{LcoOptions, LcoStatus};
     let m = modal(3);
     let c = QuasiStaticAxisymmetric::new(&m, 150).unwrap();
     let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
@@ -265,7 +267,7 @@ fn condensed_axisymmetric_family_converges_to_a_subcritical_hopf_point() {
 #[test]
 #[ignore]
 fn shipped_basis_fold_in_the_axisymmetric_modes() {
-    use shellflutter::nonlinear::continuation::fold_point;
+    use shellflutter::nonlinear::orbits::continuation::fold_point;
     let opts = ContinuationOptions {
         orbits: 24,
         ..Default::default()
@@ -320,7 +322,7 @@ fn shipped_basis_fold_in_the_axisymmetric_modes() {
 #[test]
 fn axisymmetric_ritz_space_follows_the_count() {
     use shellflutter::nonlinear::AxialRule;
-    use shellflutter::nonlinear::structure::{RITZ_DEGREE, ritz_axisymmetric_modes};
+    use shellflutter::nonlinear::model::basis::{RITZ_DEGREE, ritz_axisymmetric_modes};
     use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
     let shell = shellflutter::samples::seed_shell();
     let mesh = Mesh::uniform(shell.length, 40).unwrap();

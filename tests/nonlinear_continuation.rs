@@ -20,7 +20,7 @@
 //!   supercritical, 12 orbits to p/p_c = 1.25, A/h = 0.46).
 
 use shellflutter::aero::Flow;
-use shellflutter::nonlinear::continuation::ContinuationOptions;
+use shellflutter::nonlinear::orbits::continuation::ContinuationOptions;
 use shellflutter::nonlinear::*;
 use shellflutter::samples::seed_shell;
 use shellflutter::shell::*;
@@ -33,7 +33,11 @@ fn setup(pm: f64) -> (NonlinearModalSystem, f64) {
 fn branch_checks(
     pm: f64,
     orbits: usize,
-) -> (NonlinearModalSystem, f64, Vec<continuation::PeriodicOrbit>) {
+) -> (
+    NonlinearModalSystem,
+    f64,
+    Vec<shellflutter::nonlinear::orbits::periodic::PeriodicOrbit>,
+) {
     let (m, onset) = setup(pm);
     let (pc, w) = m.hopf_point(2.0, 1e-10).unwrap();
     println!(

@@ -44,7 +44,7 @@ companions = false
 #[test]
 fn continuation_study_records_resumes_tables_and_plots() {
     use shellflutter::aero::Flow;
-    use shellflutter::nonlinear::continuation::ContinuationOptions;
+    use shellflutter::nonlinear::orbits::continuation::ContinuationOptions;
     use shellflutter::nonlinear::*;
     use shellflutter::shell::*;
     let dir = tmpdir("continuation-cli");
@@ -221,7 +221,7 @@ fn folded_branch_is_drawn_in_order_with_its_fold() {
 }
 
 /// `continuation_axisymmetric = "quasi-static"` (the axisymmetric modes
-/// condensed, `nonlinear::condensed`): the same tiny study's branch, whose
+/// condensed, `nonlinear::model::condensed`): the same tiny study's branch, whose
 /// Hopf point equals the dynamic one's (the families decouple linearly; to
 /// 1e-9, ten times the bisection's 1e-10: the linearisation is exact and
 /// balanced, measured equal to every digit; with central differences it was

@@ -22,7 +22,7 @@
 
 use shellflutter::aero::Flow;
 use shellflutter::nonlinear::NonlinearModalSystem;
-use shellflutter::nonlinear::continuation::ContinuationOptions;
+use shellflutter::nonlinear::orbits::continuation::ContinuationOptions;
 use shellflutter::samples::{seed_donnell_basis, seed_shell};
 use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
 

@@ -46,9 +46,8 @@
 //!   has no fold, and its orbits lie on p(ρ) within 1e-3 relative.
 
 use faer::Mat;
-use shellflutter::nonlinear::continuation::{
-    self, ContinuationOptions, HopfType, PeriodicOrbit, PeriodicSystem,
-};
+use shellflutter::nonlinear::orbits::continuation::{self, ContinuationOptions, HopfType};
+use shellflutter::nonlinear::orbits::periodic::{PeriodicOrbit, PeriodicSystem};
 use shellflutter::study::record::{ContinuedBranch, OrbitPoint};
 use std::f64::consts::PI;
 

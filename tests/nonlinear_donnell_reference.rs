@@ -49,7 +49,7 @@
 //!   theory two ways).
 
 use shellflutter::aero::Flow;
-use shellflutter::nonlinear::structure::StructureOptions;
+use shellflutter::nonlinear::model::structure::StructureOptions;
 use shellflutter::nonlinear::{
     BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, Start,
 };

@@ -26,7 +26,7 @@
 //! `energy_drift_table`, which prints the drift against N).
 
 use shellflutter::aero::Flow;
-use shellflutter::nonlinear::rk4::Rk4;
+use shellflutter::nonlinear::orbits::rk4::Rk4;
 use shellflutter::nonlinear::{
     BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, Start, StructureOptions,
     default_steps_per_period,
@@ -189,7 +189,7 @@ fn energy_drift_table() {
 #[test]
 #[ignore]
 fn continued_orbits_at_100_and_700_steps() {
-    use shellflutter::nonlinear::continuation::ContinuationOptions;
+    use shellflutter::nonlinear::orbits::continuation::ContinuationOptions;
     let (m100, _) = shellflutter::samples::seed_donnell_lco(0.5).unwrap();
     let (m700, _) = shellflutter::samples::seed_donnell_lco_with_step(0.5, Some(700)).unwrap();
     assert!((m100.dt / m700.dt - 7.0).abs() < 1e-12);

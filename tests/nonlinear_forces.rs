@@ -27,7 +27,7 @@
 //!   exactly zero force from such states (the θ selection rule, to the bit).
 
 use shellflutter::aero::{Flow, PistonModel};
-use shellflutter::nonlinear::tensors::{PistonTensors, piston_forces_by_quadrature};
+use shellflutter::nonlinear::model::tensors::{PistonTensors, piston_forces_by_quadrature};
 use shellflutter::nonlinear::{
     BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, PistonForces,
     PistonQuadrature, StructureOptions,

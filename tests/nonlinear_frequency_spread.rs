@@ -1,4 +1,4 @@
-//! `omega_spread` (`nonlinear::frequency::ratio_spread`): the spread of the
+//! `omega_spread` (`nonlinear::time::frequency::ratio_spread`): the spread of the
 //! frequency ratio period by period over the measurement window.
 //!
 //! Source: closed form. The measured coordinate `x(t) = cos t + ε cos(k t)`
@@ -9,14 +9,18 @@
 //! period of cos t places a crossing to ~1e-12 of a period; the spreads
 //! compared are 1e-3 to 1e-1).
 
-use shellflutter::nonlinear::frequency::{
+use shellflutter::nonlinear::time::frequency::{
     OMEGA_SPREAD_TOLERANCE, ratio_spread, single_frequency, zero_crossing_frequency,
 };
 use std::f64::consts::PI;
 
 /// `y = (x, x₂, ẋ, ẋ₂)` with `x = y₁ + y₂`, `x₂ = y₂`: `ẍ = −x − (k² − 1) x₂`,
 /// `ẍ₂ = −k² x₂`; from `x = 1 + ε`, `x₂ = ε` at rest, `x(t) = cos t + ε cos kt`.
-fn measured(eps: f64, k: f64, crossings: usize) -> shellflutter::nonlinear::frequency::Crossings {
+fn measured(
+    eps: f64,
+    k: f64,
+    crossings: usize,
+) -> shellflutter::nonlinear::time::frequency::Crossings {
     let rhs = |y: &[f64], dy: &mut [f64]| {
         dy[0] = y[2];
         dy[1] = y[3];
@@ -68,7 +72,7 @@ fn one_frequency_has_no_spread() {
     let s = ratio_spread(&c, &c).unwrap();
     assert_eq!(s, 0.0);
     // Against the exact reference, a pure cosine spreads by RK4's error only.
-    let exact = shellflutter::nonlinear::frequency::Crossings {
+    let exact = shellflutter::nonlinear::time::frequency::Crossings {
         times: (0..7).map(|j| PI / 2.0 + j as f64 * PI).collect(),
         omega: 1.0,
         steps: 0,
@@ -80,7 +84,7 @@ fn one_frequency_has_no_spread() {
 
 #[test]
 fn a_beat_spreads_as_the_closed_form_crossings() {
-    let reference = shellflutter::nonlinear::frequency::Crossings {
+    let reference = shellflutter::nonlinear::time::frequency::Crossings {
         times: (0..7).map(|j| PI / 2.0 + j as f64 * PI).collect(),
         omega: 1.0,
         steps: 0,

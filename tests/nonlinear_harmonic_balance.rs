@@ -31,10 +31,11 @@
 //!   ±5e-3 from each boundary.
 
 use faer::Mat;
-use shellflutter::nonlinear::continuation::{PeriodicOrbit, PeriodicSystem, Scales};
-use shellflutter::nonlinear::harmonic_balance::{
-    self as hb, Closure, FourierSeries, HarmonicBalanceOptions, HbGuess,
+use shellflutter::nonlinear::orbits::fourier::FourierSeries;
+use shellflutter::nonlinear::orbits::harmonic_balance::{
+    self as hb, Closure, HarmonicBalanceOptions, HbGuess,
 };
+use shellflutter::nonlinear::orbits::periodic::{PeriodicOrbit, PeriodicSystem, Scales};
 use shellflutter::reference::oscillators::{duffing_period, mathieu_first_tongue};
 use std::f64::consts::PI;
 

@@ -1,6 +1,6 @@
 //! Harmonic balance against shooting on the shell's periodic orbits
-//! (`nonlinear::harmonic_balance` against the RK4 period map of
-//! `nonlinear::continuation`), orbit by orbit along the same continued branch.
+//! (`nonlinear::orbits::harmonic_balance` against the RK4 period map of
+//! `nonlinear::orbits::continuation`), orbit by orbit along the same continued branch.
 //!
 //! The two solvers answer the same equations with different errors: the
 //! harmonic balance's truncation at H (top share below 1e-8) and the
@@ -31,11 +31,11 @@
 //! more); ignored,
 //! `cargo test --release --test nonlinear_hb_shell -- --ignored --nocapture`.
 
-use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-use shellflutter::nonlinear::continuation::{
-    self, ContinuationOptions, PeriodicOrbit, PeriodicSolver, PeriodicSystem, continue_branch,
-    fold_point, hopf_point,
+use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+use shellflutter::nonlinear::orbits::continuation::{
+    self, ContinuationOptions, PeriodicSolver, continue_branch, fold_point, hopf_point,
 };
+use shellflutter::nonlinear::orbits::periodic::{PeriodicOrbit, PeriodicSystem};
 
 fn branch<S: PeriodicSystem + ?Sized>(
     s: &S,
@@ -270,7 +270,7 @@ fn shipped_basis_n26_pm05_fold_matches_shooting() {
 #[test]
 #[ignore]
 fn convergence_in_h_table() {
-    use shellflutter::nonlinear::harmonic_balance::HarmonicBalanceOptions;
+    use shellflutter::nonlinear::orbits::harmonic_balance::HarmonicBalanceOptions;
     let m = shellflutter::samples::seed_continuation_basis(26, 0.5, 20).unwrap();
     let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();

@@ -5,7 +5,7 @@
 //!
 //! Sources and tolerances:
 //! - the travelling wave is exact for every p: r² = (p − 1)/(a + b), ω = ω₀;
-//!   the relative equilibrium (`nonlinear::travelling`) to 1e-10 in r and
+//!   the relative equilibrium (`nonlinear::waves::travelling`) to 1e-10 in r and
 //!   1e-12 in ω (Newton's tolerance 1e-12); one zero eigenvalue (the
 //!   rotation, which is also the time shift), neutral to 1e-10 ω₀, and
 //!   L G y₀ = 0 to 1e-13 relative;
@@ -23,13 +23,14 @@
 
 use faer::Mat;
 use shellflutter::nonlinear::Trig;
-use shellflutter::nonlinear::bifurcation::standing_wave_stability;
-use shellflutter::nonlinear::continuation::{
-    ContinuationOptions, PeriodicSystem, Scales, orbit_with_amplitude_near,
+use shellflutter::nonlinear::orbits::continuation::{
+    ContinuationOptions, orbit_with_amplitude_near,
 };
-use shellflutter::nonlinear::harmonic_balance::{self as hb, Closure, HbGuess};
-use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
-use shellflutter::nonlinear::travelling::WaveProblem;
+use shellflutter::nonlinear::orbits::harmonic_balance::{self as hb, Closure, HbGuess};
+use shellflutter::nonlinear::orbits::periodic::{PeriodicSystem, Scales};
+use shellflutter::nonlinear::waves::bifurcation::standing_wave_stability;
+use shellflutter::nonlinear::waves::symmetry::{FixedSubspace, O2Action};
+use shellflutter::nonlinear::waves::travelling::WaveProblem;
 use shellflutter::reference::o2_hopf::O2Oscillator;
 use std::f64::consts::PI;
 
@@ -114,7 +115,7 @@ fn regime(a: f64, b: f64) {
     let sub = FixedSubspace::reflection_fixed(&sys, &act).unwrap();
     let sw = |amp: f64| {
         let t0 = 2.0 * PI / W0;
-        let near = shellflutter::nonlinear::continuation::PeriodicOrbit {
+        let near = shellflutter::nonlinear::orbits::periodic::PeriodicOrbit {
             p_inf: 1.0 + amp * amp / model.standing_amplitude2_per_delta(),
             y0: vec![amp, 0.0],
             period: t0,
@@ -130,7 +131,7 @@ fn regime(a: f64, b: f64) {
         orbit_with_amplitude_near(&sub, &near, amp, 1.0, W0, &opts).unwrap()
     };
     let (o1, o2) = (sw(0.01), sw(0.01 * 2f64.sqrt()));
-    let g = |o: &shellflutter::nonlinear::continuation::PeriodicOrbit| {
+    let g = |o: &shellflutter::nonlinear::orbits::periodic::PeriodicOrbit| {
         (o.amplitude * o.amplitude / (o.p_inf - 1.0), o.p_inf - 1.0)
     };
     let ((g1, d1), (g2, d2)) = (g(&o1), g(&o2));

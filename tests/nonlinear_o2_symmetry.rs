@@ -22,16 +22,17 @@
 //!   q_A at the pattern rotated by any angle equal to 1e-10 relative.
 
 use shellflutter::nonlinear::NonlinearModalSystem;
-use shellflutter::nonlinear::bifurcation::{
+use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+use shellflutter::nonlinear::orbits::continuation::{
+    ContinuationOptions, continue_branch, hopf_point,
+};
+use shellflutter::nonlinear::orbits::harmonic_balance::{self as hb, Closure, HbGuess};
+use shellflutter::nonlinear::orbits::periodic::{PeriodicSystem, Scales};
+use shellflutter::nonlinear::waves::bifurcation::{
     standing_wave_stability, standing_wave_stability_evaluated,
 };
-use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-use shellflutter::nonlinear::continuation::{
-    ContinuationOptions, PeriodicSystem, Scales, continue_branch, hopf_point,
-};
-use shellflutter::nonlinear::harmonic_balance::{self as hb, Closure, HbGuess};
-use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
-use shellflutter::nonlinear::travelling::WaveProblem;
+use shellflutter::nonlinear::waves::symmetry::{FixedSubspace, O2Action};
+use shellflutter::nonlinear::waves::travelling::WaveProblem;
 use shellflutter::samples::Rng;
 use std::f64::consts::PI;
 

@@ -12,8 +12,8 @@
 //!   first-harmonic amplitude a; x(0) = A gives a = A + O(A²), so the shift
 //!   `ω_NL/ω − 1` must match to a relative O(A) = 2 % at A = 0.01.
 
-use shellflutter::nonlinear::frequency::zero_crossing_frequency;
-use shellflutter::nonlinear::rk4::rk4_integrate;
+use shellflutter::nonlinear::orbits::rk4::rk4_integrate;
+use shellflutter::nonlinear::time::frequency::zero_crossing_frequency;
 use shellflutter::quadrature::gauss_legendre_unit;
 
 #[test]

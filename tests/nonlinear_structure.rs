@@ -30,7 +30,7 @@
 //! - `linear` (the default) builds no structure: today's results bit for bit.
 
 use shellflutter::aero::Flow;
-use shellflutter::nonlinear::structure::{InplaneBasis, StructureModel, StructureOptions};
+use shellflutter::nonlinear::model::structure::{InplaneBasis, StructureModel, StructureOptions};
 use shellflutter::nonlinear::{BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions};
 use shellflutter::samples::{seed_shell, thick_shell};
 use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, Shell, StructuralSystem};
@@ -86,7 +86,7 @@ fn modal(sys: &StructuralSystem, b: BasisSpec, s: StructureOptions) -> Nonlinear
 /// the quadratic one, by brute force on the (x, θ) grid.
 fn energy_by_quadrature(
     m: &NonlinearModalSystem,
-    fields: &[shellflutter::nonlinear::structure::ModeFields],
+    fields: &[shellflutter::nonlinear::model::structure::ModeFields],
     q: &[f64],
     shell: &Shell,
     model: StructureModel,
@@ -170,7 +170,7 @@ fn potential_check(model: StructureModel) {
         .basis
         .iter()
         .map(|b| match &b.ritz_fields {
-            Some(raw) => shellflutter::nonlinear::structure::ModeFields::from_raw(
+            Some(raw) => shellflutter::nonlinear::model::structure::ModeFields::from_raw(
                 b.n,
                 b.trig,
                 raw.clone(),
@@ -179,7 +179,7 @@ fn potential_check(model: StructureModel) {
             ),
             None => {
                 let s = system(&shell, b.n, 20);
-                shellflutter::nonlinear::structure::ModeFields::new(
+                shellflutter::nonlinear::model::structure::ModeFields::new(
                     &s, &m.rule, &b.dofs, b.trig, model,
                 )
             }
@@ -258,7 +258,7 @@ fn energy_is_conserved_over_100_periods() {
         // lead's static load (the companion stays at rest from a standing wave).
         let mut y = m.quasi_static_state(0.0, a_over_h, true).unwrap();
         let e0 = m.energy(&y);
-        let mut rk = shellflutter::nonlinear::rk4::Rk4::new(2 * n);
+        let mut rk = shellflutter::nonlinear::orbits::rk4::Rk4::new(2 * n);
         let mut f = |y: &[f64], dy: &mut [f64]| m.coupled_rhs(0.0, true, y, dy);
         let mut drift = 0.0f64;
         for _ in 0..steps {
@@ -475,7 +475,7 @@ fn modal_damping_decays_at_zeta_omega() {
     let steps = (t_end / m.dt).round() as usize;
     let dt = t_end / steps as f64;
     let y0 = [1e-3 * shell.h, 0.0];
-    let y = shellflutter::nonlinear::rk4::rk4_integrate(
+    let y = shellflutter::nonlinear::orbits::rk4::rk4_integrate(
         |y, dy| m.coupled_rhs(0.0, false, y, dy),
         &y0,
         dt,

@@ -12,8 +12,9 @@
 //! - Coupled one-mode model == uncoupled model: omega_ratio to 1e-13.
 
 use shellflutter::aero::Flow;
-use shellflutter::nonlinear::basis::{AxialRule, BasisSpec, coupled_basis, radial_modes};
-use shellflutter::nonlinear::tensors::{PistonTensors, piston_forces_by_quadrature};
+use shellflutter::nonlinear::model::basis::{BasisSpec, coupled_basis};
+use shellflutter::nonlinear::model::modes::{AxialRule, radial_modes};
+use shellflutter::nonlinear::model::tensors::{PistonTensors, piston_forces_by_quadrature};
 use shellflutter::nonlinear::{NonlinearModalSystem, NonlinearModel, NonlinearOptions, Trig};
 use shellflutter::samples::seed_shell;
 use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};

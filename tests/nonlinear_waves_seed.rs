@@ -1,5 +1,5 @@
 //! Both wave branches of the seed shell with companions
-//! (`nonlinear::waves`), and the nonlinear flutter boundary.
+//! (`nonlinear::waves::branches`), and the nonlinear flutter boundary.
 //!
 //! Small basis (in the suite): the seed shell, 40 elements, n = 23,
 //! pm = 0.5, Donnell; 2 radial modes of each of cos nθ, sin nθ, cos 2nθ,
@@ -18,13 +18,15 @@
 //! `cargo test --release --test nonlinear_waves_seed -- --ignored --nocapture`.
 
 use shellflutter::nonlinear::NonlinearModalSystem;
-use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-use shellflutter::nonlinear::continuation::{
+use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+use shellflutter::nonlinear::orbits::continuation::{
     ContinuationOptions, HopfType, continue_branch, fold_point, hopf_point,
 };
-use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action, reflection_fixed_operators};
-use shellflutter::nonlinear::waves::{
+use shellflutter::nonlinear::waves::branches::{
     BranchStability, Wave, lowest_stable, standing_in_full_basis, travelling_branch,
+};
+use shellflutter::nonlinear::waves::symmetry::{
+    FixedSubspace, O2Action, reflection_fixed_operators,
 };
 use shellflutter::samples::seed_continuation_basis_with_companions;
 use std::time::Instant;

@@ -31,12 +31,13 @@
 //! `cargo test --release --test nonlinear_waves_witness -- --ignored --nocapture`.
 
 use shellflutter::nonlinear::NonlinearModalSystem;
-use shellflutter::nonlinear::condensed::QuasiStaticAxisymmetric;
-use shellflutter::nonlinear::continuation::{ContinuationOptions, PeriodicSystem, hopf_point};
-use shellflutter::nonlinear::harmonic_balance::Closure;
-use shellflutter::nonlinear::symmetry::{FixedSubspace, O2Action};
-use shellflutter::nonlinear::travelling::{WaveGuess, WaveProblem, WaveScales};
-use shellflutter::nonlinear::waves::{Wave, WitnessEnd, simulation_witness};
+use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+use shellflutter::nonlinear::orbits::continuation::{ContinuationOptions, hopf_point};
+use shellflutter::nonlinear::orbits::harmonic_balance::Closure;
+use shellflutter::nonlinear::orbits::periodic::PeriodicSystem;
+use shellflutter::nonlinear::waves::branches::{Wave, WitnessEnd, simulation_witness};
+use shellflutter::nonlinear::waves::symmetry::{FixedSubspace, O2Action};
+use shellflutter::nonlinear::waves::travelling::{WaveGuess, WaveProblem, WaveScales};
 use shellflutter::samples::Rng;
 use std::time::Instant;
 

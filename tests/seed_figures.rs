@@ -6,7 +6,7 @@
 //! Sources: the seed's text ("the flutter frequency first decreases very
 //! slightly and then increases with amplitude at the higher amplitudes") for
 //! the trend; the shipped reference outputs in `results/reference/` for the
-//! records; `nonlinear::frequency::OMEGA_SPREAD_TOLERANCE` (1e-2, chosen in
+//! records; `nonlinear::time::frequency::OMEGA_SPREAD_TOLERANCE` (1e-2, chosen in
 //! its doc from the backbone points against the n = 28 scatter) for the flag.
 //! Tolerances, each stated where it is used: the trend by inequalities with a
 //! margin of at least 30 % of the measured values; the recomputed records
@@ -23,7 +23,7 @@
 mod study_support;
 
 use shellflutter::aero::Flow;
-use shellflutter::nonlinear::frequency::OMEGA_SPREAD_TOLERANCE;
+use shellflutter::nonlinear::time::frequency::OMEGA_SPREAD_TOLERANCE;
 use shellflutter::nonlinear::{
     NonlinearModalSystem, NonlinearModel, NonlinearOptions, Start, StructureModel, linear_onset,
 };

@@ -1271,7 +1271,7 @@ impl Equations {
     }
 }
 
-/// ω_NL/ω of the (m = axial_driven[0], n) driven mode at A/h, default
+/// ω_NL/ω of the (m = `axial_driven[0]`, n) driven mode at A/h, default
 /// [`BackboneOptions`] (the kernel's measurement convention).
 pub fn backbone_ratio(
     shell: &DonnellShell,

@@ -182,7 +182,7 @@ impl Serialize for Record {
                 m.serialize_entry("omega_spread", omega_spread)?;
                 m.serialize_entry(
                     "single_frequency",
-                    &omega_spread.map(crate::nonlinear::frequency::single_frequency),
+                    &omega_spread.map(crate::nonlinear::time::frequency::single_frequency),
                 )?;
                 m.serialize_entry("basis_size", basis_size)?;
                 if let Some(c) = coefficients {

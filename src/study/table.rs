@@ -207,7 +207,7 @@ fn frequency_note(l: &ResultLine) -> String {
     }
     let flag = format!(
         "not one frequency: omega_spread > {}",
-        crate::nonlinear::frequency::OMEGA_SPREAD_TOLERANCE
+        crate::nonlinear::time::frequency::OMEGA_SPREAD_TOLERANCE
     );
     if note.is_empty() {
         flag

@@ -1,10 +1,10 @@
 //! A branch of periodic orbits (`[nonlinear] lco = "continuation"`): the Hopf
 //! point of the modal system in (0, `p_inf_max`], then periodic orbits by
-//! pseudo-arclength continuation in p∞ (`nonlinear::continuation`), its
+//! pseudo-arclength continuation in p∞ (`nonlinear::orbits::continuation`), its
 //! folds refined to the extremum of p∞ along the branch.
 //!
 //! With `companions` (the default) the basis holds sin nθ and sin 2nθ beside
-//! the cos families and is O(2)-symmetric; `waves` asks for (`nonlinear::waves`):
+//! the cos families and is O(2)-symmetric; `waves` asks for (`nonlinear::waves::branches`):
 //!
 //! ```text
 //! standing    the branch of the reflection-fixed subspace (the cos families: the branch
@@ -21,16 +21,17 @@
 
 use super::nonlinear::{NonlinearKind, NonlinearSettings, PreparedNonlinear, prepare};
 use super::{AnalysisError, Conditions, OnMesh, Result, ShellModel, WaveContext};
-use crate::nonlinear::bifurcation::{Bifurcation, BifurcationKind};
-use crate::nonlinear::condensed::QuasiStaticAxisymmetric;
-use crate::nonlinear::continuation::{
-    ContinuationOptions, HopfType, PeriodicSolver, PeriodicSystem, continue_branch,
-    continue_branch_partial, fold_point, hopf_point,
+use crate::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+use crate::nonlinear::orbits::continuation::{
+    ContinuationOptions, HopfType, PeriodicSolver, continue_branch, continue_branch_partial,
+    fold_point, hopf_point,
 };
-use crate::nonlinear::symmetry::{FixedSubspace, O2Action, reflection_fixed_operators};
-use crate::nonlinear::waves::{
+use crate::nonlinear::orbits::periodic::PeriodicSystem;
+use crate::nonlinear::waves::bifurcation::{Bifurcation, BifurcationKind};
+use crate::nonlinear::waves::branches::{
     BranchStability, StablePoint, Wave, lowest_stable, standing_in_full_basis, travelling_branch,
 };
+use crate::nonlinear::waves::symmetry::{FixedSubspace, O2Action, reflection_fixed_operators};
 use crate::study::spec::{ContinuationSpec, Flow};
 
 /// The options of a branch: the `[nonlinear]` continuation keys and the
@@ -140,8 +141,8 @@ pub struct OrbitPoint {
     pub harmonics: Option<usize>,
 }
 
-impl From<&crate::nonlinear::continuation::PeriodicOrbit> for OrbitPoint {
-    fn from(o: &crate::nonlinear::continuation::PeriodicOrbit) -> Self {
+impl From<&crate::nonlinear::orbits::periodic::PeriodicOrbit> for OrbitPoint {
+    fn from(o: &crate::nonlinear::orbits::periodic::PeriodicOrbit) -> Self {
         Self {
             p_inf: o.p_inf,
             amplitude: o.amplitude,
@@ -175,10 +176,11 @@ impl ContinuedBranch {
     /// stability, which other unstable modes of the basis can spoil.
     pub fn hopf_type(&self) -> &'static str {
         match self.orbits.first() {
-            Some(o) => {
-                crate::nonlinear::continuation::HopfType::from_first_orbit(self.hopf_p_inf, o.p_inf)
-                    .as_str()
-            }
+            Some(o) => crate::nonlinear::orbits::continuation::HopfType::from_first_orbit(
+                self.hopf_p_inf,
+                o.p_inf,
+            )
+            .as_str(),
             None => "unknown",
         }
     }

@@ -16,7 +16,7 @@ pub struct FrequencyPoint {
     pub omega_ratio: f64,
     pub omega_nl_hz: f64,
     /// Spread of omega_ratio period by period over the measurement window
-    /// (`nonlinear::frequency::ratio_spread`; `None`: one period only).
+    /// (`nonlinear::time::frequency::ratio_spread`; `None`: one period only).
     pub omega_spread: Option<f64>,
     pub basis_size: usize,
     /// The nine coefficients of seed Eq. 23–24 (uncoupled model only).

@@ -167,7 +167,7 @@ pub struct ContinuationSpec {
     pub step: f64,
     /// `continuation_axisymmetric = "quasi-static"`: the axisymmetric modes
     /// follow the others without inertia or velocity
-    /// (`nonlinear::condensed`); default `"dynamic"`.
+    /// (`nonlinear::model::condensed`); default `"dynamic"`.
     pub quasi_static_axisymmetric: bool,
     /// `periodic_solver = "harmonic-balance"` (default) or `"shooting"`.
     pub shooting: bool,
@@ -211,7 +211,7 @@ impl Default for ContinuationSpec {
     fn default() -> Self {
         Self {
             orbits: 40,
-            step: crate::nonlinear::continuation::ContinuationOptions::default().step,
+            step: crate::nonlinear::orbits::continuation::ContinuationOptions::default().step,
             quasi_static_axisymmetric: false,
             shooting: false,
             companions: true,

@@ -23,10 +23,10 @@
 //! A/h 0.0254 at 1.0087 p_c against 0.0273 at 1.01), and from 10 modes on
 //! the condensed Hopf point is subcritical and converged (test below).
 
-use super::NonlinearModalSystem;
-use super::continuation::PeriodicSystem;
 use super::piston::PistonForces;
+use super::system::NonlinearModalSystem;
 use crate::error::{Error, Result};
+use crate::nonlinear::orbits::periodic::PeriodicSystem;
 use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use std::f64::consts::PI;

@@ -33,7 +33,7 @@
 //!   mostly at second order from the damping-like χ and φ — hence its tiny
 //!   omega_ratio − 1.
 
-use super::basis::BasisMode;
+use super::modes::BasisMode;
 use crate::aero::Flow;
 use serde::Serialize;
 

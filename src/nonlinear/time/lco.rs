@@ -1,6 +1,6 @@
 //! Limit cycles above the linear flutter onset, by time simulation until the envelope settles.
 //!
-//! The modal equations of [`super::NonlinearModalSystem`] are integrated by
+//! The modal equations of [`crate::nonlinear::NonlinearModalSystem`] are integrated by
 //! RK4 from a small disturbance of the lead mode, `q_lead(0) = d·h`. Every
 //! extremum of `q_lead` (located by the cubic Hermite interpolant) is an
 //! envelope sample P_k, one per half period. With W half periods per window,
@@ -17,11 +17,11 @@
 //! when A/h > 1: the structure's own geometric nonlinearity, not modelled,
 //! would matter there).
 
-use super::NonlinearModalSystem;
-use super::continuation::PeriodicSystem;
-use super::frequency::hermite;
-use super::rk4::Rk4;
 use crate::error::Result;
+use crate::nonlinear::model::system::NonlinearModalSystem;
+use crate::nonlinear::orbits::periodic::PeriodicSystem;
+use crate::nonlinear::orbits::rk4::Rk4;
+use crate::nonlinear::orbits::rk4::{hermite_extremum, hermite_root};
 use crate::shell::invalid;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -150,7 +150,7 @@ pub fn settle<S: PeriodicSystem + ?Sized>(
             break;
         }
         if (x0 > 0.0) != (x1 > 0.0) {
-            let s = super::frequency::hermite_root(x0, v0, x1, v1, dt);
+            let s = hermite_root(x0, v0, x1, v1, dt);
             crossings.push((step as f64 - 1.0 + s) * dt);
         }
         if (v0 > 0.0) != (v1 > 0.0) {
@@ -205,22 +205,4 @@ pub fn settle<S: PeriodicSystem + ?Sized>(
         periods: time / period,
         beyond_linear_structure: amplitude > 1.0,
     }
-}
-
-/// Value at the extremum (slope zero) of a step's cubic Hermite interpolant.
-pub(crate) fn hermite_extremum(x0: f64, v0: f64, x1: f64, v1: f64, dt: f64) -> f64 {
-    // p'(s)/dt: a s² + b s + c with v(0) = v0, v(1) = v1.
-    let d = x1 - x0;
-    let a = 3.0 * (v0 + v1) * dt - 6.0 * d;
-    let b = 6.0 * d - (4.0 * v0 + 2.0 * v1) * dt;
-    let c = v0 * dt;
-    let s = if a.abs() < 1e-300 {
-        if b != 0.0 { -c / b } else { 0.5 }
-    } else {
-        let disc = (b * b - 4.0 * a * c).max(0.0).sqrt();
-        let r1 = (-b + disc) / (2.0 * a);
-        let r2 = (-b - disc) / (2.0 * a);
-        if (0.0..=1.0).contains(&r1) { r1 } else { r2 }
-    };
-    hermite(x0, v0, x1, v1, dt, s.clamp(0.0, 1.0))
 }

@@ -11,7 +11,7 @@
 //! time is as accurate as the integration (a linear interpolant would leave
 //! O(Δt²) and hide omega_ratio − 1 ~ 1e-6 below its noise).
 
-use super::rk4::Rk4;
+use crate::nonlinear::orbits::rk4::{Rk4, hermite_root};
 
 /// Zero crossings of `y[pos]` and the frequency they give.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,53 +82,6 @@ pub fn ratio_spread(reference: &Crossings, measured: &Crossings) -> Option<f64> 
             (lo.min(r), hi.max(r))
         });
     Some(hi - lo)
-}
-
-/// Cubic Hermite interpolant on a step: value at s ∈ [0, 1].
-pub fn hermite(x0: f64, v0: f64, x1: f64, v1: f64, dt: f64, s: f64) -> f64 {
-    let s2 = s * s;
-    let s3 = s2 * s;
-    (2.0 * s3 - 3.0 * s2 + 1.0) * x0
-        + (s3 - 2.0 * s2 + s) * dt * v0
-        + (-2.0 * s3 + 3.0 * s2) * x1
-        + (s3 - s2) * dt * v1
-}
-
-fn hermite_slope(x0: f64, v0: f64, x1: f64, v1: f64, dt: f64, s: f64) -> f64 {
-    let s2 = s * s;
-    (6.0 * s2 - 6.0 * s) * x0
-        + (3.0 * s2 - 4.0 * s + 1.0) * dt * v0
-        + (-6.0 * s2 + 6.0 * s) * x1
-        + (3.0 * s2 - 2.0 * s) * dt * v1
-}
-
-/// Root in [0, 1] of the Hermite interpolant of a step whose ends have
-/// opposite signs (x0 · x1 ≤ 0): Newton safeguarded by bisection.
-pub fn hermite_root(x0: f64, v0: f64, x1: f64, v1: f64, dt: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, 1.0);
-    let f_lo = x0;
-    let mut s = if x0 != x1 { x0 / (x0 - x1) } else { 0.5 };
-    for _ in 0..60 {
-        let f = hermite(x0, v0, x1, v1, dt, s);
-        if f == 0.0 {
-            return s;
-        }
-        if (f > 0.0) == (f_lo > 0.0) {
-            lo = s;
-        } else {
-            hi = s;
-        }
-        let d = hermite_slope(x0, v0, x1, v1, dt, s);
-        let mut next = if d != 0.0 { s - f / d } else { 0.5 * (lo + hi) };
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
-        if (next - s).abs() < 1e-16 {
-            return next;
-        }
-        s = next;
-    }
-    s
 }
 
 /// Integrates `ẏ = f(y)` from `y0` with fixed step `dt` until `count` zero

@@ -16,7 +16,7 @@
 //! gives the sin nθ rows exactly zero, as the tensors' selection rule does,
 //! and without odd classes each pair costs one point (the rule folds onto
 //! `k = 0..=2d`). The x-rule is the tensors' own
-//! ([`super::basis::AxialRule`]), so the two forms are the same discrete
+//! ([`super::modes::AxialRule`]), so the two forms are the same discrete
 //! sums in another order: they agree to round-off
 //! (`tests/nonlinear_forces.rs`). The linear term is the dense `L` of the
 //! tensors.
@@ -28,8 +28,9 @@
 //! C = 3, K' = 5): ~3e4 against 6.2e4 cubic and 4.5e3 quadratic tensor entries
 //! of three indices each.
 
-use super::basis::{AxialRule, BasisMode, Trig};
-use super::tensors::{PistonTensors, dot, linear_operator};
+use super::modes::{AxialRule, BasisMode, Trig};
+use super::rows::dot;
+use super::tensors::{PistonTensors, linear_operator};
 use crate::aero::Flow;
 use faer::Mat;
 use std::f64::consts::PI;

@@ -5,7 +5,7 @@
 //! one multiplier is the trivial μ = 1 of the phase shift; the orbit is
 //! stable when every other |μ| < 1).
 
-use super::harmonic_balance::FourierSeries;
+use super::fourier::FourierSeries;
 use crate::error::{Error, Result};
 use faer::Mat;
 use std::f64::consts::PI;

@@ -40,51 +40,16 @@
 //! |μ| < 1 (`floquet_max`). A fold is where the branch's dp/ds changes sign.
 //!
 //! The kernel works on any [`PeriodicSystem`] (the shell's
-//! [`NonlinearModalSystem`], or a given small system in the tests).
+//! [`crate::nonlinear::NonlinearModalSystem`], or a given small system in the tests).
 
-use super::NonlinearModalSystem;
+use super::fourier::FourierSeries;
 use super::harmonic_balance::{self as hb, Closure, HarmonicBalanceOptions, HbGuess};
-pub use super::periodic::{
-    PeriodicOrbit, PeriodicSystem, Scales, floquet_max, floquet_multipliers,
-};
+use super::periodic::{PeriodicOrbit, PeriodicSystem, Scales, floquet_max};
 use super::rk4::Rk4;
 use crate::error::{Error, Result};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 use std::f64::consts::PI;
-
-impl PeriodicSystem for NonlinearModalSystem {
-    fn coordinates(&self) -> usize {
-        self.basis.len()
-    }
-    fn lead(&self) -> usize {
-        self.lead
-    }
-    fn length_scale(&self) -> f64 {
-        self.h
-    }
-    fn time_step(&self) -> f64 {
-        self.dt
-    }
-    #[inline]
-    fn vector_field(&self, p: f64, y: &[f64], dy: &mut [f64]) {
-        self.coupled_rhs(p, true, y, dy)
-    }
-    fn vector_field_jacobian(&self, p: f64, y: &[f64]) -> Mat<f64> {
-        NonlinearModalSystem::rhs_jacobian(self, p, y)
-    }
-    /// The piston force is p∞ times a function of y (seed Eq. 16), the
-    /// rest does not depend on p∞: `∂q̈/∂p = −c(y) / m`, exact.
-    fn parameter_derivative(&self, _p: f64, y: &[f64], _f: &[f64], dfdp: &mut [f64]) {
-        let n = self.basis.len();
-        dfdp[..n].iter_mut().for_each(|v| *v = 0.0);
-        let acc = &mut dfdp[n..];
-        self.piston.contract(y, true, acc);
-        for (a, m) in acc.iter_mut().zip(&self.inv_mass) {
-            *a *= -m;
-        }
-    }
-}
 
 /// Which side of the Hopf point the small orbits lie on (normal form,
 /// Kuznetsov ch. 3: the sign of the first Lyapunov coefficient).
@@ -168,7 +133,7 @@ impl PeriodicSolver {
 #[derive(Debug, Clone)]
 struct Guess {
     y0: Vec<f64>,
-    series: Option<hb::FourierSeries>,
+    series: Option<FourierSeries>,
     period: f64,
     p_inf: f64,
 }
@@ -184,7 +149,7 @@ impl Guess {
     }
 
     /// The guess with its state times `f` (its series by the normal form's
-    /// orders: [`hb::FourierSeries::scaled_as_hopf_orbit`]).
+    /// orders: [`FourierSeries::scaled_as_hopf_orbit`]).
     fn scaled(mut self, f: f64) -> Self {
         self.y0.iter_mut().for_each(|v| *v *= f);
         if let Some(se) = &mut self.series {
@@ -198,7 +163,7 @@ impl Guess {
     fn hb(&self, n: usize, opts: &HarmonicBalanceOptions) -> HbGuess {
         let series = match &self.series {
             Some(se) => se.clone(),
-            None => hb::FourierSeries::harmonic(
+            None => FourierSeries::harmonic(
                 &self.y0[..n],
                 &self.y0[n..],
                 2.0 * PI / self.period,
@@ -362,35 +327,6 @@ fn arclength_corrector<S: PeriodicSystem + ?Sized>(
                 Err(e) => Err(e),
             }
         }
-    }
-}
-
-impl NonlinearModalSystem {
-    /// The Hopf point of the modal system ([`hopf_point`]).
-    pub fn hopf_point(&self, p_max: f64, rel: f64) -> Result<(f64, f64)> {
-        hopf_point(self, p_max, rel)
-    }
-
-    /// Newton on the period map at fixed p∞ ([`periodic_orbit`]).
-    pub fn periodic_orbit(
-        &self,
-        p_inf: f64,
-        y0: &[f64],
-        period: f64,
-        steps: usize,
-        opts: &ContinuationOptions,
-    ) -> Result<PeriodicOrbit> {
-        periodic_orbit(self, p_inf, y0, period, steps, opts)
-    }
-
-    /// The branch born at the Hopf point `(p_c, ω)` ([`continue_branch`]).
-    pub fn continue_branch(
-        &self,
-        p_c: f64,
-        omega: f64,
-        opts: &ContinuationOptions,
-    ) -> Result<Vec<PeriodicOrbit>> {
-        continue_branch(self, p_c, omega, opts)
     }
 }
 

@@ -39,12 +39,15 @@
 //! whose nearest factor is such a pair at both orbits is not located, and a
 //! located point whose nearest factor is one is dropped.
 
-use super::continuation::{ContinuationOptions, PeriodicOrbit, orbit_with_amplitude_between};
-use super::harmonic_balance::{FourierSeries, monodromy, monodromy_interpolated};
-use super::periodic::{PeriodicSystem, deflated, floquet_multipliers};
 use super::symmetry::FixedSubspace;
 use super::travelling::{TravellingWave, WaveProblem, illinois};
 use crate::error::{Error, Result};
+use crate::nonlinear::orbits::continuation::{ContinuationOptions, orbit_with_amplitude_between};
+use crate::nonlinear::orbits::fourier::FourierSeries;
+use crate::nonlinear::orbits::harmonic_balance::{monodromy, monodromy_interpolated};
+use crate::nonlinear::orbits::periodic::{
+    PeriodicOrbit, PeriodicSystem, deflated, floquet_multipliers,
+};
 use faer::Mat;
 use num_complex::Complex64;
 
@@ -394,7 +397,7 @@ fn standing_critical(kind: BifurcationKind, st: &StandingWaveStability) -> Optio
 /// The branch points, period doublings and tori of a standing-wave branch
 /// of `sub` (its orbits' full-basis multipliers `stability`), each located
 /// between the orbits where its test function changes sign. Folds are the
-/// continuation's ([`super::continuation::fold_point`]).
+/// continuation's ([`crate::nonlinear::orbits::continuation::fold_point`]).
 #[allow(clippy::too_many_arguments)]
 pub fn standing_wave_bifurcations<S: PeriodicSystem + ?Sized>(
     full: &S,

@@ -19,11 +19,11 @@ use super::bifurcation::{
     Bifurcation, BifurcationKind, StandingWaveStability, standing_wave_bifurcations,
     standing_wave_stability, travelling_wave_bifurcations,
 };
-use super::continuation::{ContinuationOptions, HopfType, PeriodicOrbit};
-use super::periodic::PeriodicSystem;
 use super::symmetry::{FixedSubspace, O2Action};
 use super::travelling::{TravellingWave, WaveProblem};
 use crate::error::Result;
+use crate::nonlinear::orbits::continuation::{ContinuationOptions, HopfType};
+use crate::nonlinear::orbits::periodic::{PeriodicOrbit, PeriodicSystem};
 use std::f64::consts::PI;
 
 /// The wave of a branch.
@@ -58,7 +58,7 @@ impl std::str::FromStr for Wave {
 /// RK4 steps of a branch's monodromies: a Hopf period in steps of the
 /// system's time step, at least 50 (the continuation's).
 pub fn monodromy_steps<S: PeriodicSystem + ?Sized>(s: &S, omega: f64) -> usize {
-    super::periodic::Scales::of_hopf(s, 0.0, omega).steps
+    crate::nonlinear::orbits::periodic::Scales::of_hopf(s, 0.0, omega).steps
 }
 
 /// A standing-wave branch in the full basis ([`standing_in_full_basis`]).
@@ -307,7 +307,7 @@ pub fn simulation_witness<S: PeriodicSystem + ?Sized>(
     let (c, sn) = (lead, companion);
     let radius = |y: &[f64]| y[c].hypot(y[sn]);
     let start = radius(&y).max(f64::MIN_POSITIVE);
-    let mut rk = super::rk4::Rk4::new(2 * n);
+    let mut rk = crate::nonlinear::orbits::rk4::Rk4::new(2 * n);
     let mut f = |y: &[f64], dy: &mut [f64]| s.vector_field(p, y, dy);
     let mut cycles: Vec<WaveCycle> = Vec::new();
     // Sums over the current cycle: ⟨q_c q_s⟩, ⟨q_c q̇_s⟩ and the extrema.
@@ -352,10 +352,11 @@ pub fn simulation_witness<S: PeriodicSystem + ?Sized>(
         max_s = max_s.max(y[sn].abs());
         max_c = max_c.max(x1.abs());
         if (v0 > 0.0) != (v1 > 0.0) {
-            max_c = max_c.max(super::lco::hermite_extremum(x0, v0, x1, v1, dt).abs());
+            max_c = max_c
+                .max(crate::nonlinear::orbits::rk4::hermite_extremum(x0, v0, x1, v1, dt).abs());
         }
         if (w0 > 0.0) != (y[n + sn] > 0.0) {
-            let e = super::lco::hermite_extremum(s0, w0, y[sn], y[n + sn], dt);
+            let e = crate::nonlinear::orbits::rk4::hermite_extremum(s0, w0, y[sn], y[n + sn], dt);
             max_s = max_s.max(e.abs());
         }
         let r = radius(&y);
@@ -364,7 +365,9 @@ pub fn simulation_witness<S: PeriodicSystem + ?Sized>(
         if !(x0 < 0.0 && x1 >= 0.0) {
             continue;
         }
-        let t = (step as f64 - 1.0 + super::frequency::hermite_root(x0, v0, x1, v1, dt)) * dt;
+        let t = (step as f64 - 1.0
+            + crate::nonlinear::orbits::rk4::hermite_root(x0, v0, x1, v1, dt))
+            * dt;
         if let Some(t0) = t_start {
             let period = t - t0;
             let omega = 2.0 * PI / period;

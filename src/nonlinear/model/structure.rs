@@ -37,12 +37,12 @@
 //! (1, 23) alone, A/h = 0.1: ω_NL/ω − 1 = +1.22e-2 locked, +1.14e-2 / +1.03e-2 /
 //! +7.3e-3 with FE in-plane modes on 20 / 40 / 80 elements, +7.14e-3 Legendre).
 //! The axisymmetric radial modes come from a Legendre Ritz space too
-//! ([`ritz_axisymmetric_modes`], see `BasisSpec::axisymmetric_ritz`).
+//! ([`super::basis::ritz_axisymmetric_modes`], see `BasisSpec::axisymmetric_ritz`).
 //!
 //! **Integration.** Every field of a mode is `X(x) Θ(θ)` with `Θ` one of
 //! `cos kθ, sin kθ, −cos kθ, 1`: θ-integrals of products of 3 or 4 factors are
 //! exact (uniform rule of more points than the total degree), x-integrals are
-//! Gauss–Legendre on every element ([`super::basis::AxialRule`]). The potential
+//! Gauss–Legendre on every element ([`super::modes::AxialRule`]). The potential
 //! is stored as symmetric polynomial coefficients over sorted multi-indices
 //! (`V₃`, `V₄`) and the generalized forces are their exact derivatives, so the
 //! force tensors are symmetric as derivatives of one potential by construction.
@@ -52,7 +52,7 @@
 //! evaluating the rotations at the 320 × 188 points of an exact (x, θ) rule and
 //! projecting back costs ≥ 2.7 ms per call, the rows 2.7 µs: tensors, ~1000×
 //! cheaper. The integrators contract them as dense blocks over monomials
-//! ([`super::tensors::BlockRows`], 8 blocks): 1.2 µs against 2.8–3.5 µs for
+//! ([`super::rows::BlockRows`], 8 blocks): 1.2 µs against 2.8–3.5 µs for
 //! the sparse rows on a loaded machine (`structure_forces_*` in
 //! `cargo bench --bench nonlinear`); one backbone point (A/h = 1, 16 modes)
 //! 55–61 ms there against 176–182 ms before (44 ms on a quiet machine then).
@@ -62,8 +62,8 @@
 //! `w = W sin kθ`; k = 0 has `v = V` (torsion). With `Θ_c` the factor of u and w
 //! and `Θ_s` that of v, `Θ_c' = −k Θ_s` for all three.
 
-use super::basis::{AxialRule, BasisMode, Trig, radial_fraction};
-use super::tensors::{BlockRows, SparseRows};
+use super::modes::{AxialRule, BasisMode, Trig, radial_fraction};
+use super::rows::{BlockRows, SparseRows};
 use crate::error::Result;
 use crate::shell::element::{FIELDS, U, UX, V, VX, W, WX};
 use crate::shell::{Prestress, StructuralSystem, invalid};
@@ -1056,7 +1056,7 @@ fn power_factor(xi: f64, a: i32, c: i32) -> (f64, f64, f64) {
 /// Legendre fields `b(ξ) P_j(2ξ − 1)`, j = 0..=degree, of the components
 /// `comps` (U, V or W: one field each), `b` vanishing where the ends fix the
 /// component (w: to first order where w,x is fixed too), as raw 7-field rows.
-fn legendre_fields(
+pub(super) fn legendre_fields(
     sys: &StructuralSystem,
     rule: &AxialRule,
     degree: usize,
@@ -1101,124 +1101,4 @@ fn legendre_fields(
         }
     }
     out
-}
-
-/// Polynomial degree of the axisymmetric Ritz space ([`ritz_axisymmetric_modes`]);
-/// a basis of more than `RITZ_DEGREE + 1` axisymmetric modes takes the degree
-/// `count − 1` instead.
-pub const RITZ_DEGREE: usize = 24;
-
-/// Axisymmetric (n = 0) radial modes from a smooth Ritz space with the
-/// in-plane inertia neglected (as in Donnell's stress-function models):
-///
-/// ```text
-/// u₀ = Σ a_j U_j(x),  w₀ = Σ b_j W_j(x)    (Legendre fields, end conditions of sys)
-/// K = ∫∫ Fᵀ (BᵀPB + kI) F dA (the kernel's Sanders forms),  M = ρh ∫∫ w₀² dA
-/// K_eff = K_ww − K_wu K_uu⁺ K_uw,   K_eff b = ω² M_ww b,   a = −K_uu⁺ K_uw b
-/// ```
-///
-/// The `count` lowest, normalised to max |w| = 1 (`W > 0` at the max).
-pub fn ritz_axisymmetric_modes(
-    sys: &StructuralSystem,
-    prestress: Prestress,
-    rule: &AxialRule,
-    degree: usize,
-    count: usize,
-) -> Result<Vec<BasisMode>> {
-    use faer::Mat;
-    let shell = &sys.shell;
-    let r = shell.radius;
-    let us: Vec<ModeFields> = legendre_fields(sys, rule, degree, &[U])
-        .into_iter()
-        .map(|raw| ModeFields::from_raw(0, Trig::Cos, raw, r, StructureModel::Donnell))
-        .collect();
-    let ws: Vec<ModeFields> = legendre_fields(sys, rule, degree, &[W])
-        .into_iter()
-        .map(|raw| ModeFields::from_raw(0, Trig::Cos, raw, r, StructureModel::Donnell))
-        .collect();
-    let mut form = crate::shell::element::stiffness_form(shell, 0);
-    let ki = crate::shell::element::initial_stress_form(0, r, prestress);
-    for (row, add) in form.iter_mut().zip(ki) {
-        for (a, b) in row.iter_mut().zip(add) {
-            *a += b;
-        }
-    }
-    let mut mform = [[0.0; FIELDS]; FIELDS];
-    mform[W][W] = shell.rho * shell.h;
-    let (nu_, nw) = (us.len(), ws.len());
-    let kuu = Mat::<f64>::from_fn(nu_, nu_, |a, b| {
-        us[a].stiffness_with(&us[b], &form, rule, r)
-    });
-    let kuw = Mat::<f64>::from_fn(nu_, nw, |a, b| us[a].stiffness_with(&ws[b], &form, rule, r));
-    let kww = Mat::<f64>::from_fn(nw, nw, |a, b| ws[a].stiffness_with(&ws[b], &form, rule, r));
-    let mww = Mat::<f64>::from_fn(nw, nw, |a, b| ws[a].stiffness_with(&ws[b], &mform, rule, r));
-    // K_uu⁺ by its eigen decomposition (the axial translation of free u ends is singular).
-    let d: Vec<f64> = (0..nu_)
-        .map(|a| kuu[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
-        .collect();
-    let scaled = Mat::<f64>::from_fn(nu_, nu_, |a, b| {
-        0.5 * (kuu[(a, b)] + kuu[(b, a)]) / (d[a] * d[b])
-    });
-    let evd = scaled
-        .self_adjoint_eigen(faer::Side::Lower)
-        .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
-    let lam: Vec<f64> = evd.S().column_vector().iter().copied().collect();
-    let x = evd.U();
-    let lmax = lam.iter().copied().fold(0.0, f64::max);
-    // slave = −K_uu⁺ K_uw (nu × nw)
-    let mut slave = Mat::<f64>::zeros(nu_, nw);
-    for (c, &l) in lam.iter().enumerate() {
-        if !(l > 1e-12 * lmax) {
-            continue;
-        }
-        for b in 0..nw {
-            let proj: f64 = (0..nu_).map(|a| x[(a, c)] / d[a] * kuw[(a, b)]).sum();
-            for a in 0..nu_ {
-                slave[(a, b)] -= x[(a, c)] / d[a] * proj / l;
-            }
-        }
-    }
-    let keff = Mat::<f64>::from_fn(nw, nw, |a, b| {
-        kww[(a, b)] + (0..nu_).map(|c| kuw[(c, a)] * slave[(c, b)]).sum::<f64>()
-    });
-    let keff = Mat::<f64>::from_fn(nw, nw, |a, b| 0.5 * (keff[(a, b)] + keff[(b, a)]));
-    let eig = crate::linalg::symmetric_generalized_eigen(keff.as_ref(), mww.as_ref())?;
-    let mut out = Vec::with_capacity(count);
-    for c in 0..count.min(nw) {
-        let bw: Vec<f64> = (0..nw).map(|a| eig.vectors[(a, c)]).collect();
-        let au: Vec<f64> = (0..nu_)
-            .map(|a| (0..nw).map(|b| slave[(a, b)] * bw[b]).sum())
-            .collect();
-        let mut parts: Vec<(&ModeFields, f64)> = ws.iter().zip(&bw).map(|(f, c)| (f, *c)).collect();
-        parts.extend(us.iter().zip(&au).map(|(f, c)| (f, *c)));
-        let fields = ModeFields::combination(&parts, r, StructureModel::Donnell);
-        let (mut peak, mut sign) = (0.0f64, 1.0);
-        for f in &fields.raw {
-            if f[W].abs() > peak {
-                peak = f[W].abs();
-                sign = f[W].signum();
-            }
-        }
-        let scale = sign / peak;
-        let raw: Vec<[f64; FIELDS]> = fields.raw.iter().map(|f| f.map(|v| v * scale)).collect();
-        out.push(BasisMode {
-            n: 0,
-            trig: Trig::Cos,
-            axial: c,
-            omega2: eig.values[c],
-            mass: scale * scale,
-            dofs: Vec::new(),
-            w: raw.iter().map(|f| f[W]).collect(),
-            wx: raw.iter().map(|f| f[WX]).collect(),
-            ritz_fields: Some(raw),
-        });
-    }
-    if out.len() < count {
-        return Err(invalid(
-            "nonlinear.axisymmetric_modes",
-            count,
-            "more than the axisymmetric Ritz space holds",
-        ));
-    }
-    Ok(out)
 }

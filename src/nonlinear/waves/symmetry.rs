@@ -18,11 +18,11 @@
 //! companion, exactly. `tests/nonlinear_o2_symmetry.rs` checks the equivariance
 //! of the shell's vector field to round-off.
 
-use super::NonlinearModalSystem;
-use super::basis::{BasisMode, Trig};
-use super::condensed::QuasiStaticAxisymmetric;
-use super::periodic::PeriodicSystem;
 use crate::error::{Error, Result};
+use crate::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+use crate::nonlinear::model::modes::{BasisMode, Trig};
+use crate::nonlinear::model::system::NonlinearModalSystem;
+use crate::nonlinear::orbits::periodic::PeriodicSystem;
 use faer::Mat;
 
 /// The O(2) action on the N coordinates of a modal system (module docs).

@@ -27,15 +27,16 @@
 //! the secant of all unknowns); folds are passed, and located where dp/da
 //! (from the bordered Jacobian, a = q_lead/h) vanishes.
 //!
-//! On the condensed system ([`super::condensed`]) a rotating wave is exact:
+//! On the condensed system ([`crate::nonlinear::model::condensed`]) a rotating wave is exact:
 //! |amplitude| of every family is constant, so the axisymmetric coordinates
 //! are static and the quasi-static condensation (q̇_A = 0) loses nothing.
 
-use super::continuation::{ContinuationOptions, HopfType};
-use super::harmonic_balance::{Closure, FourierSeries};
-use super::periodic::PeriodicSystem;
 use super::symmetry::{FixedSubspace, O2Action};
 use crate::error::{Error, Result};
+use crate::nonlinear::orbits::continuation::{ContinuationOptions, HopfType};
+use crate::nonlinear::orbits::fourier::FourierSeries;
+use crate::nonlinear::orbits::harmonic_balance::Closure;
+use crate::nonlinear::orbits::periodic::PeriodicSystem;
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 use num_complex::Complex64;
@@ -410,12 +411,13 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
             .collect();
         let lb = Mat::from_fn(2 * n, 2 * n, |r, col| l[(r, col)] * d[r] / d[col]);
         let gyb: Vec<f64> = gy.iter().zip(&d).map(|(v, s)| v * s).collect();
-        let (neutral, rest, _) = super::periodic::deflated(&lb, &gyb).ok_or_else(|| {
-            Error::Eigen(format!(
-                "travelling wave at p_inf = {}: no rotation direction (G y0 = 0)",
-                w.p_inf
-            ))
-        })?;
+        let (neutral, rest, _) = crate::nonlinear::orbits::periodic::deflated(&lb, &gyb)
+            .ok_or_else(|| {
+                Error::Eigen(format!(
+                    "travelling wave at p_inf = {}: no rotation direction (G y0 = 0)",
+                    w.p_inf
+                ))
+            })?;
         let ev = rest
             .eigenvalues()
             .map_err(|e| Error::Eigen(format!("travelling wave at p_inf = {}: {e:?}", w.p_inf)))?;
@@ -550,7 +552,7 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
             let k = branch.len();
             let (wa, wb) = (&branch[k - 2], &branch[k - 1]);
             let (xa, xb) = (observed(wa), observed(wb));
-            let (tau, norm) = super::continuation::unit_secant(&xa, &xb);
+            let (tau, norm) = crate::nonlinear::orbits::continuation::unit_secant(&xa, &xb);
             let full = if k == 2 {
                 norm.max(opts.step.min(norm * 4.0))
             } else {
@@ -584,10 +586,13 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
                 // The arclength condition is a hyperplane: a corrector
                 // farther than 2 ds from the last wave has jumped to another
                 // part of the branch (a failed step).
-                Ok(Some(w)) if super::continuation::distance(&observed(&w), &xb) > 2.0 * ds => {
+                Ok(Some(w))
+                    if crate::nonlinear::orbits::continuation::distance(&observed(&w), &xb)
+                        > 2.0 * ds =>
+                {
                     format!(
                         "the corrector jumped {:.3} (step {ds:.3}) from wave {k} (p_inf = {:.6})",
-                        super::continuation::distance(&observed(&w), &xb),
+                        crate::nonlinear::orbits::continuation::distance(&observed(&w), &xb),
                         wb.p_inf
                     )
                 }
