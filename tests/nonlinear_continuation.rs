@@ -1,5 +1,5 @@
 //! Periodic orbits by shooting, Floquet multipliers and pseudo-arclength
-//! continuation in p∞ from the Hopf point (`src/nonlinear/continuation.rs`),
+//! continuation in p∞ from the Hopf point (`src/nonlinear/orbits/continuation.rs`),
 //! with the Donnell structure: the seed's shell, SS,
 //! 40 elements, n = 23, Mach 3, 2 axial modes of cos nθ and cos 2nθ and 3
 //! axisymmetric (Ritz) modes.

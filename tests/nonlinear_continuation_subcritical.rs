@@ -1,5 +1,5 @@
 //! Continuation through a subcritical Hopf point and its fold
-//! (`src/nonlinear/continuation.rs`), on a small modal system
+//! (`src/nonlinear/orbits/continuation.rs`), on a small modal system
 //! with a known answer that shares no code with the shell's physics: a
 //! flutter-like lead mode q₁ with cubic and quintic restoring terms and a
 //! cubic–quintic (Bautin) energy input, and a stiff mode q₂ driven by q₁²

@@ -1,5 +1,5 @@
-//! The forms the integrators contract (`src/nonlinear/piston.rs`, the dense
-//! blocks of `src/nonlinear/tensors.rs`) against the sparse tensors they
+//! The forms the integrators contract (`src/nonlinear/model/piston.rs`, the dense
+//! blocks of `src/nonlinear/model/rows.rs`) against the sparse tensors they
 //! replace, on random states of the seed shell's bases (SPEC §2 values).
 //!
 //! Sources and tolerances:
@@ -21,7 +21,7 @@
 //!   times its variable (measured 1.5e-11).
 //! - The form chosen ([`PistonForces`]): quadrature for the 24-mode basis of
 //!   seed Fig. 3, the tensors for 7 modes on 40 elements (the cost model of
-//!   `src/nonlinear/piston.rs`).
+//!   `src/nonlinear/model/piston.rs`).
 //! - Operators restricted to the modes the lead reaches equal the full ones on
 //!   states that vanish outside them: 1e-14; the modes outside (sin nθ) get
 //!   exactly zero force from such states (the θ selection rule, to the bit).

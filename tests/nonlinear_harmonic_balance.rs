@@ -1,4 +1,4 @@
-//! Harmonic balance (`src/nonlinear/harmonic_balance.rs`) on oscillators
+//! Harmonic balance (`src/nonlinear/orbits/harmonic_balance.rs`) on oscillators
 //! whose periodic orbits are known, and its Floquet multipliers on the
 //! Mathieu equation.
 //!

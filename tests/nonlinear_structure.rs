@@ -1,5 +1,5 @@
 //! The shell's geometric nonlinearity in the modal basis:
-//! `src/nonlinear/structure.rs`.
+//! `src/nonlinear/model/structure.rs`.
 //!
 //! Sources and tolerances (each test says which applies):
 //! - Potential: the stored cubic + quartic coefficients against the strain
