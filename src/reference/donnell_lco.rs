@@ -463,15 +463,18 @@ impl LcoModel {
             .map(|&i| self.equations.stiffness[i * nm + i] * self.h())
             .fold(0.0f64, f64::max);
         let mut it = 0;
+        let mut previous = f64::INFINITY;
         let (g, jac, dgp) = loop {
             let (g, jac, dgp) = self.residual(p, &y);
             let res = self
                 .condensed
                 .iter()
                 .fold(0.0f64, |m, &i| m.max(g[i].abs()));
-            if na == 0 || res <= 1e-12 * scale {
+            // Converged, or stalled at round-off (Newton no longer halves it).
+            if na == 0 || res <= 1e-14 * scale || (res <= 1e-11 * scale && res > 0.5 * previous) {
                 break (g, jac, dgp);
             }
+            previous = res;
             it += 1;
             if it > 40 || !res.is_finite() {
                 return Err(DonnellError::QuasiStaticFailed {
