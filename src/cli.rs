@@ -160,6 +160,10 @@ pub enum TableFormat {
 /// the crash-and-resume tests can kill a run part-way through.
 const JOB_DELAY_ENV: &str = "SHELLFLUTTER_TEST_JOB_DELAY_MS";
 
+/// Test hook (not a user option): the jobs a run starts after this many
+/// wait until it is killed, so that a kill lands at a known line count.
+const HOLD_AFTER_ENV: &str = "SHELLFLUTTER_TEST_HOLD_AFTER_JOBS";
+
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::New { analysis, file } => write_template(analysis.kind(), file),
@@ -246,6 +250,9 @@ fn run_study(
         .ok()
         .and_then(|v| v.parse::<u64>().ok())
         .map(Duration::from_millis);
+    let hold_after = std::env::var(HOLD_AFTER_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok());
     // Ctrl-C and Slurm's SIGTERM stop the run cleanly (study::interrupt);
     // a write past `ulimit -f` fails with EFBIG instead of killing it.
     let interrupt = Interrupt::on_signals().context("installing signal handlers")?;
@@ -258,6 +265,7 @@ fn run_study(
         force,
         progress: true,
         job_delay,
+        hold_after,
         interrupt: Some(interrupt),
     };
     let summary = runner::run(&study, &file, &opts)?;

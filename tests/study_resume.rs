@@ -5,6 +5,12 @@
 //! run off a file being written, and a dead run's lock (an OS lock, gone
 //! with its process) does not stop the next run. Exact comparisons: the
 //! records are deterministic, so no tolerance.
+//!
+//! Kills land by progress, not by time: each run is told to hold every job
+//! after the ones it may finish (`SHELLFLUTTER_TEST_HOLD_AFTER_JOBS`), so the
+//! line count at the kill is known whatever the machine's load. The only
+//! clock here is a hang guard of minutes. The speed of a resume is the
+//! bench `resume_scan_100k_lines` (`cargo bench --bench study`), not a test.
 
 mod study_support;
 
@@ -14,9 +20,13 @@ use std::time::{Duration, Instant};
 
 use study_support::*;
 
-const DELAY_ENV: &str = "SHELLFLUTTER_TEST_JOB_DELAY_MS";
+const HOLD_ENV: &str = "SHELLFLUTTER_TEST_HOLD_AFTER_JOBS";
 
-fn spawn_slow(study: &Path, out: &Path, delay_ms: u64) -> Child {
+/// A hang guard, not a speed bound: generous enough for a loaded machine.
+const HANG: Duration = Duration::from_secs(300);
+
+/// A run that finishes `jobs` jobs, then holds the others until killed.
+fn spawn_held(study: &Path, out: &Path, jobs: usize) -> Child {
     bin()
         .args([
             "run",
@@ -26,22 +36,24 @@ fn spawn_slow(study: &Path, out: &Path, delay_ms: u64) -> Child {
             "--threads",
             "2",
         ])
-        .env(DELAY_ENV, delay_ms.to_string())
+        .env(HOLD_ENV, jobs.to_string())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .unwrap()
 }
 
-/// Waits until `out` has at least `lines` lines (or the run ends), then
-/// kills the run with SIGKILL and reaps it.
-fn kill_after(mut child: Child, out: &Path, lines: usize) {
+/// Runs until `out` holds `lines` lines (the run finishes the jobs that
+/// take it there and holds the rest), then kills it with SIGKILL and reaps
+/// it. After a torn round, also until the run has cut the torn line.
+fn kill_at(study: &Path, out: &Path, lines: usize) {
+    let torn_tail =
+        |out: &Path| std::fs::read(out).is_ok_and(|t| !t.is_empty() && !t.ends_with(b"\n"));
+    let before = line_count(out);
+    let mut child = spawn_held(study, out, lines.saturating_sub(before));
     let t0 = Instant::now();
-    while line_count(out) < lines && child.try_wait().unwrap().is_none() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(30),
-            "run did not progress"
-        );
+    while (line_count(out) < lines || torn_tail(out)) && child.try_wait().unwrap().is_none() {
+        assert!(t0.elapsed() < HANG, "run did not progress");
         std::thread::sleep(Duration::from_millis(2));
     }
     let _ = child.kill(); // SIGKILL on Unix
@@ -69,9 +81,10 @@ fn killed_runs_resume_to_the_uninterrupted_result() {
     let out = dir.join("out.jsonl");
     let mut seen = Vec::new();
     for (round, lines) in [0usize, 8, 20, 35].into_iter().enumerate() {
-        kill_after(spawn_slow(&study, &out, 15), &out, lines);
+        kill_at(&study, &out, lines);
         // A dead run's lock file stays behind and locks nothing.
         let so_far = line_count(&out);
+        assert_eq!(so_far, lines, "round {round}: the kill landed by progress");
         seen.push(so_far);
         if round == 2 {
             // A write torn by the kill: half a record, no newline.
@@ -163,30 +176,9 @@ fn a_flutter_run_killed_at_20_random_points_resumes_to_the_uninterrupted_result(
     let out = dir.join("out.jsonl");
     let mut torn_rounds = 0;
     for (round, &lines) in points.iter().enumerate() {
-        let child = spawn_slow(&study, &out, 10);
-        // A random moment inside the next job, not just after a write.
-        let jitter = Duration::from_micros(next() % 8000);
-        let t0 = Instant::now();
-        let mut child = child;
-        // After a torn round, also until the run has cut the torn line (with
-        // fast jobs the file can already hold `lines` lines when it starts).
-        let torn_tail =
-            |out: &Path| std::fs::read(out).is_ok_and(|t| !t.is_empty() && !t.ends_with(b"\n"));
-        while (line_count(&out) < lines || torn_tail(&out)) && child.try_wait().unwrap().is_none() {
-            assert!(
-                t0.elapsed() < Duration::from_secs(30),
-                "round {round}: no progress"
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
-        std::thread::sleep(jitter);
-        let _ = child.kill();
-        child.wait().unwrap();
+        kill_at(&study, &out, lines);
         let on_file = line_count(&out);
-        assert!(
-            on_file < 40 || round == points.len() - 1,
-            "round {round}: finished early"
-        );
+        assert_eq!(on_file, lines, "round {round}: the kill landed by progress");
         if next() % 4 == 0 {
             // As if the kill tore a write: half a record, no newline.
             let mut f = std::fs::OpenOptions::new().append(true).open(&out).unwrap();
@@ -240,10 +232,11 @@ fn a_running_study_locks_its_output() {
     );
     let s = study.to_str().unwrap();
     let out = dir.join("out.jsonl");
-    let mut first = spawn_slow(&study, &out, 100);
+    // Holding every job: the first run keeps its lock until it is killed.
+    let mut first = spawn_held(&study, &out, 0);
     let t0 = Instant::now();
     while !dir.join("out.jsonl.lock").exists() {
-        assert!(t0.elapsed() < Duration::from_secs(10));
+        assert!(t0.elapsed() < HANG);
         std::thread::sleep(Duration::from_millis(2));
     }
     let o = run(&["run", s, "--out", out.to_str().unwrap()]);
@@ -264,7 +257,7 @@ fn a_running_study_locks_its_output() {
 }
 
 #[test]
-fn resuming_a_finished_100k_line_file_takes_under_a_second() {
+fn resuming_a_finished_100k_line_file_runs_nothing_and_changes_nothing() {
     use shellflutter::study::{Outcome, Plan, Record, Shard, Study};
     let dir = tmpdir("resume-100k");
     let text = small_modes(
@@ -296,19 +289,16 @@ fn resuming_a_finished_100k_line_file_takes_under_a_second() {
     }
     let out = dir.join("big.jsonl");
     std::fs::write(&out, &file).unwrap();
-    let t0 = Instant::now();
     let o = run_ok(&[
         "run",
         study_path.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
     ]);
-    let wall = t0.elapsed();
     assert!(
         stderr(&o).contains("0 ok, 0 errors, 100000 skipped"),
         "{}",
         stderr(&o)
     );
-    assert!(wall < Duration::from_secs(1), "resume took {wall:?}");
     assert_eq!(std::fs::metadata(&out).unwrap().len(), file.len() as u64);
 }

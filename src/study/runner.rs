@@ -55,6 +55,10 @@ pub struct RunOptions {
     /// Test hook: sleep this long in every job, so that crash-and-resume
     /// tests can kill a run part-way through whatever the kernel's speed.
     pub job_delay: Option<Duration>,
+    /// Test hook: the jobs this run starts after its first `hold_after`
+    /// wait until the process is killed, so that a kill lands at a known
+    /// number of lines on file whatever the machine's load.
+    pub hold_after: Option<u64>,
     /// Signals that stop the run early (`None`: it runs to the end).
     pub interrupt: Option<Arc<Interrupt>>,
 }
@@ -69,6 +73,7 @@ impl RunOptions {
             force: false,
             progress: false,
             job_delay: None,
+            hold_after: None,
             interrupt: None,
         }
     }
@@ -290,6 +295,7 @@ struct Work {
     shard: Shard,
     ids: HashSet<JobId>,
     job_delay: Option<Duration>,
+    hold_after: Option<u64>,
     interrupt: Option<Arc<Interrupt>>,
     skipped: AtomicU64,
 }
@@ -357,6 +363,7 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
         shard: opts.shard,
         ids: existing.ids,
         job_delay: opts.job_delay,
+        hold_after: opts.hold_after,
         interrupt: opts.interrupt.clone(),
         skipped: AtomicU64::new(0),
     });
@@ -462,7 +469,8 @@ fn run_jobs(work: &Work, pool: &rayon::ThreadPool, sender: SyncSender<Record>) {
         Err(_) => return, // planned once already by the caller
     };
     let shard = work.shard;
-    let ctx = JobContext::new(study, work.job_delay);
+    let mut ctx = JobContext::new(study, work.job_delay);
+    ctx.hold_after = work.hold_after;
     let abort = AtomicBool::new(false);
     let stop =
         || abort.load(Ordering::Relaxed) || work.interrupt.as_ref().is_some_and(|i| i.requested());
@@ -537,6 +545,9 @@ pub struct JobContext<'a> {
     pub study: &'a Study,
     model: ShellModel,
     job_delay: Option<Duration>,
+    /// [`RunOptions::hold_after`], and the jobs started so far.
+    hold_after: Option<u64>,
+    started: AtomicU64,
 }
 
 impl<'a> JobContext<'a> {
@@ -545,6 +556,8 @@ impl<'a> JobContext<'a> {
             study,
             model: ShellModel::of(study),
             job_delay,
+            hold_after: None,
+            started: AtomicU64::new(0),
         }
     }
 
@@ -602,6 +615,13 @@ impl GroupContext<'_> {
 /// [`evaluate`], with a panic turned into an error record: one bad job
 /// never stops the study.
 pub fn evaluate_guarded(g: &GroupContext, job: &Job) -> Record {
+    if let Some(held) = g.ctx.hold_after {
+        if g.ctx.started.fetch_add(1, Ordering::Relaxed) >= held {
+            loop {
+                std::thread::sleep(Duration::from_secs(3600));
+            }
+        }
+    }
     if let Some(d) = g.ctx.job_delay {
         std::thread::sleep(d);
     }
