@@ -136,17 +136,17 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
     let mut gw_coef = vec![0.0; dim];
     let mut jac = Mat::<f64>::zeros(dim, dim);
     let mut gam = vec![0.0; nb];
-    let mut dgam = vec![0.0; nb];
     // Per sample: Jq and Jv (n × n, row-major) and their products with q'.
     let mut jq = vec![0.0; n * n];
     let mut jv = vec![0.0; n * n];
     let mut jv_dq = vec![0.0; n];
     let m2 = 4 * n * n;
     let mut jsamples = vec![0.0; samples * m2];
+    let (mut jq_all, mut jv_all) = (vec![0.0; samples * n * n], vec![0.0; samples * n * n]);
     for j in 0..samples {
         let tau = 2.0 * PI * j as f64 / samples as f64;
-        for b in 0..nb {
-            (gam[b], dgam[b]) = basis(b, tau);
+        for (b, g) in gam.iter_mut().enumerate() {
+            *g = basis(b, tau).0;
         }
         series.eval(tau, &mut q, &mut dq);
         y[..n].copy_from_slice(&q);
@@ -176,21 +176,19 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
                 g_coef[b * n + i] += wb * dy[n + i];
                 gw_coef[b * n + i] += wb * jv_dq[i];
             }
-            // Rows of block b: − wb Σ_l [γ_l Jq + ω γ_l' Jv] into columns of block l.
-            for l in 0..nb {
-                let (a, bb) = (wb * gam[l], wb * omega * dgam[l]);
-                if a == 0.0 && bb == 0.0 {
-                    continue;
-                }
-                for r in 0..n {
-                    let row = b * n + r;
-                    for c in 0..n {
-                        jac[(row, l * n + c)] -= a * jq[r * n + c] + bb * jv[r * n + c];
-                    }
-                }
-            }
         }
+        jq_all[j * n * n..(j + 1) * n * n].copy_from_slice(&jq);
+        jv_all[j * n * n..(j + 1) * n * n].copy_from_slice(&jv);
     }
+    galerkin_blocks(
+        n,
+        series.harmonics,
+        samples,
+        omega,
+        &jq_all,
+        &jv_all,
+        &mut jac,
+    );
     let w2 = omega * omega;
     let mut residual = vec![0.0; dim];
     let mut domega = vec![0.0; dim];
@@ -217,6 +215,127 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
         samples: jsamples,
         dfdp,
     })
+}
+
+/// Block (b, l) of `∂R/∂Q`'s sampled part, subtracted from `jac`:
+///
+/// ```text
+/// −(w_b/N) Σ_j γ_b(τ_j) [γ_l(τ_j) J_q(τ_j) + ω γ_l'(τ_j) J_q̇(τ_j)]
+/// ```
+///
+/// from the discrete Fourier sums `C_m = Σ_j cos(mτ_j) J(τ_j)`, `S_m = Σ_j
+/// sin(mτ_j) J(τ_j)` (m ≤ 2H: one matrix product of the samples with the
+/// trigonometric table) and the product-to-sum identities γ_b γ_l = ½ (γ_{k−l} ±
+/// γ_{k+l}): O(n² N H + n² H²) instead of the O(n² N H²) sum per block, the
+/// same sums to round-off. `jq`, `jv`: the N samples' n × n blocks, row-major.
+fn galerkin_blocks(
+    n: usize,
+    harmonics: usize,
+    samples: usize,
+    omega: f64,
+    jq: &[f64],
+    jv: &[f64],
+    jac: &mut Mat<f64>,
+) {
+    let nb = 2 * harmonics + 1;
+    // Trigonometric table up to order 2H, its columns as the blocks' basis.
+    let orders = 4 * harmonics + 1;
+    let table = Mat::<f64>::from_fn(samples, orders, |j, b| {
+        basis(b, 2.0 * PI * j as f64 / samples as f64).0
+    });
+    let sums = |x: &[f64]| {
+        let xs = faer::MatRef::from_column_major_slice(x, n * n, samples);
+        let mut out = Mat::<f64>::zeros(n * n, orders);
+        matmul(&mut out, Accum::Replace, xs, &table, 1.0, Par::Seq);
+        out
+    };
+    let (tq, tv) = (sums(jq), sums(jv));
+    for b in 0..nb {
+        let wb = if b == 0 { 1.0 } else { 2.0 } / samples as f64;
+        for l in 0..nb {
+            let pq = trig_product(b, l);
+            // γ_l' = k_l γ_{l'} with γ_{l'} the other function of the same order.
+            let (dl, lp) = trig_derivative(l);
+            let pv = trig_product(b, lp);
+            let mut terms: [(f64, &Mat<f64>, usize); 4] = [(0.0, &tq, 0); 4];
+            terms[0] = (wb * pq[0].0, &tq, pq[0].1);
+            terms[1] = (wb * pq[1].0, &tq, pq[1].1);
+            terms[2] = (wb * omega * dl * pv[0].0, &tv, pv[0].1);
+            terms[3] = (wb * omega * dl * pv[1].0, &tv, pv[1].1);
+            for (coef, t, col) in terms {
+                if coef == 0.0 {
+                    continue;
+                }
+                let col = t.col(col);
+                for r in 0..n {
+                    for c in 0..n {
+                        jac[(b * n + r, l * n + c)] -= coef * col[r * n + c];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The block of cos mτ (sin mτ with `sine`) for a signed order m, and its
+/// sign: cos(−m) = cos m, sin(−m) = −sin m, sin 0 = 0 (coefficient 0).
+fn trig_block(sine: bool, m: i64) -> (f64, usize) {
+    let k = m.unsigned_abs() as usize;
+    match (sine, k) {
+        (false, 0) => (1.0, 0),
+        (false, _) => (1.0, 2 * k - 1),
+        (true, 0) => (0.0, 0),
+        (true, _) => (m.signum() as f64, 2 * k),
+    }
+}
+
+/// γ_b γ_l as Σ coefficient · γ_block over two blocks (product to sum).
+fn trig_product(b: usize, l: usize) -> [(f64, usize); 2] {
+    let order = |b: usize| b.div_ceil(2) as i64;
+    let sine = |b: usize| b != 0 && b % 2 == 0;
+    if b == 0 {
+        return [(1.0, l), (0.0, 0)];
+    }
+    if l == 0 {
+        return [(1.0, b), (0.0, 0)];
+    }
+    let (kb, kl) = (order(b), order(l));
+    let half = |sign: f64, (s, i): (f64, usize)| (0.5 * sign * s, i);
+    match (sine(b), sine(l)) {
+        // cos·cos = ½ cos(kb−kl) + ½ cos(kb+kl)
+        (false, false) => [
+            half(1.0, trig_block(false, kb - kl)),
+            half(1.0, trig_block(false, kb + kl)),
+        ],
+        // cos kb · sin kl = ½ sin(kb+kl) + ½ sin(kl−kb)
+        (false, true) => [
+            half(1.0, trig_block(true, kb + kl)),
+            half(1.0, trig_block(true, kl - kb)),
+        ],
+        // sin kb · cos kl = ½ sin(kb+kl) + ½ sin(kb−kl)
+        (true, false) => [
+            half(1.0, trig_block(true, kb + kl)),
+            half(1.0, trig_block(true, kb - kl)),
+        ],
+        // sin·sin = ½ cos(kb−kl) − ½ cos(kb+kl)
+        (true, true) => [
+            half(1.0, trig_block(false, kb - kl)),
+            half(-1.0, trig_block(false, kb + kl)),
+        ],
+    }
+}
+
+/// γ_l' = d · γ_l* : (d, l*) with cos kτ → −k sin kτ, sin kτ → k cos kτ, 1 → 0.
+fn trig_derivative(l: usize) -> (f64, usize) {
+    if l == 0 {
+        return (0.0, 0);
+    }
+    let k = l.div_ceil(2);
+    if l % 2 == 1 {
+        (-(k as f64), 2 * k)
+    } else {
+        (k as f64, 2 * k - 1)
+    }
 }
 
 /// ∂R/∂p = −(w_b/N) Σ_j γ_b(τ_j) ∂g/∂p(y_j) from the samples of `ev`.
@@ -529,7 +648,14 @@ pub fn monodromy<S: PeriodicSystem + ?Sized>(
     let n = s.coordinates();
     let omega = 2.0 * PI / period;
     let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
-    variational_rk4(2 * n, period, steps, |t: f64, j: &mut Mat<f64>| {
+    let dt = period / steps as f64;
+    variational_rk4(2 * n, period, steps, |i: usize, j: &mut Mat<f64>| {
+        // The times of the step loop: t_s + dt/2, t_s + dt.
+        let t = match i {
+            0 => 0.0,
+            _ if i % 2 == 1 => (i / 2) as f64 * dt + 0.5 * dt,
+            _ => (i / 2 - 1) as f64 * dt + dt,
+        };
         series.eval(omega * t, &mut q, &mut dq);
         let mut y = q.clone();
         y.extend(dq.iter().map(|v| omega * v));
@@ -542,6 +668,11 @@ pub fn monodromy<S: PeriodicSystem + ?Sized>(
 /// `J(τ) = Σ_j J(τ_j) D_N(τ − τ_j)`, `D_N(x) = sin(N x/2) / (N sin(x/2))`
 /// (N odd). Exact for a force of degree 3 (J of degree 2 has harmonics up
 /// to 2H < N/2); no evaluation of the system.
+///
+/// RK4 asks for J at the 2·steps + 1 half steps τ_i = π i / steps, the same
+/// for every period: the interpolants at all of them are one matrix product
+/// `[J(τ_i)]_i = [J(τ_j)]_j · Wᵀ`, `W_ij = D_N(τ_i − τ_j)` (a 2n² × N by
+/// N × (2 steps + 1) product instead of a strided sum per entry and step).
 pub fn monodromy_interpolated(
     n: usize,
     jacobians: &[f64],
@@ -551,39 +682,39 @@ pub fn monodromy_interpolated(
 ) -> Mat<f64> {
     let m = 2 * n;
     let nn = samples as f64;
-    let omega = 2.0 * PI / period;
-    let mut w = vec![0.0; samples];
-    variational_rk4(m, period, steps, |t: f64, j: &mut Mat<f64>| {
-        let tau = omega * t;
-        for (k, wk) in w.iter_mut().enumerate() {
-            let x = tau - 2.0 * PI * k as f64 / nn;
-            let sh = (0.5 * x).sin();
-            *wk = if sh.abs() < 1e-14 {
-                1.0
-            } else {
-                (0.5 * nn * x).sin() / (nn * sh)
-            };
+    let points = 2 * steps + 1;
+    let w = Mat::<f64>::from_fn(samples, points, |k, i| {
+        let tau = PI * i as f64 / steps as f64;
+        let x = tau - 2.0 * PI * k as f64 / nn;
+        let sh = (0.5 * x).sin();
+        if sh.abs() < 1e-14 {
+            1.0
+        } else {
+            (0.5 * nn * x).sin() / (nn * sh)
         }
-        for c in 0..m {
-            for r in 0..m {
-                let mut v = 0.0;
-                for (k, wk) in w.iter().enumerate() {
-                    v += wk * jacobians[k * m * m + r * m + c];
-                }
-                j[(r, c)] = v;
+    });
+    // Column j: the sample j's entries (row-major r·m + c).
+    let js = faer::MatRef::from_column_major_slice(&jacobians[..samples * m * m], m * m, samples);
+    let mut all = Mat::<f64>::zeros(m * m, points);
+    matmul(&mut all, Accum::Replace, js, &w, 1.0, Par::Seq);
+    variational_rk4(m, period, steps, |i: usize, j: &mut Mat<f64>| {
+        let col = all.col(i);
+        for r in 0..m {
+            for c in 0..m {
+                j[(r, c)] = col[r * m + c];
             }
         }
     })
 }
 
 /// `Ẏ = J(t) Y`, `Y(0) = I` over one period in `steps` RK4 steps, J from
-/// `jac_at(t, J)` (each time evaluated once: the end of a step is the start
-/// of the next).
+/// `jac_at(i, J)` at t = i·dt/2 (each half step i = 0..=2·steps evaluated
+/// once: the end of a step is the start of the next).
 fn variational_rk4(
     m: usize,
     period: f64,
     steps: usize,
-    mut jac_at: impl FnMut(f64, &mut Mat<f64>),
+    mut jac_at: impl FnMut(usize, &mut Mat<f64>),
 ) -> Mat<f64> {
     let dt = period / steps as f64;
     let mut yy = Mat::<f64>::identity(m, m);
@@ -601,11 +732,10 @@ fn variational_rk4(
             }
         }
     };
-    jac_at(0.0, &mut j0);
+    jac_at(0, &mut j0);
     for step in 0..steps {
-        let t = step as f64 * dt;
-        jac_at(t + 0.5 * dt, &mut jm);
-        jac_at(t + dt, &mut j1);
+        jac_at(2 * step + 1, &mut jm);
+        jac_at(2 * step + 2, &mut j1);
         product(&mut k1, &j0, &yy);
         shifted(&mut tmp, &yy, &k1, 0.5 * dt);
         product(&mut k2, &jm, &tmp);
@@ -622,4 +752,78 @@ fn variational_rk4(
         std::mem::swap(&mut j0, &mut j1);
     }
     yy
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-random entries in (−1, 1).
+    fn entries(len: usize, seed: u64) -> Vec<f64> {
+        let mut x = seed;
+        (0..len)
+            .map(|_| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((x >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    /// The Galerkin blocks from the transforms equal the direct sum over
+    /// samples and block pairs (module docs, ∂R_b/∂Q_l) to round-off, for
+    /// arbitrary (not trigonometric) samples: the identity is the discrete one.
+    #[test]
+    fn galerkin_blocks_equal_the_direct_sum() {
+        let (n, harmonics, omega) = (3, 5, 1.7);
+        let (nb, samples) = (2 * harmonics + 1, 4 * harmonics + 1);
+        let (jq, jv) = (entries(samples * n * n, 1), entries(samples * n * n, 2));
+        let mut fast = Mat::<f64>::zeros(n * nb, n * nb);
+        galerkin_blocks(n, harmonics, samples, omega, &jq, &jv, &mut fast);
+        let mut direct = Mat::<f64>::zeros(n * nb, n * nb);
+        for j in 0..samples {
+            let tau = 2.0 * PI * j as f64 / samples as f64;
+            for b in 0..nb {
+                let wb = if b == 0 { 1.0 } else { 2.0 } * basis(b, tau).0 / samples as f64;
+                for l in 0..nb {
+                    let (g, dg) = basis(l, tau);
+                    for r in 0..n {
+                        for c in 0..n {
+                            let e = j * n * n + r * n + c;
+                            direct[(b * n + r, l * n + c)] -= wb * (g * jq[e] + omega * dg * jv[e]);
+                        }
+                    }
+                }
+            }
+        }
+        let err = (0..n * nb)
+            .flat_map(|r| (0..n * nb).map(move |c| (r, c)))
+            .map(|(r, c)| (fast[(r, c)] - direct[(r, c)]).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-14, "largest difference {err:e}");
+    }
+
+    /// The interpolated Jacobians by one matrix product equal the Dirichlet
+    /// kernel's sum at every half step (here through the monodromy of a
+    /// constant-coefficient sample set, whose exact value is exp(A T)).
+    #[test]
+    fn interpolated_monodromy_of_constant_samples_is_the_exponential() {
+        // ẋ = v, v̇ = −x: J constant at every sample, M = rotation by T.
+        let (n, samples, period, steps) = (1, 9, 1.3, 400);
+        let one: Vec<f64> = [0.0, 1.0, -1.0, 0.0].repeat(samples);
+        let m = monodromy_interpolated(n, &one, samples, period, steps);
+        let (s, c) = period.sin_cos();
+        let exact = [[c, s], [-s, c]];
+        for r in 0..2 {
+            for k in 0..2 {
+                // RK4 error (T/steps)^4 · T ≈ 1e-13.
+                assert!(
+                    (m[(r, k)] - exact[r][k]).abs() < 1e-11,
+                    "{r},{k}: {}",
+                    m[(r, k)]
+                );
+            }
+        }
+    }
 }
