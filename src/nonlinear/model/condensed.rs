@@ -53,13 +53,64 @@ pub struct QuasiStaticAxisymmetric<'a> {
 /// q_A plus its sensitivity times the change of y_F (RK4's stages lie close),
 /// and its matrix the last J_AA (a chord iteration: the ring-frequency
 /// stiffness dominates J_AA, the state changes it little).
+///
+/// Beside it, the solution at each sample of the last sampled orbit
+/// (`slots`, by sample index): the same sample of the previous Newton
+/// iterate lies closer than the neighbouring sample once Newton settles, so
+/// the inner solve starts from whichever of the two needs the smaller
+/// first-order correction (each carried to first order in y_F and p).
 #[derive(Debug, Default)]
 struct Last {
     yf: Vec<f64>,
     qa: Vec<f64>,
     /// ∂q_A/∂y_F (na × 2nf) at `yf`.
     sensitivity: Option<Mat<f64>>,
+    /// p of the last solve and ∂q_A/∂p there (when known).
+    p: f64,
+    dqa_dp: Option<Vec<f64>>,
     jaa: Option<PartialPivLu<f64>>,
+    slots: Vec<Option<Slot>>,
+}
+
+/// A solved sample: y_F, p, q_A, ∂q_A/∂y_F and ∂q_A/∂p.
+#[derive(Debug)]
+struct Slot {
+    yf: Vec<f64>,
+    p: f64,
+    qa: Vec<f64>,
+    sensitivity: Mat<f64>,
+    dqa_dp: Vec<f64>,
+}
+
+/// q_A predicted from a solved point to first order, and the size of the
+/// correction (max norm).
+fn predicted(
+    qa: &[f64],
+    sensitivity: Option<&Mat<f64>>,
+    dqa_dp: Option<&[f64]>,
+    dy: impl Iterator<Item = f64>,
+    dp: f64,
+) -> (Vec<f64>, f64) {
+    let mut out = qa.to_vec();
+    if let Some(s) = sensitivity {
+        for (c, d) in dy.enumerate() {
+            if d != 0.0 {
+                for (k, q) in out.iter_mut().enumerate() {
+                    *q += s[(k, c)] * d;
+                }
+            }
+        }
+    }
+    if let Some(sp) = dqa_dp {
+        for (q, s) in out.iter_mut().zip(sp) {
+            *q += s * dp;
+        }
+    }
+    let change = out
+        .iter()
+        .zip(qa)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    (out, change)
 }
 
 impl<'a> QuasiStaticAxisymmetric<'a> {
@@ -152,10 +203,10 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
     /// coordinates: q_A solved, q̇_A = 0.
     pub fn full_state(&self, p: f64, yf: &[f64]) -> Vec<f64> {
         let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        self.solve(p, yf, &mut last).y
+        self.solve(p, yf, &mut last, None).y
     }
 
-    fn solve(&self, p: f64, yf: &[f64], last: &mut Last) -> Solved {
+    fn solve(&self, p: f64, yf: &[f64], last: &mut Last, slot: Option<usize>) -> Solved {
         let m = self.system;
         let n = m.basis_size();
         let (nf, na) = (self.free.len(), self.slaved.len());
@@ -164,19 +215,44 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
             y[i] = yf[k];
             y[n + i] = yf[nf + k];
         }
-        let mut qa = if last.qa.len() == na && last.qa.iter().all(|v| v.is_finite()) {
-            let mut qa = last.qa.clone();
-            if let Some(s) = &last.sensitivity {
-                for (c, (a, b)) in yf.iter().zip(&last.yf).enumerate() {
-                    let d = a - b;
-                    for (k, q) in qa.iter_mut().enumerate() {
-                        *q += s[(k, c)] * d;
-                    }
+        let sequential =
+            (last.qa.len() == na && last.qa.iter().all(|v| v.is_finite())).then(|| {
+                let dp = if last.dqa_dp.is_some() {
+                    p - last.p
+                } else {
+                    0.0
+                };
+                predicted(
+                    &last.qa,
+                    last.sensitivity.as_ref(),
+                    last.dqa_dp.as_deref(),
+                    yf.iter().zip(&last.yf).map(|(a, b)| a - b),
+                    dp,
+                )
+            });
+        let same_sample = slot
+            .and_then(|k| last.slots.get(k))
+            .and_then(|s| s.as_ref())
+            .filter(|s| s.qa.len() == na && s.yf.len() == yf.len())
+            .map(|s| {
+                predicted(
+                    &s.qa,
+                    Some(&s.sensitivity),
+                    Some(&s.dqa_dp),
+                    yf.iter().zip(&s.yf).map(|(a, b)| a - b),
+                    p - s.p,
+                )
+            });
+        let mut qa = match (sequential, same_sample) {
+            (Some((a, ca)), Some((b, cb))) => {
+                if cb < ca {
+                    b
+                } else {
+                    a
                 }
             }
-            qa
-        } else {
-            vec![0.0; na]
+            (Some((a, _)), None) | (None, Some((a, _))) => a,
+            (None, None) => vec![0.0; na],
         };
         let mut res = vec![0.0; na];
         let mut acc = vec![0.0; n];
@@ -213,11 +289,29 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
         last.qa = qa;
         last.yf.clear();
         last.yf.extend_from_slice(yf);
+        last.p = p;
+        last.dqa_dp = None;
         if !settled {
             // The last step moved q_A past the evaluated state.
             self.accelerations(p, &y, &mut acc, &mut c);
         }
         Solved { y, acc, c }
+    }
+
+    /// The reduced field and Jacobian (and ∂f/∂p) at y_F, the inner solve
+    /// started from sample `slot`'s solution where that is nearer.
+    fn linearization_slot(
+        &self,
+        p: f64,
+        yf: &[f64],
+        dyf: &mut [f64],
+        dfdp: Option<&mut [f64]>,
+        slot: Option<usize>,
+    ) -> Mat<f64> {
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        let solved = self.solve(p, yf, &mut last, slot);
+        self.reduced_field(&solved, dyf);
+        self.reduced_jacobian(p, &solved, &mut last, dfdp, slot)
     }
 
     /// Index of the full state of reduced state entry `c` (q_F then q̇_F).
@@ -250,6 +344,7 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
         solved: &Solved,
         last: &mut Last,
         dfdp: Option<&mut [f64]>,
+        slot: Option<usize>,
     ) -> Mat<f64> {
         let y = &solved.y;
         let n = self.system.basis_size();
@@ -274,7 +369,9 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
             }
             v
         });
-        if let Some(d) = dfdp {
+        // ∂q_A/∂p (free where p ≠ 0: the contraction c is the solve's).
+        let mut dqa_dp = None;
+        if dfdp.is_some() || p != 0.0 {
             let m = self.system;
             let mut c = solved.c.clone();
             if p == 0.0 {
@@ -282,15 +379,31 @@ impl<'a> QuasiStaticAxisymmetric<'a> {
             }
             let e: Vec<f64> = c.iter().zip(&m.inv_mass).map(|(c, w)| -c * w).collect();
             let sp = lu.solve(Mat::from_fn(na, 1, |r, _| -e[self.slaved[r]]));
-            d[..nf].iter_mut().for_each(|v| *v = 0.0);
-            for (r, &row) in self.free.iter().enumerate() {
-                let mut v = e[row];
-                for (k, &a) in self.slaved.iter().enumerate() {
-                    v += j[(row, a)] * sp[(k, 0)];
+            if let Some(d) = dfdp {
+                d[..nf].iter_mut().for_each(|v| *v = 0.0);
+                for (r, &row) in self.free.iter().enumerate() {
+                    let mut v = e[row];
+                    for (k, &a) in self.slaved.iter().enumerate() {
+                        v += j[(row, a)] * sp[(k, 0)];
+                    }
+                    d[nf + r] = v;
                 }
-                d[nf + r] = v;
             }
+            dqa_dp = Some((0..na).map(|k| sp[(k, 0)]).collect::<Vec<f64>>());
         }
+        if let (Some(k), Some(sp)) = (slot, &dqa_dp) {
+            if last.slots.len() <= k {
+                last.slots.resize_with(k + 1, || None);
+            }
+            last.slots[k] = Some(Slot {
+                yf: last.yf.clone(),
+                p,
+                qa: last.qa.clone(),
+                sensitivity: s.clone(),
+                dqa_dp: sp.clone(),
+            });
+        }
+        last.dqa_dp = dqa_dp;
         last.jaa = Some(lu);
         last.sensitivity = Some(s);
         out
@@ -320,13 +433,13 @@ impl PeriodicSystem for QuasiStaticAxisymmetric<'_> {
     }
     fn vector_field(&self, p: f64, yf: &[f64], dyf: &mut [f64]) {
         let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        let solved = self.solve(p, yf, &mut last);
+        let solved = self.solve(p, yf, &mut last, None);
         self.reduced_field(&solved, dyf);
     }
     fn vector_field_jacobian(&self, p: f64, yf: &[f64]) -> Mat<f64> {
         let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        let solved = self.solve(p, yf, &mut last);
-        self.reduced_jacobian(p, &solved, &mut last, None)
+        let solved = self.solve(p, yf, &mut last, None);
+        self.reduced_jacobian(p, &solved, &mut last, None, None)
     }
     fn vector_field_and_jacobian(&self, p: f64, yf: &[f64], dyf: &mut [f64]) -> Mat<f64> {
         self.linearization(p, yf, dyf, None)
@@ -338,10 +451,17 @@ impl PeriodicSystem for QuasiStaticAxisymmetric<'_> {
         dyf: &mut [f64],
         dfdp: Option<&mut [f64]>,
     ) -> Mat<f64> {
-        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        let solved = self.solve(p, yf, &mut last);
-        self.reduced_field(&solved, dyf);
-        self.reduced_jacobian(p, &solved, &mut last, dfdp)
+        self.linearization_slot(p, yf, dyf, dfdp, None)
+    }
+    fn linearization_at_sample(
+        &self,
+        p: f64,
+        yf: &[f64],
+        dyf: &mut [f64],
+        dfdp: Option<&mut [f64]>,
+        slot: usize,
+    ) -> Mat<f64> {
+        self.linearization_slot(p, yf, dyf, dfdp, Some(slot))
     }
     /// ∂f/∂p of the reduced field, exact (`linearization`).
     fn parameter_derivative(&self, p: f64, yf: &[f64], _f: &[f64], dfdp: &mut [f64]) {

@@ -154,7 +154,7 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
             y[n + i] = omega * dq[i];
         }
         let dp = free_p.then(|| &mut dfdp[j * 2 * n..(j + 1) * 2 * n]);
-        let jm = s.linearization(p, &y, &mut dy, dp);
+        let jm = s.linearization_at_sample(p, &y, &mut dy, dp, j);
         for r in 0..2 * n {
             for c in 0..2 * n {
                 jsamples[j * m2 + r * 2 * n + c] = jm[(r, c)];

@@ -50,6 +50,22 @@ pub trait PeriodicSystem {
         }
         j
     }
+    /// [`Self::linearization`] at sample `slot` of a sampled orbit (the
+    /// harmonic balance's τ_j): a system that solves for hidden coordinates
+    /// may start that solve from its solution at the same sample of the
+    /// previous call (the last Newton iterate's), the same values to its
+    /// tolerance.
+    fn linearization_at_sample(
+        &self,
+        p: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        dfdp: Option<&mut [f64]>,
+        slot: usize,
+    ) -> Mat<f64> {
+        let _ = slot;
+        self.linearization(p, y, dy, dfdp)
+    }
     /// `∂f/∂p` at (y, p): the Newton matrices of the harmonic balance use it
     /// (the solution does not depend on it, only Newton's rate). By default
     /// a forward difference from `f = f(y, p)` with δp = 10⁻⁷ max(|p|, 10⁻³)

@@ -174,7 +174,7 @@ pub fn standing_wave_stability<S: PeriodicSystem + ?Sized>(
         let mut y = q.clone();
         y.extend(dq.iter().map(|v| omega * v));
         let mut f = vec![0.0; 2 * n];
-        let j = full.linearization(orbit.p_inf, &y, &mut f, None);
+        let j = full.linearization_at_sample(orbit.p_inf, &y, &mut f, None, k);
         if k == 0 {
             neutral = Some(neutral_directions(sub, &y, &f, &sym, &comp));
         }

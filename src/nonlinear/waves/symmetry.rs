@@ -304,12 +304,26 @@ impl<S: PeriodicSystem + ?Sized> PeriodicSystem for FixedSubspace<'_, S> {
         dy: &mut [f64],
         dfdp: Option<&mut [f64]>,
     ) -> Mat<f64> {
+        self.linearization_at_sample(p, y, dy, dfdp, usize::MAX)
+    }
+    fn linearization_at_sample(
+        &self,
+        p: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        dfdp: Option<&mut [f64]>,
+        slot: usize,
+    ) -> Mat<f64> {
         let full = self.embed(y);
         let mut df = vec![0.0; full.len()];
         let mut dp = dfdp.as_ref().map(|_| vec![0.0; full.len()]);
-        let j = self
-            .system
-            .linearization(p, &full, &mut df, dp.as_deref_mut());
+        let j = if slot == usize::MAX {
+            self.system
+                .linearization(p, &full, &mut df, dp.as_deref_mut())
+        } else {
+            self.system
+                .linearization_at_sample(p, &full, &mut df, dp.as_deref_mut(), slot)
+        };
         self.extract(&df, dy);
         if let (Some(out), Some(d)) = (dfdp, dp) {
             self.extract(&d, out);
