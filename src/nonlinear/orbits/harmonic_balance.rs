@@ -649,7 +649,7 @@ pub fn monodromy<S: PeriodicSystem + ?Sized>(
     let omega = 2.0 * PI / period;
     let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
     let dt = period / steps as f64;
-    variational_rk4(2 * n, period, steps, |i: usize, j: &mut Mat<f64>| {
+    variational_rk4(2 * n, period, steps, false, |i: usize, j: &mut Mat<f64>| {
         // The times of the step loop: t_s + dt/2, t_s + dt.
         let t = match i {
             0 => 0.0,
@@ -697,7 +697,12 @@ pub fn monodromy_interpolated(
     let js = faer::MatRef::from_column_major_slice(&jacobians[..samples * m * m], m * m, samples);
     let mut all = Mat::<f64>::zeros(m * m, points);
     matmul(&mut all, Accum::Replace, js, &w, 1.0, Par::Seq);
-    variational_rk4(m, period, steps, |i: usize, j: &mut Mat<f64>| {
+    // ÿ-form samples (upper rows (0, I), as every PeriodicSystem's): the
+    // interpolant keeps them, and RK4 needs only the lower rows' products.
+    let kinematic = (0..samples).all(|k| {
+        (0..n).all(|r| (0..m).all(|c| jacobians[k * m * m + r * m + c] == (c == n + r) as u8 as f64))
+    });
+    variational_rk4(m, period, steps, kinematic, |i: usize, j: &mut Mat<f64>| {
         let col = all.col(i);
         for r in 0..m {
             for c in 0..m {
@@ -709,11 +714,15 @@ pub fn monodromy_interpolated(
 
 /// `Ẏ = J(t) Y`, `Y(0) = I` over one period in `steps` RK4 steps, J from
 /// `jac_at(i, J)` at t = i·dt/2 (each half step i = 0..=2·steps evaluated
-/// once: the end of a step is the start of the next).
+/// once: the end of a step is the start of the next). `kinematic`: every J
+/// has the upper rows (0, I) of a ÿ-form system, so the upper rows of J Y
+/// are the lower rows of Y (copied, exact) and only the lower rows are a
+/// product: half the flops.
 fn variational_rk4(
     m: usize,
     period: f64,
     steps: usize,
+    kinematic: bool,
     mut jac_at: impl FnMut(usize, &mut Mat<f64>),
 ) -> Mat<f64> {
     let dt = period / steps as f64;
@@ -721,8 +730,25 @@ fn variational_rk4(
     let zeros = || Mat::<f64>::zeros(m, m);
     let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (zeros(), zeros(), zeros(), zeros(), zeros());
     let (mut j0, mut jm, mut j1) = (zeros(), zeros(), zeros());
+    let half = m / 2;
     let product = |dst: &mut Mat<f64>, a: &Mat<f64>, b: &Mat<f64>| {
-        matmul(dst, Accum::Replace, a, b, 1.0, Par::Seq)
+        if kinematic {
+            matmul(
+                dst.as_mut().subrows_mut(half, half),
+                Accum::Replace,
+                a.as_ref().subrows(half, half),
+                b,
+                1.0,
+                Par::Seq,
+            );
+            for j in 0..m {
+                for i in 0..half {
+                    dst[(i, j)] = b[(half + i, j)];
+                }
+            }
+        } else {
+            matmul(dst, Accum::Replace, a, b, 1.0, Par::Seq)
+        }
     };
     // tmp = Y + c K
     let shifted = |tmp: &mut Mat<f64>, yy: &Mat<f64>, k: &Mat<f64>, c: f64| {
@@ -802,6 +828,35 @@ mod tests {
             .map(|(r, c)| (fast[(r, c)] - direct[(r, c)]).abs())
             .fold(0.0, f64::max);
         assert!(err < 1e-14, "largest difference {err:e}");
+    }
+
+    /// RK4 on ÿ-form Jacobians with the half products equals the full
+    /// products to round-off (time-varying lower rows).
+    #[test]
+    fn kinematic_products_equal_the_full_ones() {
+        let (n, steps, period) = (3, 40, 0.9);
+        let m = 2 * n;
+        let lower = entries(steps * 2 * n * m + n * m, 3);
+        let jac = |i: usize, j: &mut Mat<f64>| {
+            for r in 0..m {
+                for c in 0..m {
+                    j[(r, c)] = if r < n {
+                        (c == n + r) as u8 as f64
+                    } else {
+                        lower[i * n * m + (r - n) * m + c]
+                    };
+                }
+            }
+        };
+        let (a, b) = (
+            variational_rk4(m, period, steps, true, jac),
+            variational_rk4(m, period, steps, false, jac),
+        );
+        let err = (0..m)
+            .flat_map(|r| (0..m).map(move |c| (r, c)))
+            .map(|(r, c)| (a[(r, c)] - b[(r, c)]).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-13, "largest difference {err:e}");
     }
 
     /// The interpolated Jacobians by one matrix product equal the Dirichlet
