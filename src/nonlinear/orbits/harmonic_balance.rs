@@ -700,7 +700,8 @@ pub fn monodromy_interpolated(
     // ÿ-form samples (upper rows (0, I), as every PeriodicSystem's): the
     // interpolant keeps them, and RK4 needs only the lower rows' products.
     let kinematic = (0..samples).all(|k| {
-        (0..n).all(|r| (0..m).all(|c| jacobians[k * m * m + r * m + c] == (c == n + r) as u8 as f64))
+        (0..n)
+            .all(|r| (0..m).all(|c| jacobians[k * m * m + r * m + c] == (c == n + r) as u8 as f64))
     });
     variational_rk4(m, period, steps, kinematic, |i: usize, j: &mut Mat<f64>| {
         let col = all.col(i);
