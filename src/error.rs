@@ -48,6 +48,15 @@ pub enum Error {
         value: f64,
     },
 
+    /// The shell's matrices overflow 64-bit floats (E = 1e308, say): the
+    /// values are out of the range the model can compute in.
+    #[error(
+        "the shell's matrices for n = {n} are not finite: a value of the shell (E, rho, \
+         h, L, R or a prestress) is out of the model's range (its products overflow \
+         64-bit floats); use consistent units of ordinary size"
+    )]
+    OutOfModelRange { n: usize },
+
     #[error(
         "the prestressed shell is unstable (buckled) for n = {n}, pm = {pm}, px = {px}: \
          lowest eigenvalue ω² = {eigenvalue:e} rad²/s² < 0"

@@ -127,7 +127,11 @@ fn flutter_boundary_table_and_stability_map() {
         "{md}"
     );
     assert!(
-        md.contains("Critical n = 22: p_inf_crit = 0.75, flutter_freq_hz = 400.75"),
+        // Records without a meta: how many jobs the plan has is not known.
+        md.contains(
+            "Critical n = 22 (least over the jobs present: completeness unknown): \
+             p_inf_crit = 0.75, flutter_freq_hz = 400.75"
+        ),
         "{md}"
     );
     assert!(md.contains("| 21 | none | none | - | - | - | - |"), "{md}");

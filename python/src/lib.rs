@@ -84,8 +84,8 @@ fn analysis_error(e: AnalysisError) -> PyErr {
 fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyBool>() {
         Ok(toml::Value::Boolean(v.extract()?))
-    } else if v.is_instance_of::<PyInt>() {
-        Ok(toml::Value::Integer(v.extract()?))
+    } else if let Some(i) = as_integer(v)? {
+        whole_number(key, &i).map(toml::Value::Integer)
     } else if v.is_instance_of::<PyFloat>() {
         Ok(toml::Value::Float(v.extract()?))
     } else if v.is_instance_of::<PyString>() {
@@ -103,6 +103,64 @@ fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
             "{key} = {}: expected a number, a string, a bool or a list of them",
             v.repr()?
         )))
+    }
+}
+
+/// The Python int a value stands for: an int, or anything integral that
+/// says so through `__index__` (numpy integers, 0-d integer arrays); `None`
+/// for everything else (floats, 0-d float arrays, strings, lists).
+fn as_integer<'py>(v: &Bound<'py, PyAny>) -> PyResult<Option<Bound<'py, PyAny>>> {
+    if v.is_instance_of::<PyInt>() {
+        return Ok(Some(v.clone()));
+    }
+    if v.is_instance_of::<PyFloat>() || !v.hasattr("__index__")? {
+        return Ok(None);
+    }
+    // A 0-d float array has `__index__` and refuses it (TypeError).
+    Ok(v.call_method0("__index__")
+        .ok()
+        .filter(|i| i.is_instance_of::<PyInt>()))
+}
+
+/// A Python int as a study file's whole number (64 bits), or a ValueError
+/// naming the key (never an OverflowError).
+fn whole_number(key: &str, i: &Bound<'_, PyAny>) -> PyResult<i64> {
+    i.extract::<i64>().map_err(|_| {
+        let text = i.str().map(|s| s.to_string()).unwrap_or_default();
+        let shown = if text.len() > 24 {
+            format!(
+                "{}... ({} digits)",
+                &text[..12],
+                text.trim_start_matches('-').len()
+            )
+        } else {
+            text
+        };
+        PyValueError::new_err(format!(
+            "{key} = {shown}: out of range (a whole number from -2^63 to 2^63 - 1)"
+        ))
+    })
+}
+
+/// `threads`: as the command line's `--threads`, 1..=4096.
+fn threads_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(None);
+    };
+    let bad = |shown: String| {
+        PyValueError::new_err(format!(
+            "threads = {shown}: expected a whole number of worker threads in 1..=4096"
+        ))
+    };
+    if v.is_instance_of::<PyBool>() {
+        return Err(bad(v.repr()?.to_string()));
+    }
+    let Some(i) = as_integer(v)? else {
+        return Err(bad(v.repr()?.to_string()));
+    };
+    match i.extract::<i64>() {
+        Ok(t) if (1..=4096).contains(&t) => Ok(Some(t as usize)),
+        _ => Err(bad(i.str()?.to_string())),
     }
 }
 
@@ -1064,9 +1122,10 @@ fn run_study(
     py: Python<'_>,
     path: PathBuf,
     out: Option<PathBuf>,
-    threads: Option<usize>,
+    threads: Option<&Bound<'_, PyAny>>,
     fresh: bool,
 ) -> PyResult<PyRunSummary> {
+    let threads = threads_arg(threads)?;
     let file = path.display().to_string();
     let study = Study::from_path(&path).map_err(study_error)?;
     let out = out.unwrap_or_else(|| runner::default_out(&study, Shard::ALL));

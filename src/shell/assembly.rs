@@ -291,11 +291,19 @@ impl StructuralSystem {
 
     /// Names the shell's errors of an eigen solve, and refuses a buckled shell.
     fn checked_eigen(&self, p: Prestress, eig: Result<SymmetricEigen>) -> Result<SymmetricEigen> {
-        let buckled = |eigenvalue| Error::Buckled {
-            n: self.n,
-            pm: p.pm,
-            px: p.px,
-            eigenvalue,
+        // An eigenvalue that is not finite is an overflow of the matrices
+        // (E = 1e308), not a buckled shell.
+        let buckled = |eigenvalue: f64| {
+            if eigenvalue.is_finite() {
+                Error::Buckled {
+                    n: self.n,
+                    pm: p.pm,
+                    px: p.px,
+                    eigenvalue,
+                }
+            } else {
+                Error::OutOfModelRange { n: self.n }
+            }
         };
         let eig = eig.map_err(|e| match e {
             Error::MassNotPositiveDefinite { .. } => Error::MassNotPositiveDefinite { n: self.n },
@@ -305,6 +313,9 @@ impl StructuralSystem {
         // Rigid-body modes (free ends, axial translation under shear diaphragms)
         // come out as round-off of K, ~ε·max K_ii = 1e-6 σ; physical negative
         // eigenvalues are many decades larger.
+        if eig.values.iter().any(|w| !w.is_finite()) || !eig.shift.is_finite() {
+            return Err(Error::OutOfModelRange { n: self.n });
+        }
         match eig.values.first() {
             Some(&lowest) if lowest < -1e-2 * eig.shift => Err(buckled(lowest)),
             _ => Ok(eig),

@@ -33,6 +33,96 @@ use crate::study::line::LineFault;
 use crate::study::plan::JobId;
 use crate::study::record::Record;
 
+/// Opens an existing side file (`.lock`, `.rejected`, `.meta.json`)
+/// without following a link at its name (`O_NOFOLLOW`: a planted link gives
+/// `ELOOP`), and refuses anything but a regular file (a FIFO is opened
+/// non-blocking, then refused). `append` opens it for appending.
+pub fn open_side_file(path: &Path, write: bool) -> std::io::Result<File> {
+    side_file(path, write, false)
+}
+
+fn side_file(path: &Path, write: bool, append: bool) -> std::io::Result<File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = OpenOptions::new()
+        .read(true)
+        .write(write && !append)
+        .append(append)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK | libc::O_CLOEXEC)
+        .open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            NOT_REGULAR,
+        ));
+    }
+    Ok(file)
+}
+
+/// Creates a side file that does not exist (`O_CREAT | O_EXCL`: an existing
+/// name, a dangling link included, is `AlreadyExists`, never followed).
+pub fn create_side_file(path: &Path) -> std::io::Result<File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create_new(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+        .open(path)
+}
+
+/// Opens a side file for appending, creating it if missing, never through
+/// a link.
+fn append_side_file(path: &Path) -> std::io::Result<File> {
+    for _ in 0..100 {
+        match side_file(path, true, true) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            other => return other,
+        }
+        match create_side_file(path) {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Ok(f) => {
+                drop(f);
+                continue;
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::Error::other("the file keeps being replaced"))
+}
+
+const NOT_REGULAR: &str = "not a regular file";
+
+/// The error for a side file that could not be opened: a link at its name
+/// or a file that is not regular is refused by name
+/// ([`StudyError::SideFile`]); any other failure is an I/O error.
+pub fn side_file_error(path: &Path, e: std::io::Error) -> StudyError {
+    let link = e.raw_os_error() == Some(libc::ELOOP)
+        || std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+    if link {
+        let target = std::fs::read_link(path)
+            .map(|t| format!(" (to {})", t.display()))
+            .unwrap_or_default();
+        return StudyError::SideFile {
+            path: path.to_path_buf(),
+            reason: format!("it is a symbolic link{target}"),
+        };
+    }
+    if e.kind() == std::io::ErrorKind::InvalidInput && e.to_string() == NOT_REGULAR
+        || matches!(e.raw_os_error(), Some(libc::ENXIO | libc::EISDIR))
+    {
+        let what = match std::fs::symlink_metadata(path) {
+            Ok(m) if m.is_dir() => "a directory",
+            _ => "not a regular file",
+        };
+        return StudyError::SideFile {
+            path: path.to_path_buf(),
+            reason: format!("it is {what}"),
+        };
+    }
+    StudyError::io(format!("opening {}", path.display()), e)
+}
+
 /// `<out>.lock`.
 pub fn lock_path(out: &Path) -> PathBuf {
     let mut s = out.as_os_str().to_owned();
@@ -59,16 +149,32 @@ impl OutputLock {
         let path = lock_path(out);
         let locked = || StudyError::Locked {
             out: out.to_path_buf(),
-            holder: holder_line(&path),
+            holder: if std::fs::symlink_metadata(&path).is_ok() {
+                holder_line(&path)
+            } else {
+                format!(
+                    "{} was deleted: the lock on {} itself holds",
+                    path.display(),
+                    out.display()
+                )
+            },
             lock: path.clone(),
         };
+        use std::os::unix::fs::OpenOptionsExt;
         let output = OpenOptions::new()
             .read(true)
             .write(true)
             .create(true)
             .truncate(false)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
             .open(out)
-            .map_err(|e| StudyError::io(format!("opening {}", out.display()), e))?;
+            .map_err(|e| match e.raw_os_error() {
+                Some(libc::ELOOP) => StudyError::NotResults {
+                    out: out.to_path_buf(),
+                    reason: "it is a symbolic link: give the file itself as --out".to_string(),
+                },
+                _ => StudyError::io(format!("opening {}", out.display()), e),
+            })?;
         match output.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => return Err(locked()),
@@ -79,14 +185,20 @@ impl OutputLock {
         let io = |what: &str, e| StudyError::io(format!("{what} {}", path.display()), e);
         // A holder removes the file before it unlocks: a run that opened
         // the old file just then locks an unlinked file, sees it, and retries.
+        // Never through a link planted at the name (it would write the lock
+        // text into the link's target).
         for _ in 0..100 {
-            let mut file = OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(false)
-                .open(&path)
-                .map_err(|e| io("creating", e))?;
+            let mut file = match open_side_file(&path, true) {
+                Ok(f) => f,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    match create_side_file(&path) {
+                        Ok(f) => f,
+                        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+                        Err(e) => return Err(side_file_error(&path, e)),
+                    }
+                }
+                Err(e) => return Err(side_file_error(&path, e)),
+            };
             match file.try_lock() {
                 Ok(()) => {}
                 Err(std::fs::TryLockError::WouldBlock) => return Err(locked()),
@@ -156,16 +268,35 @@ pub fn check_ours(out: &Path) -> Result<(), StudyError> {
             return Err(refuse(format!("its name ends in {suffix}: {what}")));
         }
     }
+    // An alias of a file (a link, a second hard link) would have its own
+    // meta, lock and rejected lines beside it, not those of the file.
+    if let Ok(m) = std::fs::symlink_metadata(out) {
+        if m.file_type().is_symlink() {
+            let target = std::fs::read_link(out)
+                .map(|t| t.display().to_string())
+                .unwrap_or_else(|_| "?".to_string());
+            return Err(refuse(format!(
+                "it is a symbolic link (to {target}): give the file itself as --out, so that \
+                 its meta, lock and rejected lines are the ones beside it"
+            )));
+        }
+        use std::os::unix::fs::MetadataExt;
+        if m.is_file() && m.nlink() > 1 {
+            return Err(refuse(format!(
+                "it has {} names (hard links): its meta, lock and rejected lines would be \
+                 those beside this name only; write to one name (remove the other links)",
+                m.nlink()
+            )));
+        }
+    }
     let mut file = match File::open(out) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         // A directory or an unreadable file: the caller's checks say why.
         Err(_) => return Ok(()),
     };
-    if matches!(
-        crate::study::provenance::read_meta(out),
-        Ok(crate::study::provenance::MetaFile::Found(_))
-    ) {
+    if let crate::study::provenance::MetaFile::Found(_) = crate::study::provenance::read_meta(out)?
+    {
         return Ok(());
     }
     let mut head = Vec::with_capacity(SNIFF_BYTES);
@@ -203,8 +334,11 @@ fn holder_line(path: &Path) -> String {
 
 impl Drop for OutputLock {
     fn drop(&mut self) {
-        // Removed while still locked; the lock goes with the descriptor.
-        let _ = std::fs::remove_file(&self.path);
+        // Removed while still locked (the lock goes with the descriptor),
+        // and only if the name is still this file.
+        if still_linked(&self._file, &self.path) {
+            let _ = std::fs::remove_file(&self.path);
+        }
     }
 }
 
@@ -237,6 +371,8 @@ fn hostname() -> String {
 pub struct Existing {
     /// The jobs whose records were read and verified.
     pub ids: HashSet<JobId>,
+    /// The plan index of each of them (what `classify` gave), in file order.
+    pub indices: Vec<u64>,
     /// Complete lines read.
     pub lines: u64,
     /// Bytes of a truncated last line that were cut off.
@@ -264,14 +400,15 @@ pub fn rejected_path(out: &Path) -> PathBuf {
 }
 
 /// Reads a result file line by line, classifying each complete line with
-/// `classify` (the job it is a record of, or why it is none; a second
+/// `classify` (the job it is a record of and its plan index, or why it is
+/// none; a second
 /// record of a job is a [`LineFault::Duplicate`]), and cuts a truncated
 /// last line (an interrupted write) so that appending starts on a fresh
 /// line. A missing file is an empty one. Nothing else is changed: see
 /// [`move_aside`].
 pub fn scan_existing(
     out: &Path,
-    mut classify: impl FnMut(&[u8]) -> Result<JobId, LineFault>,
+    mut classify: impl FnMut(&[u8]) -> Result<(JobId, u64), LineFault>,
 ) -> Result<Existing, StudyError> {
     let ctx = |what: &str| format!("{what} {}", out.display());
     let file = match OpenOptions::new().read(true).write(true).open(out) {
@@ -298,9 +435,10 @@ pub fn scan_existing(
         found.lines += 1;
         let body = line.trim_ascii();
         if !body.is_empty() {
-            let verdict = classify(body).and_then(|id| {
+            let verdict = classify(body).and_then(|(id, index)| {
                 if found.ids.insert(id) {
-                    Ok(id)
+                    found.indices.push(index);
+                    Ok(())
                 } else {
                     Err(LineFault::Duplicate(id))
                 }
@@ -322,6 +460,30 @@ pub fn scan_existing(
             .map_err(|e| StudyError::io(ctx("truncating"), e))?;
     }
     Ok(found)
+}
+
+/// Whether any line of `out` ends in a seal (a missing file has none):
+/// the file was written, at least in part, by a version that seals.
+pub fn any_sealed_line(out: &Path) -> Result<bool, StudyError> {
+    let file = match File::open(out) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(false),
+        Err(e) => return Err(StudyError::io(format!("opening {}", out.display()), e)),
+    };
+    let mut reader = BufReader::with_capacity(1 << 20, file);
+    let mut line = Vec::with_capacity(1024);
+    loop {
+        line.clear();
+        let read = reader
+            .read_until(b'\n', &mut line)
+            .map_err(|e| StudyError::io(format!("reading {}", out.display()), e))?;
+        if read == 0 {
+            return Ok(false);
+        }
+        if crate::study::line::carries_seal(line.trim_ascii()) {
+            return Ok(true);
+        }
+    }
 }
 
 /// Moves the rejected lines of `out` aside: appends them, as they were, to
@@ -352,11 +514,7 @@ pub fn move_aside(out: &Path, rejected: &[RejectedLine]) -> Result<(), StudyErro
         text.extend(read_at(r.offset, r.len)?);
     }
     let io = |what: &str, e| StudyError::io(format!("{what} {}", aside.display()), e);
-    let mut side = OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&aside)
-        .map_err(|e| io("opening", e))?;
+    let mut side = append_side_file(&aside).map_err(|e| side_file_error(&aside, e))?;
     side.write_all(&text).map_err(|e| io("writing", e))?;
     side.sync_all().map_err(|e| io("syncing", e))?;
 
@@ -406,12 +564,14 @@ const BATCH_BYTES: usize = 1 << 16;
 
 impl Collector {
     /// Opens `out` for appending (creating it; `truncate` empties it) and
-    /// starts the writer. Each line gets `plan` (the short plan hash) after
+    /// starts the writer; `lines_on_file`: the lines `out` holds (for the
+    /// count of those lost if it is cut under the run). Each line gets `plan` (the short plan hash) after
     /// its id. `on_record` runs on the writer thread after each line
     /// (progress).
     pub fn start(
         out: &Path,
         truncate: bool,
+        lines_on_file: u64,
         plan: Option<String>,
         on_record: impl Fn(&Record) + Send + 'static,
     ) -> Result<Collector, StudyError> {
@@ -435,6 +595,8 @@ impl Collector {
             buf: Vec::with_capacity(BATCH_BYTES * 2),
             len,
             lines: 0,
+            lines_before: if truncate { 0 } else { lines_on_file },
+            shrunk: None,
         };
         let path = out.to_path_buf();
         let stop_in_writer = stop.clone();
@@ -502,6 +664,11 @@ struct LineWriter {
     len: u64,
     /// Lines this writer put on file.
     lines: u64,
+    /// Lines on file when it started.
+    lines_before: u64,
+    /// Set when the file was found shorter than what was written to it
+    /// (bytes written, bytes found): cut under the run.
+    shrunk: Option<(u64, u64)>,
 }
 
 impl LineWriter {
@@ -516,6 +683,14 @@ impl LineWriter {
     /// Writes the batch. On an error (ENOSPC, EFBIG, EIO) part of it may be
     /// on file: the file is cut after the last complete line of that part.
     fn write_out(&mut self) -> std::io::Result<()> {
+        // A file cut under the run (logrotate's copytruncate, `: > out`)
+        // would get this batch past its new end, after a hole of NUL bytes,
+        // and the lost lines would go unnoticed: stop instead.
+        let on_file = self.file.metadata()?.len();
+        if on_file < self.len {
+            self.shrunk = Some((self.len, on_file));
+            return Err(std::io::Error::other("the file was cut under the run"));
+        }
         let mut done = 0;
         while done < self.buf.len() {
             match self.file.write(&self.buf[done..]) {
@@ -564,6 +739,23 @@ impl LineWriter {
     }
 }
 
+/// Newlines in the file at `path` (0 if it cannot be read).
+fn newlines_in(path: &Path) -> u64 {
+    use std::io::Read;
+    let Ok(mut f) = File::open(path) else {
+        return 0;
+    };
+    let mut buf = vec![0u8; 1 << 16];
+    let mut count = 0;
+    while let Ok(k) = f.read(&mut buf) {
+        if k == 0 {
+            break;
+        }
+        count += buf[..k].iter().filter(|&&b| b == b'\n').count() as u64;
+    }
+    count
+}
+
 fn write_loop(
     mut out: LineWriter,
     path: &Path,
@@ -573,10 +765,18 @@ fn write_loop(
     on_record: impl Fn(&Record),
 ) -> Result<Written, StudyError> {
     let mut written = Written::default();
-    let io = |out: &LineWriter, e| StudyError::Write {
-        out: path.to_path_buf(),
-        lines: out.lines,
-        source: e,
+    let io = |out: &LineWriter, e| match out.shrunk {
+        Some((was, now)) => StudyError::OutputTruncated {
+            out: path.to_path_buf(),
+            was,
+            now,
+            lost: (out.lines_before + out.lines).saturating_sub(newlines_in(path)),
+        },
+        None => StudyError::Write {
+            out: path.to_path_buf(),
+            lines: out.lines,
+            source: e,
+        },
     };
     let mut last_sync = Instant::now();
     let mut dirty = false;
@@ -647,9 +847,10 @@ mod tests {
     }
 
     /// A line's id, for any record (no plan to verify against).
-    fn any_record(body: &[u8]) -> Result<JobId, LineFault> {
+    fn any_record(body: &[u8]) -> Result<(JobId, u64), LineFault> {
         let f = crate::study::line::JobFields::parse(body, false)?;
         f.job_id()
+            .map(|id| (id, 0))
             .ok_or_else(|| LineFault::NotARecord("bad id".into()))
     }
 
@@ -717,6 +918,8 @@ mod tests {
             buf: Vec::new(),
             len: 2,
             lines: 0,
+            lines_before: 1,
+            shrunk: None,
         };
         w.file.seek(SeekFrom::End(0)).unwrap();
         w.buf.extend_from_slice(b"bb\ncc\ndd\n");
@@ -731,7 +934,7 @@ mod tests {
     #[test]
     fn writes_lines_and_resume_cuts_truncated_tail() {
         let out = tmp("resume.jsonl");
-        let c = Collector::start(&out, true, None, |_| {}).unwrap();
+        let c = Collector::start(&out, true, 0, None, |_| {}).unwrap();
         let tx = c.sender();
         for id in 0..10 {
             tx.send(record(id)).unwrap();

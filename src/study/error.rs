@@ -41,6 +41,15 @@ pub enum StudyError {
     )]
     TooManyJobs { file: String, jobs: u128, cap: u64 },
 
+    /// A grid of more jobs than a plan can index (2^64 − 1), `--force` or
+    /// not; `jobs` is `None` past 2^128.
+    #[error(
+        "{file}: the grid has {}, more than a plan can index (2^64 - 1 jobs, --force or not): \
+         check the ranges",
+        match jobs { Some(j) => format!("{j} jobs"), None => "more than 2^128 jobs".to_string() }
+    )]
+    PlanTooLarge { file: String, jobs: Option<u128> },
+
     #[error("cannot read study file {path}: {source}")]
     ReadStudy {
         path: PathBuf,
@@ -51,7 +60,7 @@ pub enum StudyError {
     Shard { value: String, reason: String },
 
     #[error(
-        "{out} is being written by another run: the lock on {lock} is held ({holder}); \
+        "{out} is being written by another run: its OS lock is held ({lock}: {holder}); \
          wait for that run to end, or write elsewhere with --out"
     )]
     Locked {
@@ -116,6 +125,38 @@ pub enum StudyError {
     )]
     MetaEdited { meta: PathBuf, fields: Vec<String> },
 
+    /// A meta beside an output that is not a meta (torn, emptied, a stray
+    /// byte, `null`, a key twice): never taken for a missing one.
+    #[error(
+        "{meta} is not a readable meta ({fault}): it was damaged since written; restore it \
+         from a copy, delete it to have the output read as one without a meta (its records are \
+         then verified against the study), or rerun with --fresh to start over"
+    )]
+    MetaCorrupt { meta: PathBuf, fault: String },
+
+    /// A side file of an output (`.lock`, `.rejected`, `.meta.json`) that is
+    /// a link or not a regular file: never followed, never written.
+    #[error(
+        "refusing to use {path}: {reason}; side files are never followed or replaced: remove \
+         it, or choose another --out"
+    )]
+    SideFile { path: PathBuf, reason: String },
+
+    /// The output was cut while this run wrote it (logrotate's
+    /// copytruncate, `: > out`): `lost` records it held are gone.
+    #[error(
+        "{out} was cut while this run was writing it (from {was} to {now} bytes: logrotate's \
+         copytruncate, `: > {out}`?): {lost} records it held are no longer in it; stopped \
+         without writing past its new end, so that the loss is not silent: restore the file \
+         from its copy if there is one, then rerun the same command to resume"
+    )]
+    OutputTruncated {
+        out: PathBuf,
+        was: u64,
+        now: u64,
+        lost: u64,
+    },
+
     /// The output was deleted or replaced while this run wrote it.
     #[error(
         "{out} was deleted or replaced while this run was writing it: {lines} records this run \
@@ -156,12 +197,15 @@ impl StudyError {
                 | Self::Several { .. }
                 | Self::Exists { .. }
                 | Self::TooManyJobs { .. }
+                | Self::PlanTooLarge { .. }
                 | Self::ReadStudy { .. }
                 | Self::Shard { .. }
                 | Self::PlanChanged { .. }
                 | Self::ForeignRecords { .. }
                 | Self::NotResults { .. }
                 | Self::MetaEdited { .. }
+                | Self::MetaCorrupt { .. }
+                | Self::SideFile { .. }
         )
     }
 

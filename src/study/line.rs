@@ -9,9 +9,17 @@
 //!   one, or any other text fail the parse),
 //! - its seal matches (any byte changed inside a sealed line fails it; lines
 //!   of versions before the seal have none and are taken on their parse), and
-//! - for a given plan ([`JobFields::verify`]): it names this plan, and its
-//!   parameters hash to its id, so a record carrying another job's id is
-//!   not that job.
+//! - for a given plan ([`JobFields::verify`]): it names this plan and its
+//!   analysis, its parameters hash to its id (a record carrying another
+//!   job's id is not that job), and they are a point of the plan's grid (a
+//!   record of a point outside the grid, however well labelled, is no job).
+//!
+//! What the seal protects against: accidents (a flipped bit, a torn or
+//! joined write, an editor's slip, a line of another file pasted in). What
+//! it does not: someone who can write the file can recompute the seal of a
+//! line they changed, since FNV-1a has no key. A changed parameter is still
+//! found (the id, the grid); a changed result value with a recomputed seal
+//! is not, and cannot be by any check without a secret.
 
 use serde::Deserialize;
 
@@ -31,6 +39,24 @@ fn fnv1a(mut h: u64, bytes: &[u8]) -> u64 {
         h = h.wrapping_mul(FNV_PRIME);
     }
     h
+}
+
+/// 64-bit FNV-1a of `bytes` (the seals of lines and metas).
+pub fn fnv1a_64(bytes: &[u8]) -> u64 {
+    fnv1a(FNV_OFFSET, bytes)
+}
+
+/// Whether a line ends in a seal of the right form (whether it holds is
+/// [`check_seal`]'s question): lines written by a version that seals.
+pub fn carries_seal(body: &[u8]) -> bool {
+    body.len() >= SEAL_LEN && {
+        let tail = &body[body.len() - SEAL_LEN..];
+        tail.starts_with(SEAL_PREFIX)
+            && tail.ends_with(b"\"}")
+            && tail[SEAL_PREFIX.len()..SEAL_LEN - 2]
+                .iter()
+                .all(u8::is_ascii_hexdigit)
+    }
 }
 
 /// The seal of a line without it (the text up to its closing `}`, included).
@@ -60,6 +86,10 @@ pub enum LineFault {
     OtherPlan(String),
     /// Its parameters hash to another id than the one it carries.
     IdMismatch { id: String, expected: JobId },
+    /// A record of another analysis than the plan's (its `analysis`).
+    OtherAnalysis { found: Analysis, plan: Analysis },
+    /// Its parameters are no point of the plan's grid (`n = 3, pm = 0.25`).
+    NotInPlan(String),
     /// A second line of a job already read (the first is kept).
     Duplicate(JobId),
 }
@@ -78,6 +108,14 @@ impl std::fmt::Display for LineFault {
             LineFault::IdMismatch { id, expected } => write!(
                 f,
                 "its parameters are those of job {expected}, not of its id {id}"
+            ),
+            LineFault::OtherAnalysis { found, plan } => write!(
+                f,
+                "a record of analysis \"{found}\", and this plan's analysis is \"{plan}\""
+            ),
+            LineFault::NotInPlan(params) => write!(
+                f,
+                "its parameters ({params}) are no point of this plan's grid"
             ),
             LineFault::Duplicate(id) => write!(f, "a second record of job {id}"),
         }
@@ -154,22 +192,58 @@ impl JobFields {
     }
 
     /// That the record is a job of `plan` (short hash `plan_short`): same
-    /// plan, same analysis, and parameters that hash to its id.
-    pub fn verify(&self, plan: &Plan, plan_short: &str) -> Result<JobId, LineFault> {
+    /// plan, same analysis, parameters that hash to its id and that are a
+    /// point of the plan's grid. Gives the job's id and plan index.
+    pub fn verify(&self, plan: &Plan, plan_short: &str) -> Result<(JobId, u64), LineFault> {
         if let Some(p) = &self.plan
             && p != plan_short
         {
             return Err(LineFault::OtherPlan(p.clone()));
         }
+        let analysis = plan.study().analysis;
+        if self.analysis != analysis {
+            return Err(LineFault::OtherAnalysis {
+                found: self.analysis,
+                plan: analysis,
+            });
+        }
         let amplitude = self.disturbance.or(self.amplitude);
         let expected = plan.job_id_for(self.n, self.pm, self.px, self.mach, self.p_inf, amplitude);
-        match self.job_id() {
-            Some(id) if id == expected && self.analysis == plan.study().analysis => Ok(id),
-            _ => Err(LineFault::IdMismatch {
-                id: self.id.clone(),
-                expected,
-            }),
+        let id = match self.job_id() {
+            Some(id) if id == expected => id,
+            _ => {
+                return Err(LineFault::IdMismatch {
+                    id: self.id.clone(),
+                    expected,
+                });
+            }
+        };
+        match plan.index_of(self.n, self.pm, self.px, self.mach, self.p_inf, amplitude) {
+            Some(index) => Ok((id, index)),
+            None => Err(LineFault::NotInPlan(self.describe(plan))),
         }
+    }
+
+    /// `n = 3, pm = 0.25, px = 0`, and the other keys of the plan's grid.
+    fn describe(&self, plan: &Plan) -> String {
+        use crate::study::spec::GridKey;
+        let amplitude = self.disturbance.or(self.amplitude);
+        let show = |x: Option<f64>| x.map_or("(absent)".to_string(), |x| format!("{x}"));
+        plan.axes()
+            .iter()
+            .map(|(key, _)| {
+                let value = match key {
+                    GridKey::N => self.n.to_string(),
+                    GridKey::Pm => show(Some(self.pm)),
+                    GridKey::Px => show(Some(self.px)),
+                    GridKey::Mach => show(self.mach),
+                    GridKey::PInf => show(self.p_inf),
+                    GridKey::Amplitude => show(amplitude),
+                };
+                format!("{} = {value}", key.name())
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 

@@ -67,6 +67,29 @@ fn hex_bits(x: f64) -> [u8; 16] {
     out
 }
 
+/// The position of `x` on `axis` (bit for bit, −0 as +0), if it is one of
+/// its values.
+pub fn position_on(axis: &Axis, x: f64) -> Option<u64> {
+    let same = |v: f64| hex_bits(v) == hex_bits(x);
+    match axis {
+        Axis::List(v) => v.iter().position(|&v| same(v)).map(|i| i as u64),
+        Axis::Linear {
+            from, step, count, ..
+        } => {
+            let k = ((x - from) / step).round();
+            if !k.is_finite() {
+                return None;
+            }
+            // Round-off of `from + i·step` can put x one position off.
+            let k = k as i128;
+            (k - 1..=k + 1)
+                .filter(|&i| i >= 0 && i < *count as i128)
+                .map(|i| i as u64)
+                .find(|&i| same(axis.get(i)))
+        }
+    }
+}
+
 /// `--shard K/N`: the jobs whose index `i` has `i % N == K − 1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
@@ -125,19 +148,24 @@ pub struct Plan<'a> {
 }
 
 impl<'a> Plan<'a> {
-    /// Fails only if the job count does not fit in 64 bits (the cap of
+    /// Fails only if the job count does not fit in 64 bits, the most a plan
+    /// can index, `--force` or not (the cap of
     /// [`crate::study::MAX_JOBS_WITHOUT_FORCE`] is the caller's business).
     pub fn new(study: &'a Study, file: &str) -> Result<Plan<'a>, StudyError> {
-        let jobs = study.job_count();
-        let total = u64::try_from(jobs).map_err(|_| StudyError::TooManyJobs {
-            file: file.to_string(),
-            jobs,
-            cap: u64::MAX,
-        })?;
-        let axes = GridKey::ALL
+        let axes: Vec<(GridKey, &Axis)> = GridKey::ALL
             .iter()
             .filter_map(|&k| study.grid.axis(k).map(|a| (k, a)))
             .collect();
+        // The product of the axes' lengths, exact: `None` past u128.
+        let jobs = axes
+            .iter()
+            .try_fold(1u128, |acc, (_, a)| acc.checked_mul(a.len() as u128));
+        let total =
+            jobs.and_then(|j| u64::try_from(j).ok())
+                .ok_or_else(|| StudyError::PlanTooLarge {
+                    file: file.to_string(),
+                    jobs,
+                })?;
         let physics_hash = fnv1a(FNV_OFFSET, study.physics_key().as_bytes());
         Ok(Plan {
             study,
@@ -247,6 +275,39 @@ impl<'a> Plan<'a> {
             p_inf: p_inf.filter(|_| grid.p_inf.is_some()),
             amplitude: amplitude.filter(|_| grid.amplitude.is_some()),
         })
+    }
+
+    /// The plan index of the job with these parameters, or `None` when they
+    /// are no job of this plan: a value not on its axis (compared bit for
+    /// bit, −0 as +0, as in the ids), or a key the grid has missing from
+    /// them. Keys the grid does not have are ignored, as by [`Plan::job_id_for`].
+    /// Decides membership without expanding the plan: a range's position is
+    /// found by division and checked by [`Axis::get`].
+    pub fn index_of(
+        &self,
+        n: usize,
+        pm: f64,
+        px: f64,
+        mach: Option<f64>,
+        p_inf: Option<f64>,
+        amplitude: Option<f64>,
+    ) -> Option<u64> {
+        let mut index = 0u64;
+        for &(key, axis) in &self.axes {
+            let value = match key {
+                GridKey::N => Some(n as f64),
+                GridKey::Pm => Some(pm),
+                GridKey::Px => Some(px),
+                GridKey::Mach => mach,
+                GridKey::PInf => p_inf,
+                GridKey::Amplitude => amplitude,
+            }?;
+            if key == GridKey::N && (n as f64) as usize != n {
+                return None;
+            }
+            index = index * axis.len() + position_on(axis, value)?;
+        }
+        Some(index)
     }
 
     /// The jobs of one shard, in plan order, decoded one at a time.
@@ -420,6 +481,47 @@ a_inf = 8400.0
         );
         let shard = Shard { k: 7, n: 1000 };
         assert_eq!(p.jobs(shard).next().unwrap().index, 6);
+    }
+
+    #[test]
+    fn membership_finds_every_job_and_nothing_else() {
+        let s = study(
+            "n = [3, 4]\npm = { from = 0, to = 1, count = 7 }\nmach = [2.5, 3]\namplitude = { from = 0.1, to = 2, step = 0.1 }",
+        );
+        let p = Plan::new(&s, "t").unwrap();
+        for job in p.jobs(Shard::ALL) {
+            let found = p.index_of(job.n, job.pm, job.px, job.mach, job.p_inf, job.amplitude);
+            assert_eq!(found, Some(job.index), "{job:?}");
+        }
+        let j = p.job(5);
+        let at = |n, pm, mach, amplitude| p.index_of(n, pm, j.px, mach, None, amplitude);
+        assert_eq!(
+            at(j.n, -0.0, j.mach, j.amplitude).map(|i| p.job(i).pm),
+            Some(0.0)
+        );
+        assert_eq!(at(5, j.pm, j.mach, j.amplitude), None, "n off the grid");
+        assert_eq!(
+            at(j.n, 0.25, j.mach, j.amplitude),
+            None,
+            "pm between values"
+        );
+        assert_eq!(
+            at(j.n, j.pm + 1e-15, j.mach, j.amplitude),
+            None,
+            "pm off by round-off"
+        );
+        assert_eq!(
+            at(j.n, 8.0 / 6.0, j.mach, j.amplitude),
+            None,
+            "pm past the range"
+        );
+        assert_eq!(at(j.n, j.pm, None, j.amplitude), None, "mach missing");
+        assert_eq!(at(j.n, j.pm, Some(f64::NAN), j.amplitude), None);
+        // A key the grid does not have is ignored.
+        assert_eq!(
+            p.index_of(j.n, j.pm, j.px, j.mach, Some(7.0), j.amplitude),
+            Some(5)
+        );
     }
 
     #[test]

@@ -7,8 +7,9 @@
 //!   curve per n (and per pm, px, mach, p_inf when those vary);
 //! - modes: the lowest frequency against n, one curve per (pm, px).
 //!
-//! With several analyses in the files, the first of flutter, nonlinear,
-//! modes is drawn.
+//! Files whose plans give different figures (a modes plan and a flutter
+//! plan) are refused: a figure shows one kind. [`check_figure_out`] keeps
+//! `--out` off the inputs, their side files, studies and other results.
 
 use std::path::Path;
 
@@ -87,8 +88,11 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
         })
         .collect();
     let incomplete = !results.incomplete_plans().is_empty();
+    let unknown = plans.iter().any(|p| results.coverage(p).planned.is_none());
     let mark = |mut f: Figure| {
-        if incomplete {
+        if unknown {
+            f.title = format!("{} -- COMPLETENESS UNKNOWN (no meta)", f.title);
+        } else if incomplete {
             f.title = format!("{} -- INCOMPLETE (jobs missing)", f.title);
         }
         f
@@ -106,13 +110,30 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
     for c in &mut fig.curves {
         c.label = label(first_plan, &c.label);
     }
+    let mut apart = Vec::new();
     for (p, f) in figures {
-        if let Some(f) = f.ok().filter(|f| f.title == fig.title) {
-            fig.curves.extend(f.curves.into_iter().map(|c| Curve {
-                label: label(p, &c.label),
-                ..c
-            }));
+        match f {
+            Ok(f) if f.title == fig.title => {
+                fig.curves.extend(f.curves.into_iter().map(|c| Curve {
+                    label: label(p, &c.label),
+                    ..c
+                }))
+            }
+            Ok(f) => apart.push(format!("{} ({})", results.describe_plan(p), f.title)),
+            Err(e) => apart.push(format!("{} ({e})", results.describe_plan(p))),
         }
+    }
+    // A figure shows one kind: a plan that gives another is refused, not
+    // dropped while the title counts it.
+    if !apart.is_empty() {
+        return Err(StudyError::Plot(format!(
+            "{} gives a {}, and {} of the other plans give another figure: {}; a figure shows \
+             one kind: plot their files apart",
+            results.describe_plan(first_plan),
+            fig.title,
+            apart.len(),
+            apart.join("; ")
+        )));
     }
     fig.title = format!("{} ({} plans)", fig.title, plans.len());
     fig.plans = named;
@@ -616,6 +637,79 @@ fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Draws the figure into an SVG file.
+/// Refuses a figure's `--out` that would overwrite something else: one of
+/// the inputs or their side files (by name or the same file under another
+/// name), a name of a side file or a study (the suffixes `run --out`
+/// refuses), a link, a directory, or an existing file that is not an SVG
+/// figure (results, a meta, a study under another name, a log).
+pub fn check_figure_out(out: &Path, inputs: &[impl AsRef<Path>]) -> Result<(), StudyError> {
+    use crate::study::collector::{lock_path, rejected_path};
+    use crate::study::provenance::meta_path;
+    use std::os::unix::fs::MetadataExt;
+    let refuse = |reason: String| StudyError::NotResults {
+        out: out.to_path_buf(),
+        reason,
+    };
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    for (suffix, what) in [
+        (".meta.json", "the meta file of an output"),
+        (".lock", "the lock file of an output"),
+        (".rejected", "the rejected lines of an output"),
+        (".toml", "a study file's name"),
+        (".jsonl", "a result file's name"),
+    ] {
+        if name.ends_with(suffix) {
+            return Err(refuse(format!("its name ends in {suffix}: {what}")));
+        }
+    }
+    let Ok(meta) = std::fs::symlink_metadata(out) else {
+        return Ok(());
+    };
+    if meta.file_type().is_symlink() {
+        return Err(refuse(
+            "it is a symbolic link: give the file itself".to_string(),
+        ));
+    }
+    if meta.is_dir() {
+        return Err(refuse(
+            "it is a directory: give a file, e.g. FIGURE.svg".to_string(),
+        ));
+    }
+    for input in inputs {
+        let input = input.as_ref();
+        for side in [
+            input.to_path_buf(),
+            meta_path(input),
+            lock_path(input),
+            rejected_path(input),
+        ] {
+            if std::fs::metadata(&side)
+                .is_ok_and(|m| m.dev() == meta.dev() && m.ino() == meta.ino())
+            {
+                return Err(refuse(format!(
+                    "it is {}, an input of this plot or one of its side files",
+                    side.display()
+                )));
+            }
+        }
+    }
+    let mut head = [0u8; 256];
+    let read = std::fs::File::open(out)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+        .unwrap_or(0);
+    let head = head[..read].trim_ascii_start();
+    if !head.is_empty() && !head.starts_with(b"<svg") && !head.starts_with(b"<?xml") {
+        return Err(refuse(
+            "it exists and is not an SVG figure (a figure is written only over a figure)"
+                .to_string(),
+        ));
+    }
+    Ok(())
+}
+
 pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
     let err = |e: &dyn std::fmt::Display| StudyError::Plot(format!("{}: {e}", path.display()));
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -13,8 +13,13 @@
 //!   and the grid, nothing about the output, threads or shard, so the shards
 //!   of one plan share it. Records carry its first 8 hex digits as `plan`.
 //! - [`Meta`]: the sidecar, written atomically (temp file, fsync, rename)
-//!   before the first record; [`plan_changes`] names what differs between
-//!   two plans (`shell.elements: 20 -> 24`).
+//!   before the first record, sealed by its own `check` (FNV-1a of every
+//!   field but `study`, which `plan_hash` covers): `sealed_lines` cannot be
+//!   turned off by hand. [`read_meta`] reads it without following a link;
+//!   a meta that is not one (a torn or emptied file, a stray byte, `null`,
+//!   a key twice) is an error naming the fault, never taken for a missing
+//!   one. [`plan_changes`] names what differs between two plans
+//!   (`shell.elements: 20 -> 24`).
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -345,6 +350,10 @@ pub struct Meta {
     /// outputs of older versions, whose lines have none.
     #[serde(default)]
     pub sealed_lines: bool,
+    /// The meta's own seal ([`Meta::seal`]); absent in metas of older
+    /// versions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub check: Option<String>,
 }
 
 impl Meta {
@@ -364,7 +373,55 @@ impl Meta {
             runs: vec![run],
             plan_lines: lines,
             sealed_lines: true,
+            check: None,
         }
+        .sealed()
+    }
+
+    /// FNV-1a of every field but `study` and `check`, each as a line
+    /// `name=value` (strings as written, so the check survives any reader):
+    /// `study` is covered by `plan_hash` ([`Meta::verify`]).
+    pub fn seal(&self) -> String {
+        let Meta {
+            format,
+            plan,
+            plan_hash,
+            study: _,
+            version,
+            commit,
+            started,
+            runs,
+            plan_lines,
+            sealed_lines,
+            check: _,
+        } = self;
+        let mut text = format!(
+            "shellflutter-meta-check-1\nformat={format}\nplan={plan}\nplan_hash={plan_hash}\n\
+             version={version}\ncommit={commit}\nstarted={started}\nsealed_lines={sealed_lines}\n"
+        );
+        for RunInfo {
+            started,
+            version,
+            commit,
+            study_file,
+            shard,
+        } in runs
+        {
+            text.push_str(&format!(
+                "run={started}\t{version}\t{commit}\t{study_file:?}\t{shard}\n"
+            ));
+        }
+        for l in plan_lines {
+            text.push_str(&format!("plan_line={l}\n"));
+        }
+        let h = crate::study::line::fnv1a_64(text.as_bytes());
+        format!("{h:016x}")
+    }
+
+    /// The meta with its `check` set.
+    pub fn sealed(mut self) -> Meta {
+        self.check = Some(self.seal());
+        self
     }
 
     /// That the meta still describes the plan it was written with: its
@@ -372,6 +429,20 @@ impl Meta {
     /// names the keys of `study` that differ from the lines the hash was
     /// computed over, where the meta has them.
     pub fn verify(&self, path: &Path) -> Result<(), StudyError> {
+        if let Some(check) = &self.check
+            && *check != self.seal()
+        {
+            return Err(StudyError::MetaEdited {
+                meta: path.to_path_buf(),
+                fields: vec![format!(
+                    "its check {check:?} does not match its fields (sealed_lines = {}, plan {}, \
+                     {} runs)",
+                    self.sealed_lines,
+                    self.plan,
+                    self.runs.len()
+                )],
+            });
+        }
         let now = plan_lines(&self.study);
         let hash = hash_plan_lines(&now).to_string();
         if hash == self.plan_hash && self.plan_hash.starts_with(&self.plan) && self.plan.len() == 8
@@ -474,26 +545,35 @@ pub fn meta_path(out: &Path) -> PathBuf {
 /// What is beside an output.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MetaFile {
+    /// No file of that name: an output of a version before metas, or none.
     Missing,
-    /// Present but not a meta (the parse error).
-    Unreadable(String),
     Found(Box<Meta>),
 }
 
+/// Reads `<out>.meta.json`. Missing is [`MetaFile::Missing`]; a link or
+/// anything but a regular file is [`StudyError::SideFile`]; a file that is
+/// not a meta is [`StudyError::MetaCorrupt`] naming the parse fault; a meta
+/// whose study or fields were edited is [`StudyError::MetaEdited`].
 pub fn read_meta(out: &Path) -> Result<MetaFile, StudyError> {
     let path = meta_path(out);
-    let text = match std::fs::read(&path) {
-        Ok(t) => t,
+    let mut file = match crate::study::collector::open_side_file(&path, false) {
+        Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(MetaFile::Missing),
-        Err(e) => return Err(StudyError::io(format!("reading {}", path.display()), e)),
+        Err(e) => return Err(crate::study::collector::side_file_error(&path, e)),
     };
-    Ok(match serde_json::from_slice::<Meta>(&text) {
-        Ok(m) => {
-            m.verify(&path)?;
-            MetaFile::Found(Box::new(m))
-        }
-        Err(e) => MetaFile::Unreadable(e.to_string()),
-    })
+    let mut text = Vec::new();
+    std::io::Read::read_to_end(&mut file, &mut text)
+        .map_err(|e| StudyError::io(format!("reading {}", path.display()), e))?;
+    let meta = serde_json::from_slice::<Meta>(&text).map_err(|e| StudyError::MetaCorrupt {
+        meta: path.clone(),
+        fault: if text.is_empty() {
+            "the file is empty".to_string()
+        } else {
+            e.to_string()
+        },
+    })?;
+    meta.verify(&path)?;
+    Ok(MetaFile::Found(Box::new(meta)))
 }
 
 /// Writes the meta atomically: a temp file beside it, fsync, rename, and
@@ -505,9 +585,13 @@ pub fn write_meta(out: &Path, meta: &Meta) -> Result<(), StudyError> {
     tmp.push(format!(".tmp-{}", std::process::id()));
     let tmp = PathBuf::from(tmp);
     let io = |what: &str, e| StudyError::io(format!("{what} {}", tmp.display()), e);
-    let mut text = serde_json::to_vec_pretty(meta).expect("a meta always serializes");
+    let meta = meta.clone().sealed();
+    let mut text = serde_json::to_vec_pretty(&meta).expect("a meta always serializes");
     text.push(b'\n');
-    let written = std::fs::File::create(&tmp)
+    // A name left by a killed run (or planted: a link) is removed, not
+    // followed; the temp file is created new.
+    let _ = std::fs::remove_file(&tmp);
+    let written = crate::study::collector::create_side_file(&tmp)
         .map_err(|e| io("creating", e))
         .and_then(|mut f| {
             f.write_all(&text).map_err(|e| io("writing", e))?;
@@ -682,8 +766,17 @@ mach = 3
             .filter(|n| n.to_string_lossy().contains(".tmp-"))
             .collect();
         assert!(leftovers.is_empty(), "{leftovers:?}");
-        std::fs::write(meta_path(&out), "{not json").unwrap();
-        assert!(matches!(read_meta(&out).unwrap(), MetaFile::Unreadable(_)));
+        for (bad, fault) in [
+            ("{not json", "key must be a string"),
+            ("", "the file is empty"),
+            ("null", "invalid type: null"),
+        ] {
+            std::fs::write(meta_path(&out), bad).unwrap();
+            match read_meta(&out) {
+                Err(StudyError::MetaCorrupt { fault: f, .. }) => assert!(f.contains(fault), "{f}"),
+                other => panic!("{bad:?}: {other:?}"),
+            }
+        }
         assert!(
             meta.shell_summary().contains("elements = 20"),
             "{}",

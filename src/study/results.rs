@@ -8,10 +8,12 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::study::collector::any_sealed_line;
 use crate::study::error::StudyError;
-use crate::study::line::{LineFault, check_seal};
+use crate::study::line::{JobFields, LineFault, check_seal};
+use crate::study::plan::position_on;
 use crate::study::provenance::{Meta, MetaFile, read_meta};
-use crate::study::spec::Analysis;
+use crate::study::spec::{Analysis, Axis, GridKey};
 
 /// One line as read; fields an analysis does not write are `None`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -238,15 +240,27 @@ pub struct Coverage {
     pub missing_shards: Vec<String>,
 }
 
+/// What a plan's coverage says when its size is not known: records without
+/// a meta beside them (shards copied back without theirs, a file cut with
+/// `head`, records of a version before metas).
+pub const COMPLETENESS_UNKNOWN: &str = "completeness unknown (no meta)";
+
 impl Coverage {
+    /// Complete only when the plan's size is known (from its meta) and every
+    /// job is present.
     pub fn is_complete(&self) -> bool {
         self.planned.is_some_and(|p| self.present >= p)
     }
 
-    /// `incomplete: 12 of 52 jobs (shard 2/3 missing)`, or None when complete
-    /// or when the plan's size is not known.
+    /// `incomplete: 12 of 52 jobs (shard 2/3 missing)`, or
+    /// [`COMPLETENESS_UNKNOWN`] without a meta; None when complete.
     pub fn incomplete(&self) -> Option<String> {
-        let planned = self.planned?;
+        let Some(planned) = self.planned else {
+            return Some(format!(
+                "{COMPLETENESS_UNKNOWN}: {} jobs present",
+                self.present
+            ));
+        };
         if self.present >= planned {
             return None;
         }
@@ -413,10 +427,25 @@ pub fn read_results_as<L: RecordLine>(
         let path = path.as_ref();
         let meta = match read_meta(path)? {
             MetaFile::Found(m) => Some(*m),
-            // A meta that is missing or unreadable only costs the table its header.
-            MetaFile::Missing | MetaFile::Unreadable(_) => None,
+            // A missing meta costs the table its header and its coverage; a
+            // corrupt one is an error (read_meta).
+            MetaFile::Missing => None,
         };
-        let sealed = meta.as_ref().is_some_and(|m| m.sealed_lines);
+        // A file written sealed is read as sealed: a meta without a check of
+        // its own (older versions), or none, cannot say otherwise.
+        let sealed = match &meta {
+            Some(m) if m.check.is_some() => m.sealed_lines,
+            Some(m) => m.sealed_lines || any_sealed_line(path)?,
+            None => any_sealed_line(path)?,
+        };
+        // The records of the meta's plan must be points of its grid.
+        let grid = meta.as_ref().and_then(|m| {
+            Some((
+                m.plan.clone(),
+                m.study["analysis"].as_str()?.to_string(),
+                grid_axes(&m.study)?,
+            ))
+        });
         let file = File::open(path)
             .map_err(|e| StudyError::io(format!("opening {}", path.display()), e))?;
         let reader = BufReader::with_capacity(1 << 20, file);
@@ -431,7 +460,13 @@ pub fn read_results_as<L: RecordLine>(
             // One parse: the record itself, then its seal.
             let read = L::parse(body)
                 .map_err(LineFault::NotARecord)
-                .and_then(|r| check_seal(body, sealed).map(|()| r));
+                .and_then(|r| check_seal(body, sealed).map(|()| r))
+                .and_then(|r| match &grid {
+                    Some((plan, analysis, axes)) if r.key().0.as_deref() == Some(plan) => {
+                        in_grid(body, analysis, axes).map(|()| r)
+                    }
+                    _ => Ok(r),
+                });
             match read {
                 Ok(r) => {
                     if seen.insert(r.key()) {
@@ -461,4 +496,67 @@ pub fn read_results_as<L: RecordLine>(
         results.files.push(path.to_path_buf());
     }
     Ok(results)
+}
+
+/// The grid axes of a canonical study (`grid` of a meta), in plan order: a
+/// list, or a range `{ from, to, step, count }` whose values are those
+/// [`Axis::get`] gives. `None` if it is not of that form.
+fn grid_axes(study: &serde_json::Value) -> Option<Vec<(GridKey, Axis)>> {
+    let grid = study.get("grid")?.as_object()?;
+    let mut axes = Vec::new();
+    for key in GridKey::ALL {
+        let Some(axis) = grid.get(key.name()) else {
+            continue;
+        };
+        let axis = match axis {
+            serde_json::Value::Array(v) => {
+                Axis::List(v.iter().map(|x| x.as_f64()).collect::<Option<_>>()?)
+            }
+            serde_json::Value::Object(m) => Axis::Linear {
+                from: m.get("from")?.as_f64()?,
+                step: m.get("step")?.as_f64()?,
+                count: m.get("count")?.as_u64()?,
+                last: m.get("to")?.as_f64()?,
+            },
+            _ => return None,
+        };
+        axes.push((key, axis));
+    }
+    Some(axes)
+}
+
+/// That a record's analysis is its plan's and its parameters a point of the
+/// plan's grid (as `run` checks them on resume).
+fn in_grid(body: &[u8], analysis: &str, axes: &[(GridKey, Axis)]) -> Result<(), LineFault> {
+    let f = JobFields::parse(body, false)?;
+    if f.analysis.as_str() != analysis {
+        return Err(LineFault::NotInPlan(format!(
+            "analysis = {}, the plan's is {analysis}",
+            f.analysis
+        )));
+    }
+    let amplitude = f.disturbance.or(f.amplitude);
+    let mut params = Vec::new();
+    let mut member = true;
+    for (key, axis) in axes {
+        let value = match key {
+            GridKey::N => Some(f.n as f64),
+            GridKey::Pm => Some(f.pm),
+            GridKey::Px => Some(f.px),
+            GridKey::Mach => f.mach,
+            GridKey::PInf => f.p_inf,
+            GridKey::Amplitude => amplitude,
+        };
+        params.push(format!(
+            "{} = {}",
+            key.name(),
+            value.map_or("(absent)".to_string(), |v| format!("{v}"))
+        ));
+        member &= value.is_some_and(|v| position_on(axis, v).is_some());
+    }
+    if member {
+        Ok(())
+    } else {
+        Err(LineFault::NotInPlan(params.join(", ")))
+    }
 }

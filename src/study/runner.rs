@@ -11,7 +11,7 @@
 use std::collections::{HashMap, HashSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::SyncSender;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
@@ -26,7 +26,8 @@ use crate::study::analysis::{
     self, AnalysisError, Conditions, MeshUsed, OnMesh, ShellModel, WaveContext,
 };
 use crate::study::collector::{
-    Collector, Existing, OutputLock, RejectedLine, check_ours, move_aside, scan_existing,
+    Collector, Existing, OutputLock, RejectedLine, any_sealed_line, check_ours, move_aside,
+    scan_existing,
 };
 use crate::study::error::StudyError;
 use crate::study::interrupt::Interrupt;
@@ -38,11 +39,14 @@ use crate::study::provenance::{
 use crate::study::record::{Outcome, Record};
 use crate::study::spec::{Analysis, Flow, Study};
 
+/// The most worker threads a run takes (`--threads`, `threads=`).
+pub const MAX_THREADS: usize = 4096;
+
 /// How a study is run.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
     pub out: PathBuf,
-    /// Worker threads; `None` = all cores.
+    /// Worker threads (1..=[`MAX_THREADS`]); `None` = all cores.
     pub threads: Option<usize>,
     pub shard: Shard,
     /// Start over instead of resuming.
@@ -89,6 +93,11 @@ pub enum MetaAction {
     /// An output of an older version, without a meta, whose records are
     /// all jobs of this plan: a meta was written for it.
     Adopted,
+    /// An output without a meta whose lines are sealed (written by a
+    /// version that writes metas: the meta was deleted, or the file copied
+    /// without it), whose records are all verified jobs of this plan: a
+    /// meta was written for it, and its lines stay sealed.
+    Rebuilt,
 }
 
 /// A run stopped by a signal.
@@ -171,6 +180,17 @@ fn pace(done: u64, secs: f64) -> String {
 /// Refuses an output that exists but is not a regular file (`/dev/full`, a
 /// directory): it can be neither resumed nor cut.
 fn check_regular(out: &Path) -> Result<(), StudyError> {
+    // `--out newdir/`: a directory by its name, though none exists (the
+    // open would say "Is a directory" of a directory that does not exist).
+    if out.as_os_str().as_encoded_bytes().ends_with(b"/") && !out.exists() {
+        return Err(StudyError::NotResults {
+            out: out.to_path_buf(),
+            reason: format!(
+                "it ends in / and so names a directory (none exists there): give a file, e.g. {}",
+                out.join("NAME.jsonl").display()
+            ),
+        });
+    }
     match std::fs::metadata(out) {
         Ok(m) if !m.is_file() => Err(StudyError::io(
             format!("output {}", out.display()),
@@ -189,11 +209,12 @@ fn check_regular(out: &Path) -> Result<(), StudyError> {
 ///   hashing to its id, the first of its job); the others are moved aside
 ///   to `<out>.rejected` and their jobs rerun;
 /// - a meta of another plan over any line: refused ([`StudyError::PlanChanged`]);
-/// - no meta (an older version wrote the output): adopted when every record
-///   in it is a job of this plan (lines that are no record are moved aside),
-///   refused otherwise ([`StudyError::ForeignRecords`]).
+/// - no meta: adopted when every record in it is a job of this plan (lines
+///   that are no record are moved aside), refused otherwise
+///   ([`StudyError::ForeignRecords`]); its lines are read unsealed only
+///   when none carries a seal (an older version wrote the output).
 ///
-/// An edited meta is refused by [`read_meta`].
+/// An edited or corrupt meta is refused by [`read_meta`].
 fn settle_existing(
     plan: &Plan,
     out: &Path,
@@ -220,16 +241,23 @@ fn settle_existing(
             (Existing::default(), new, MetaAction::New)
         }
         MetaFile::Found(mut old) => {
-            let sealed = old.sealed_lines;
+            // A meta without a check of its own (older versions) cannot
+            // vouch that the lines are unsealed: a file written sealed is
+            // read as sealed.
+            let sealed = old.sealed_lines || (old.check.is_none() && any_sealed_line(out)?);
             let existing = scan_existing(out, |body| {
                 JobFields::parse(body, sealed)?.verify(plan, &short)
             })?;
+            // The unsealed lines were moved aside: every line on file is sealed.
+            old.sealed_lines = sealed;
             old.runs.push(run);
             (existing, *old, MetaAction::Resumed)
         }
-        MetaFile::Missing | MetaFile::Unreadable(_) => {
+        MetaFile::Missing => {
+            // Only a file of a version before the seal is read without one.
+            let sealed = any_sealed_line(out)?;
             let existing = scan_existing(out, |body| {
-                JobFields::parse(body, false)?.verify(plan, &short)
+                JobFields::parse(body, sealed)?.verify(plan, &short)
             })?;
             let foreign = existing
                 .rejected
@@ -237,7 +265,10 @@ fn settle_existing(
                 .filter(|r| {
                     matches!(
                         r.fault,
-                        LineFault::OtherPlan(_) | LineFault::IdMismatch { .. }
+                        LineFault::OtherPlan(_)
+                            | LineFault::IdMismatch { .. }
+                            | LineFault::OtherAnalysis { .. }
+                            | LineFault::NotInPlan(_)
                     )
                 })
                 .count() as u64;
@@ -251,6 +282,8 @@ fn settle_existing(
             }
             if existing.ids.is_empty() {
                 (existing, new, MetaAction::New)
+            } else if sealed {
+                (existing, new, MetaAction::Rebuilt)
             } else {
                 // Its lines carry no seal: the meta must not ask for one.
                 let adopted = Meta {
@@ -297,7 +330,6 @@ struct Work {
     job_delay: Option<Duration>,
     hold_after: Option<u64>,
     interrupt: Option<Arc<Interrupt>>,
-    skipped: AtomicU64,
 }
 
 /// Runs (or resumes) a study into `opts.out`.
@@ -312,6 +344,16 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
             cap: MAX_JOBS_WITHOUT_FORCE,
         });
     }
+    if let Some(t) = opts.threads
+        && !(1..=MAX_THREADS).contains(&t)
+    {
+        return Err(StudyError::Invalid {
+            file: file.to_string(),
+            key: "threads".to_string(),
+            value: t.to_string(),
+            reason: format!("expected a whole number of worker threads in 1..={MAX_THREADS}"),
+        });
+    }
     let threads = opts
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -323,11 +365,11 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
     // Parallelism is between jobs; inside one, faer runs sequentially.
     faer::set_global_parallelism(faer::Par::Seq);
 
+    check_regular(&opts.out)?;
     if let Some(dir) = opts.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| StudyError::io(format!("creating {}", dir.display()), e))?;
     }
-    check_regular(&opts.out)?;
     check_ours(&opts.out)?;
     let lock = OutputLock::acquire(&opts.out)?;
     let (existing, meta, meta_action) = settle_existing(
@@ -339,23 +381,24 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
     let rejected = existing.rejected.clone();
 
     let planned = plan.shard_len(opts.shard);
+    // The records on file that are jobs of this shard, from their plan
+    // indices: nothing of the plan is enumerated before the first job.
+    let skipped = existing
+        .indices
+        .iter()
+        .filter(|&&i| i % opts.shard.n == opts.shard.k - 1)
+        .count() as u64;
     let bar = progress_bar(opts.progress);
-    // Only a visible bar needs the count of pending jobs up front; the
-    // summary's count of skipped jobs comes from the run itself.
-    if !bar.is_hidden() {
-        let done = if existing.ids.is_empty() {
-            0
-        } else {
-            plan.jobs(opts.shard)
-                .filter(|j| existing.ids.contains(&j.id))
-                .count() as u64
-        };
-        bar.set_length(planned - done);
-    }
+    bar.set_length(planned.saturating_sub(skipped));
     let bar_in_collector = bar.clone();
-    let collector = Collector::start(&opts.out, opts.fresh, Some(meta.plan.clone()), move |_| {
-        bar_in_collector.inc(1)
-    })?;
+    let lines_on_file = existing.lines - existing.rejected.len() as u64;
+    let collector = Collector::start(
+        &opts.out,
+        opts.fresh,
+        lines_on_file,
+        Some(meta.plan.clone()),
+        move |_| bar_in_collector.inc(1),
+    )?;
     let existing_records = existing.ids.len() as u64;
     let work = Arc::new(Work {
         study: study.clone(),
@@ -365,7 +408,6 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
         job_delay: opts.job_delay,
         hold_after: opts.hold_after,
         interrupt: opts.interrupt.clone(),
-        skipped: AtomicU64::new(0),
     });
     // The jobs run on a thread of their own, so that a second signal can
     // stop waiting for the ones in flight: that thread is then left to
@@ -400,32 +442,28 @@ pub fn run(study: &Study, file: &str, opts: &RunOptions) -> Result<RunSummary, S
                         Some(15) => "SIGTERM",
                         _ => "a signal",
                     };
+                    // A closed stderr (EPIPE) must not stop the run.
                     bar.suspend(|| {
-                        eprintln!(
+                        use std::io::Write;
+                        let _ = writeln!(
+                            std::io::stderr(),
                             "{name}: taking no more jobs, finishing those in flight \
                              (signal again to drop them)"
-                        )
+                        );
                     });
                     announced = true;
                 }
             }
         }
     }
-    let skipped = if dropped_in_flight {
+    if dropped_in_flight {
         collector.stop();
-        // The groups not yet visited have not counted their jobs.
-        plan.jobs(opts.shard)
-            .filter(|j| work.ids.contains(&j.id))
-            .count() as u64
-    } else {
-        if worker.join().is_err() {
-            return Err(StudyError::io(
-                "running the jobs",
-                std::io::Error::other("the run thread panicked"),
-            ));
-        }
-        work.skipped.load(Ordering::Relaxed)
-    };
+    } else if worker.join().is_err() {
+        return Err(StudyError::io(
+            "running the jobs",
+            std::io::Error::other("the run thread panicked"),
+        ));
+    }
     let written = collector.finish()?;
     bar.finish_and_clear();
     if !lock.holds(&opts.out) {
@@ -475,41 +513,47 @@ fn run_jobs(work: &Work, pool: &rayon::ThreadPool, sender: SyncSender<Record>) {
     let stop =
         || abort.load(Ordering::Relaxed) || work.interrupt.as_ref().is_some_and(|i| i.requested());
     let groups = plan.n_groups();
+    let no_records = work.ids.is_empty();
+    // Lazy: no job is decoded before it is taken, none counted up front,
+    // and a stop (a signal, the writer's failure) ends the walk over the
+    // positions, however many are left (try_for_each stops at the first
+    // Err).
     pool.install(|| {
         // Outer parallelism over n, inner over the jobs of one n: many n
         // spread over the threads, a single n with many jobs too, and each
-        // structural system is built once, by the task that owns its n.
-        (0..groups)
+        // structural system is built once, by the first job of its n that
+        // runs (a finished n, on resume, costs no assembly).
+        let _ = (0..groups)
             .into_par_iter()
-            .for_each_with(sender, |tx, group| {
+            .try_for_each_with(sender, |tx, group| {
+                if stop() {
+                    return Err(());
+                }
                 let positions = plan.group_positions(group, shard);
-                let pending = |p: &u64| {
-                    let job = plan.job(plan.shard_index(shard, *p));
-                    !work.ids.contains(&job.id)
-                };
-                let todo = positions.clone().filter(pending).count() as u64;
-                work.skipped
-                    .fetch_add(positions.end - positions.start - todo, Ordering::Relaxed);
-                // A finished n (resume) costs no assembly.
-                if todo == 0 || stop() {
-                    return;
+                if positions.is_empty() {
+                    return Ok(());
                 }
                 let n = plan.job(plan.shard_index(shard, positions.start)).n;
-                let group_ctx = ctx.group(n);
+                let group_ctx = OnceLock::new();
                 positions
                     .into_par_iter()
-                    .filter(|p| !stop() && pending(p))
-                    .for_each_with(tx.clone(), |tx, p| {
+                    .try_for_each_with(tx.clone(), |tx, p| {
                         if stop() {
-                            return;
+                            return Err(());
                         }
                         let job = plan.job(plan.shard_index(shard, p));
-                        let record = evaluate_guarded(&group_ctx, &job);
+                        if !no_records && work.ids.contains(&job.id) {
+                            return Ok(());
+                        }
+                        let g = group_ctx.get_or_init(|| ctx.group(n));
+                        let record = evaluate_guarded(g, &job);
                         if tx.send(record).is_err() {
                             // The writer stopped (disk full, …): finish() reports why.
                             abort.store(true, Ordering::Relaxed);
+                            return Err(());
                         }
-                    });
+                        Ok(())
+                    })
             });
     });
 }

@@ -52,10 +52,16 @@ pub fn render(results: &Results, format: Format) -> String {
             Format::Markdown => {
                 let _ = writeln!(out, "**{}**\n", md_cell(&results.describe_plan(plan)));
                 if let Some(c) = &incomplete {
+                    // Only flutter tables name a critical n.
+                    let critical = results.of_plan(plan).has(Analysis::Flutter);
                     let _ = writeln!(
                         out,
-                        "**{c}**: every table below holds only the jobs present, and a \
-                         critical n is the least over them.\n"
+                        "**{c}**: every table below holds only the jobs present{}.\n",
+                        if critical {
+                            ", and a critical n is the least over them"
+                        } else {
+                            ""
+                        }
                     );
                 }
                 out.push_str(&part);
@@ -225,10 +231,12 @@ fn critical<'a>(rows: &[&'a ResultLine]) -> Option<&'a ResultLine> {
 }
 
 fn flutter(lines: &[&ResultLine], format: Format, incomplete: Option<&str>, out: &mut String) {
-    let over = if incomplete.is_some() {
-        " (least over the jobs present: the plan is incomplete)"
-    } else {
-        ""
+    let over = match incomplete {
+        Some(c) if c.starts_with(crate::study::results::COMPLETENESS_UNKNOWN) => {
+            " (least over the jobs present: completeness unknown)"
+        }
+        Some(_) => " (least over the jobs present: the plan is incomplete)",
+        None => "",
     };
     let mut lines = lines.to_vec();
     lines.sort_by(|a, b| {
@@ -924,7 +932,10 @@ mod tests {
         };
         let md = render(&results, Format::Markdown);
         assert!(
-            md.contains("Critical n = 11: p_inf_crit = 1.25, flutter_freq_hz = 125"),
+            md.contains(
+                "Critical n = 11 (least over the jobs present: completeness unknown): \
+                 p_inf_crit = 1.25, flutter_freq_hz = 125"
+            ),
             "{md}"
         );
         assert!(md.contains("| 0.5 | 0 | 3 | none | - | - |"), "{md}");
@@ -959,8 +970,20 @@ mod tests {
         let md = render(&results, Format::Markdown);
         assert!(md.starts_with("Records of 2 plans"), "{md}");
         assert!(md.contains("**plan aaaaaaaa: no meta file"), "{md}");
-        assert!(md.contains("Critical n = 11: p_inf_crit = 1.25"), "{md}");
-        assert!(md.contains("Critical n = 10: p_inf_crit = 0.5"), "{md}");
+        // Without metas their completeness is not known, and said.
+        assert!(
+            md.contains("completeness unknown (no meta): 2 jobs present"),
+            "{md}"
+        );
+        let over = "(least over the jobs present: completeness unknown)";
+        assert!(
+            md.contains(&format!("Critical n = 11 {over}: p_inf_crit = 1.25")),
+            "{md}"
+        );
+        assert!(
+            md.contains(&format!("Critical n = 10 {over}: p_inf_crit = 0.5")),
+            "{md}"
+        );
         let csv = render(&results, Format::Csv);
         let rows: Vec<&str> = csv.lines().collect();
         assert_eq!(
