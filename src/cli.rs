@@ -9,10 +9,36 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use shellflutter::study::interrupt::{Interrupt, catch_file_size_signal};
+use shellflutter::study::line::LineFault;
 use shellflutter::study::plan::{Plan, Shard};
 use shellflutter::study::runner::{self, MetaAction, RunOptions, RunSummary};
 use shellflutter::study::spec::{MeshChoice, Study, as_written};
 use shellflutter::study::{MAX_JOBS_WITHOUT_FORCE, counted, plot, results, table, template};
+
+/// `eprintln!` that never panics: a closed stderr (`run … 2>&1 | true`)
+/// drops the message, and the exit code stays the work's.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
+/// `print!` of a command's output: a reader that left (EPIPE: `table … |
+/// head`) ends the command quietly with success; another failure is an
+/// error.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let mut o = std::io::stdout().lock();
+        if let Err(e) = write!(o, $($t)*).and_then(|()| o.flush()) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                return Ok(ExitCode::SUCCESS);
+            }
+            return Err(anyhow::Error::new(e).context("writing to stdout"));
+        }
+    }};
+}
 
 /// Vibration and supersonic flutter of thin cylindrical shells: parametric
 /// studies that run in parallel, resume after interruption, and turn into
@@ -194,7 +220,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
 fn write_template(kind: template::Kind, file: Option<PathBuf>) -> Result<ExitCode> {
     let file = file.unwrap_or_else(|| PathBuf::from(format!("{}.toml", kind.name())));
     if file.as_os_str() == "-" {
-        print!("{}", template::template(kind, kind.name()));
+        out!("{}", template::template(kind, kind.name()));
         return Ok(ExitCode::SUCCESS);
     }
     let text = template::template(kind, template_name(&file, kind));
@@ -212,7 +238,7 @@ fn write_template(kind: template::Kind, file: Option<PathBuf>) -> Result<ExitCod
             return Err(anyhow::Error::new(e).context(format!("writing {}", file.display())));
         }
     }
-    eprintln!(
+    say!(
         "wrote {f} ({} study of the seed shell): edit it, then `shellflutter plan {f}` and `shellflutter run {f}`",
         kind.name(),
         f = file.display()
@@ -270,7 +296,7 @@ fn run_study(
     };
     let summary = runner::run(&study, &file, &opts)?;
     report_repairs(&summary);
-    eprintln!("{}: {}", study.name, summary.one_line());
+    say!("{}: {}", study.name, summary.one_line());
     Ok(report_interruption(&summary))
 }
 
@@ -279,7 +305,7 @@ fn run_study(
 /// records of other shards.
 fn report_repairs(summary: &RunSummary) {
     if summary.truncated_bytes > 0 {
-        eprintln!(
+        say!(
             "note: cut a truncated last line ({} bytes) from {} before resuming",
             summary.truncated_bytes,
             summary.out.display()
@@ -287,29 +313,46 @@ fn report_repairs(summary: &RunSummary) {
     }
     if !summary.rejected.is_empty() {
         let aside = shellflutter::study::collector::rejected_path(&summary.out);
-        eprintln!(
-            "warning: {} lines of {} are not records of this plan: moved to {} (nothing deleted), their jobs ran again",
+        let second = summary
+            .rejected
+            .iter()
+            .filter(|r| matches!(r.fault, LineFault::Duplicate(_)))
+            .count();
+        say!(
+            "warning: {} lines of {} are not records of this plan: moved to {} (nothing deleted); {}",
             summary.rejected.len(),
             summary.out.display(),
-            aside.display()
+            aside.display(),
+            if second == summary.rejected.len() {
+                "each is a second record of a job on file, so no job runs again"
+            } else {
+                "the jobs of this plan without a record on file run (again)"
+            }
         );
         const NAMED: usize = 5;
         for r in summary.rejected.iter().take(NAMED) {
-            eprintln!("  line {}: {}", r.line, r.fault);
+            say!("  line {}: {}", r.line, r.fault);
         }
         if summary.rejected.len() > NAMED {
-            eprintln!("  ... and {} more", summary.rejected.len() - NAMED);
+            say!("  ... and {} more", summary.rejected.len() - NAMED);
         }
     }
+    if summary.meta == MetaAction::Rebuilt {
+        say!(
+            "note: {} had no meta beside it, though its lines are sealed (a version that writes metas wrote them: was the meta deleted, or the file copied without it?); every record was verified as a job of this plan, and its lines stay sealed: wrote {}",
+            summary.out.display(),
+            shellflutter::study::provenance::meta_path(&summary.out).display()
+        );
+    }
     if summary.meta == MetaAction::Adopted {
-        eprintln!(
+        say!(
             "note: {} had no meta (an older shellflutter wrote it); its records are all jobs of this plan: wrote {}",
             summary.out.display(),
             shellflutter::study::provenance::meta_path(&summary.out).display()
         );
     }
     if summary.foreign > 0 {
-        eprintln!(
+        say!(
             "note: {} records in {} are jobs of other shards of this plan",
             summary.foreign,
             summary.out.display()
@@ -323,9 +366,9 @@ fn report_interruption(summary: &RunSummary) -> ExitCode {
         return ExitCode::SUCCESS;
     };
     if i.dropped_in_flight {
-        eprintln!("interrupted again: the jobs in flight were dropped (they rerun on resume)");
+        say!("interrupted again: the jobs in flight were dropped (they rerun on resume)");
     }
-    eprintln!(
+    say!(
         "interrupted: {} done, {} left; rerun the same command to resume",
         summary.done(),
         summary.left()
@@ -337,7 +380,7 @@ fn report_interruption(summary: &RunSummary) -> ExitCode {
 fn show_plan(path: &Path, shard: Option<Shard>) -> Result<ExitCode> {
     let file = path.display().to_string();
     let study = Study::from_path(path)?;
-    print!(
+    out!(
         "{}",
         describe_plan(&study, &file, shard.unwrap_or(Shard::ALL))?
     );
@@ -356,7 +399,7 @@ fn print_table(paths: &[PathBuf], format: TableFormat, require_complete: bool) -
         TableFormat::Md => table::Format::Markdown,
         TableFormat::Csv => table::Format::Csv,
     };
-    print!("{}", table::render(&res, format));
+    out!("{}", table::render(&res, format));
     Ok(ExitCode::SUCCESS)
 }
 
@@ -367,6 +410,8 @@ fn write_plot(
     require_complete: bool,
     axes: PlotAxes,
 ) -> Result<ExitCode> {
+    // The refusals of `run --out`, and never over an input.
+    plot::check_figure_out(out, paths)?;
     let res = results::read_results(paths)?;
     warn_unreadable(&res);
     check_complete(&res, require_complete)?;
@@ -377,7 +422,7 @@ fn write_plot(
     }
     .with_context(|| list(paths))?;
     plot::write_svg(&fig, out)?;
-    eprintln!(
+    say!(
         "wrote {} ({}: {})",
         out.display(),
         counted(fig.curves.len() as u64, "curve", "curves"),
@@ -397,29 +442,29 @@ fn list(paths: &[PathBuf]) -> String {
 fn warn_unreadable(res: &results::Results) {
     let plans = res.plans();
     if plans.len() > 1 {
-        eprintln!(
+        say!(
             "note: records of {} plans in these files, shown apart (never merged):",
             plans.len()
         );
         for p in &plans {
-            eprintln!("  {}", res.describe_plan(p));
+            say!("  {}", res.describe_plan(p));
         }
     }
     if !res.faults.is_empty() {
-        eprintln!(
+        say!(
             "warning: skipped {} lines that are not records (`run` on the same output moves them aside and reruns their jobs):",
             res.faults.len()
         );
         const NAMED: usize = 5;
         for (file, line, fault) in res.faults.iter().take(NAMED) {
-            eprintln!("  {} line {line}: {fault}", file.display());
+            say!("  {} line {line}: {fault}", file.display());
         }
         if res.faults.len() > NAMED {
-            eprintln!("  ... and {} more", res.faults.len() - NAMED);
+            say!("  ... and {} more", res.faults.len() - NAMED);
         }
     }
     if res.duplicates > 0 {
-        eprintln!(
+        say!(
             "note: {} duplicate records of a job of the same plan ignored (first kept)",
             res.duplicates
         );
@@ -440,7 +485,12 @@ fn check_complete(res: &results::Results, require: bool) -> Result<()> {
         .into());
     }
     for c in &incomplete {
-        eprintln!("warning: {c}: its critical n is the least over the jobs present");
+        // Only flutter tables name a critical n.
+        if res.has(shellflutter::study::spec::Analysis::Flutter) {
+            say!("warning: {c}: its critical n is the least over the jobs present");
+        } else {
+            say!("warning: {c}");
+        }
     }
     Ok(())
 }

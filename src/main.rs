@@ -24,7 +24,9 @@ fn main() -> ExitCode {
                     msg = format!("{msg}: {c}");
                 }
             }
-            eprintln!("error: {msg}");
+            // A closed stderr must not turn the exit code into a panic's.
+            let _ =
+                std::io::Write::write_fmt(&mut std::io::stderr(), format_args!("error: {msg}\n"));
             let bad_input = e.chain().any(|c| {
                 c.downcast_ref::<StudyError>()
                     .is_some_and(StudyError::is_bad_input)

@@ -705,3 +705,210 @@ fn a_huge_forced_plan_starts_at_once_and_honours_a_signal() {
         }
     }
 }
+
+#[test]
+fn grids_whose_values_coincide_as_floats_are_refused_naming_the_key() {
+    // pm = { from = 0.5, to = 0.5000000000000002, count = 4 } passed `plan`;
+    // the run wrote two records with one id, and every resume said "their
+    // jobs ran again" while running none, "incomplete: 3 of 4" forever.
+    let dir = tmpdir("hostile-coincide");
+    for pm in [
+        "{ from = 0.5, to = 0.5000000000000002, count = 4 }",
+        "{ from = 0.5, to = 0.5000000000000002, step = 1e-16 }",
+    ] {
+        let study = write(&dir, "s.toml", &small_modes("coincide", "[1, 2]", pm));
+        let o = go(&["plan", p(&study)]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{pm}: {err}");
+        assert!(
+            err.contains("grid.pm = {") && err.contains("coincide"),
+            "{pm}: {err}"
+        );
+    }
+    // Distinct values however close stay accepted.
+    let fine = write(
+        &dir,
+        "fine.toml",
+        &small_modes("fine", "[1]", "{ from = 0.5, to = 0.5000001, count = 4 }"),
+    );
+    go_ok(&["plan", p(&fine)]);
+}
+
+#[test]
+fn plot_never_overwrites_an_input_results_a_study_or_a_meta() {
+    // `plot d.jsonl --out d.jsonl` replaced the records with SVG (exit 0);
+    // `--out study.toml` and `--out x.meta.json` too.
+    let dir = tmpdir("hostile-plot-out");
+    let (study, reference) = study_and_reference(&dir);
+    let log = write(&dir, "notes.txt", "my notes\n");
+    let other = dir.join("other.jsonl");
+    std::fs::copy(&reference, &other).unwrap();
+    let alias = dir.join("figure.svg");
+    std::fs::hard_link(&reference, &alias).unwrap();
+    for target in [
+        reference.clone(),
+        study.clone(),
+        meta_path(&reference),
+        other.clone(),
+        log.clone(),
+        alias.clone(),
+    ] {
+        let before = std::fs::read(&target).unwrap();
+        let o = go(&["plot", p(&reference), "--out", p(&target)]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}: {}",
+            target.display(),
+            stderr(&o)
+        );
+        assert!(
+            stderr(&o).contains("refusing to write into"),
+            "{}",
+            stderr(&o)
+        );
+        assert_eq!(
+            std::fs::read(&target).unwrap(),
+            before,
+            "{}",
+            target.display()
+        );
+    }
+    std::fs::remove_file(&alias).unwrap();
+    // A figure is written, and written again over itself.
+    let svg = dir.join("f.svg");
+    go_ok(&["plot", p(&reference), "--out", p(&svg)]);
+    go_ok(&["plot", p(&reference), "--out", p(&svg)]);
+
+    // A modes plan and a flutter plan: a figure shows one kind, so the plot
+    // is refused, not drawn from one while its title says "(2 plans)".
+    let flutter = write(
+        &dir,
+        "f.toml",
+        &study_support::small_flutter("fl", "[20, 21]", "[0.0]", 6, ""),
+    );
+    let fl = dir.join("fl.jsonl");
+    go_ok(&["run", p(&flutter), "--out", p(&fl)]);
+    let o = go(&[
+        "plot",
+        p(&reference),
+        p(&fl),
+        "--out",
+        p(&dir.join("mixed.svg")),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("plot their files apart"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("mixed.svg").exists());
+}
+
+#[test]
+fn messages_say_what_happened() {
+    let dir = tmpdir("hostile-messages");
+    let (study, reference) = study_and_reference(&dir);
+    let out = dir.join("out.jsonl");
+
+    // A second copy of a record: no job runs again, and it says so.
+    let mut lines = lines_of(&reference);
+    lines.push(lines[3].clone());
+    setup(&reference, &out, &lines);
+    let o = go_ok(&["run", p(&study), "--out", p(&out)]);
+    let err = stderr(&o);
+    assert!(err.contains("so no job runs again"), "{err}");
+    assert!(!err.contains("their jobs ran again"), "{err}");
+
+    // A grid key the analysis ignores is still checked.
+    let ignored = write(
+        &dir,
+        "ignored.toml",
+        &small_modes("ignored", "[1]", "[0.0]").replace("px = [0.0]", "px = [0.0]\nmach = [-7.0]"),
+    );
+    let o = go(&["plan", p(&ignored)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("grid.mach = -7"), "{}", stderr(&o));
+
+    // E = 1e308 overflows the matrices: out of the model's range, not buckled.
+    let huge_e = write(
+        &dir,
+        "e.toml",
+        &small_modes("e", "[1]", "[0.0]").replace("E = 1.6e7", "E = 1e308"),
+    );
+    assert!(
+        std::fs::read_to_string(&huge_e)
+            .unwrap()
+            .contains("E = 1e308")
+    );
+    let e_out = dir.join("e.jsonl");
+    go_ok(&["run", p(&huge_e), "--out", p(&e_out)]);
+    let text = std::fs::read_to_string(&e_out).unwrap();
+    assert!(text.contains("out of the model's range"), "{text}");
+    assert!(!text.contains("buckled"), "{text}");
+
+    // A huge value is shown short, not as a 309-digit decimal.
+    let big = write(
+        &dir,
+        "big.toml",
+        &study_support::small_flutter("big", "[20]", "[0.0]", 6, "")
+            .replace("mach = [3.0]", "mach = [1e308]"),
+    );
+    let o = go_ok(&["plan", p(&big)]);
+    assert!(stdout(&o).contains("1e308"), "{}", stdout(&o));
+    assert!(
+        !stdout(&o).contains("0000000000000000000000"),
+        "{}",
+        stdout(&o)
+    );
+
+    // `--out newdir/`: a directory by its name, though none exists.
+    let o = go(&[
+        "run",
+        p(&study),
+        "--out",
+        &format!("{}/", dir.join("newdir").display()),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("ends in / and so names a directory"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("Is a directory"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_deleted_lock_file_is_named_as_deleted() {
+    // The lock error named a file that no longer existed as "the lock".
+    let dir = tmpdir("hostile-lock-deleted");
+    let study = write(
+        &dir,
+        "s.toml",
+        &small_modes("lock", "{ from = 1, to = 30, step = 1 }", GRID_PM),
+    );
+    let out = dir.join("out.jsonl");
+    let mut child = bin()
+        .args(["run", p(&study), "--out", p(&out), "--threads", "1"])
+        .env(DELAY_ENV, "100")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for("a record on file", &mut child, || line_count(&out) >= 1);
+    std::fs::remove_file(lock_path(&out)).unwrap();
+    let o = go(&["run", p(&study), "--out", p(&out)]);
+    let err = stderr(&o);
+    signal(&child, libc::SIGKILL);
+    let _ = wait_end(child);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("being written by another run"), "{err}");
+    assert!(
+        err.contains(&format!(
+            "{} was deleted: the lock on {} itself holds",
+            lock_path(&out).display(),
+            out.display()
+        )),
+        "{err}"
+    );
+}

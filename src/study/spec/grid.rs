@@ -176,7 +176,7 @@ impl Axis {
     pub fn describe(&self) -> String {
         match self {
             Self::List(v) => {
-                let items: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+                let items: Vec<String> = v.iter().map(|&x| shown(x)).collect();
                 format!("[{}]", items.join(", "))
             }
             Self::Linear {
@@ -306,7 +306,14 @@ impl Validator<'_> {
             ),
         );
 
-        if let Some(Some(m)) = &mach {
+        // Keys the analysis ignores are checked as if it used them (SPEC §3:
+        // checked, then ignored).
+        let given = |used: &Option<Option<Axis>>, raw: &Option<RawAxis>, name: &str| match used {
+            Some(Some(a)) => Some(a.clone()),
+            Some(None) => raw.as_ref().and_then(|r| self.axis(name, r).ok()),
+            None => None,
+        };
+        if let Some(m) = &given(&mach, &g.mach, "grid.mach") {
             let check = self.check_values(m, "grid.mach", |x| {
                 (x > 1.0)
                     .then_some(())
@@ -314,7 +321,7 @@ impl Validator<'_> {
             });
             keep(&mut errors, check);
         }
-        if let Some(Some(p)) = &p_inf {
+        if let Some(p) = &given(&p_inf, &g.p_inf, "grid.p_inf") {
             // p∞ = 0: free vibration (backbones of the nonlinear structure).
             let check = self.check_values(p, "grid.p_inf", |x| {
                 (x > 0.0 || (x == 0.0 && !lco))
@@ -323,7 +330,7 @@ impl Validator<'_> {
             });
             keep(&mut errors, check);
         }
-        if let Some(Some(a)) = &amplitude {
+        if let Some(a) = &given(&amplitude, &g.amplitude, "grid.amplitude") {
             let check = self.check_values(a, "grid.amplitude", |x| {
                 (x > 0.0)
                     .then_some(())
@@ -384,6 +391,9 @@ impl Validator<'_> {
                 } else {
                     last_step
                 };
+                if let Some(reason) = coinciding(from, step, count, last) {
+                    return Err(self.invalid(key, shown, reason));
+                }
                 Ok(Axis::Linear {
                     from,
                     step,
@@ -417,6 +427,9 @@ impl Validator<'_> {
                 } else {
                     0.0
                 };
+                if let Some(reason) = coinciding(from, step, count as u64, to) {
+                    return Err(self.invalid(key, shown, reason));
+                }
                 Ok(Axis::Linear {
                     from,
                     step,
@@ -449,8 +462,46 @@ impl Validator<'_> {
             }
         };
         for x in probe {
-            check(x).map_err(|reason| self.invalid(key, x, reason))?;
+            check(x).map_err(|reason| self.invalid(key, shown(x), reason))?;
         }
         Ok(())
+    }
+}
+
+/// Why a range's values would coincide as floats (two jobs with one id),
+/// or `None`: its step must exceed twice the spacing of floats at its
+/// largest magnitude (so that `from + i·step` rounds to distinct values),
+/// and its count must stay within the integers a float holds exactly.
+fn coinciding(from: f64, step: f64, count: u64, last: f64) -> Option<String> {
+    if count <= 1 {
+        return None;
+    }
+    if count > 1 << 53 {
+        return Some(format!(
+            "{count} values: more than a float's 2^53 exact positions (values would coincide)"
+        ));
+    }
+    let m = from.abs().max(last.abs());
+    let spacing = m.next_up() - m;
+    (step <= 2.0 * spacing).then(|| {
+        format!(
+            "its values coincide after rounding to floats: the step {} is not above twice the \
+             spacing of floats near {} ({}), so two jobs would have one id; widen the range \
+             or give fewer values",
+            shown(step),
+            shown(m),
+            shown(spacing)
+        )
+    })
+}
+
+/// A value as short text: `{x}`, or `{x:e}` when that would be long
+/// (1e308 is not a 309-digit decimal).
+pub fn shown(x: f64) -> String {
+    let plain = format!("{x}");
+    if plain.len() > 16 {
+        format!("{x:e}")
+    } else {
+        plain
     }
 }
