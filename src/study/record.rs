@@ -322,6 +322,9 @@ fn waves_json(b: &ContinuedBranch, w: &Waves) -> Vec<serde_json::Value> {
                     if !r.notes.is_empty() {
                         v["note"] = r.notes.join("; ").into();
                     }
+                    if let Some(e) = r.end {
+                        v["end"] = e.into();
+                    }
                 }
             }
             v

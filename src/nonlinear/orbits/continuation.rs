@@ -94,6 +94,97 @@ pub struct ContinuationOptions {
     /// How each orbit is found (`tol` and `max_iterations` are the
     /// shooting's; the harmonic balance has its own).
     pub solver: PeriodicSolver,
+    /// Where the branch ends before `orbits` ([`BranchStop`]); `None`: at
+    /// `orbits` (or a failed corrector).
+    pub stop: Option<BranchStop>,
+}
+
+/// The limits a branch ends at besides its orbit budget (`orbits`), and the
+/// question it answers: the lowest stable limit cycle.
+///
+/// ```text
+/// stable stretch passed   an unstable orbit after stable ones, the branch moving to higher p
+///                         (dp∞ > 0 over the last step): a lower stable cycle beyond would need
+///                         the branch to turn back below, which the limits below bound
+/// p floor                 p∞ / p_c < p_min
+/// amplitude cap           A/h > amplitude_max
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BranchStop {
+    /// `continuation_p_min`.
+    pub p_min: f64,
+    /// `continuation_amplitude_max`.
+    pub amplitude_max: f64,
+}
+
+/// Why a branch ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BranchEnd {
+    StableStretchPassed,
+    PFloor,
+    AmplitudeCap,
+    /// `orbits` orbits.
+    OrbitBudget,
+    /// The corrector failed at the smallest step; the reason.
+    CorrectorFailed(String),
+}
+
+impl BranchEnd {
+    /// The record's `end`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            BranchEnd::StableStretchPassed => "stable-stretch-passed",
+            BranchEnd::PFloor => "p-floor",
+            BranchEnd::AmplitudeCap => "amplitude-cap",
+            BranchEnd::OrbitBudget => "orbit-budget",
+            BranchEnd::CorrectorFailed(_) => "corrector-failed",
+        }
+    }
+
+    /// Why the corrector failed (`None` for the other ends).
+    pub fn failure(&self) -> Option<&str> {
+        match self {
+            BranchEnd::CorrectorFailed(why) => Some(why),
+            _ => None,
+        }
+    }
+}
+
+/// [`BranchStop`] over a branch's orbits, in order.
+#[derive(Debug, Clone)]
+pub struct StopRule {
+    stop: BranchStop,
+    seen_stable: bool,
+    last_p: Option<f64>,
+}
+
+impl StopRule {
+    pub fn new(stop: BranchStop) -> Self {
+        Self {
+            stop,
+            seen_stable: false,
+            last_p: None,
+        }
+    }
+
+    /// After an orbit (p∞/p_c, A/h, stable in the whole basis): where the
+    /// branch ends with it, if it does.
+    pub fn after(&mut self, p_over_pc: f64, amplitude: f64, stable: bool) -> Option<BranchEnd> {
+        let rising = self.last_p.is_some_and(|p| p_over_pc > p);
+        self.last_p = Some(p_over_pc);
+        if stable {
+            self.seen_stable = true;
+        } else if self.seen_stable && rising {
+            return Some(BranchEnd::StableStretchPassed);
+        }
+        if p_over_pc < self.stop.p_min {
+            return Some(BranchEnd::PFloor);
+        }
+        if amplitude > self.stop.amplitude_max {
+            return Some(BranchEnd::AmplitudeCap);
+        }
+        None
+    }
 }
 
 impl Default for ContinuationOptions {
@@ -105,6 +196,7 @@ impl Default for ContinuationOptions {
             step: 0.05,
             first_amplitude: 0.05,
             solver: PeriodicSolver::HarmonicBalance(HarmonicBalanceOptions::default()),
+            stop: None,
         }
     }
 }
@@ -262,6 +354,85 @@ fn arclength_step<S: PeriodicSystem + ?Sized>(
     let ob = observed(s, sc, b);
     Ok(arclength_corrector(s, sc, a, b, tau, ds, opts)?
         .filter(|o| distance(&observed(s, sc, o), &ob) <= 2.0 * ds))
+}
+
+/// A branch's tangent at one harmonic-balance orbit ([`hb::tangent`]): the
+/// step of the unknowns (series, T, p, unscaled) per unit of observed
+/// arclength, and its unit observed direction; `None` for shooting orbits
+/// or where the bordered system is singular.
+struct Tangent {
+    series: hb::FourierSeries,
+    period: f64,
+    p_inf: f64,
+    observed: [f64; 3],
+}
+
+fn tangent_at<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    b: &PeriodicOrbit,
+    secant: [f64; 3],
+    opts: &ContinuationOptions,
+) -> Option<Tangent> {
+    let PeriodicSolver::HarmonicBalance(o) = &opts.solver else {
+        return None;
+    };
+    let g = Guess::of(b).hb(s.coordinates(), o);
+    let (dq, dt, dp) = hb::tangent(s, sc, &g, secant, o)?;
+    let n = s.coordinates();
+    let lead = s.lead();
+    let da = dq.coef[lead]
+        + (1..=dq.harmonics)
+            .map(|k| dq.coef[(2 * k - 1) * n + lead])
+            .sum::<f64>();
+    let norm = (da * da + dt * dt + dp * dp).sqrt();
+    if !(norm.is_finite() && norm > 0.0) {
+        return None;
+    }
+    let h = s.length_scale();
+    let mut series = dq;
+    series.coef.iter_mut().for_each(|v| *v *= h / norm);
+    Some(Tangent {
+        series,
+        period: dt * sc.t0 / norm,
+        p_inf: dp * sc.p_c / norm,
+        observed: [da / norm, dt / norm, dp / norm],
+    })
+}
+
+/// One pseudo-arclength step of length `ds` from `b` along its tangent `t`
+/// (the predictor and the hyperplane's normal both the tangent at `b`:
+/// the restart after a failed secant step), filtered as [`arclength_step`].
+fn tangent_step<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    b: &PeriodicOrbit,
+    t: &Tangent,
+    ds: f64,
+    opts: &ContinuationOptions,
+) -> Result<Option<PeriodicOrbit>> {
+    let PeriodicSolver::HarmonicBalance(o) = &opts.solver else {
+        return Ok(None);
+    };
+    let ob = observed(s, sc, b);
+    let gb = Guess::of(b).hb(s.coordinates(), o);
+    let mut series = gb.series.clone();
+    for (v, d) in series.coef.iter_mut().zip(&t.series.coef) {
+        *v += ds * d;
+    }
+    let guess = HbGuess {
+        series,
+        period: b.period + ds * t.period,
+        p_inf: b.p_inf + ds * t.p_inf,
+    };
+    let c = t.observed;
+    let rhs = c.iter().zip(&ob).map(|(t, o)| t * o).sum::<f64>() + ds;
+    let orbit = match hb::solve(s, sc, guess, Closure::Linear { c, rhs }, o) {
+        Ok(orbit) => orbit,
+        Err(Error::HarmonicBalanceNotConverged { .. }) => None,
+        Err(e) => return Err(e),
+    };
+    Ok(orbit.filter(|o| distance(&observed(s, sc, o), &ob) <= 2.0 * ds))
 }
 
 /// The Euclidean distance of two observed triples.
@@ -699,13 +870,42 @@ pub fn continue_branch<S: PeriodicSystem + ?Sized>(
 
 /// [`continue_branch`], keeping the orbits found when the corrector fails
 /// past the first two: those, and why the branch stopped short (`None`:
-/// all `orbits` orbits).
+/// all `orbits` orbits, or a limit of `opts.stop`).
 pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
     s: &S,
     p_c: f64,
     omega: f64,
     opts: &ContinuationOptions,
 ) -> Result<(Vec<PeriodicOrbit>, Option<String>)> {
+    let (branch, end) = continue_branch_until(s, p_c, omega, opts, |o| Ok(o.stable))?;
+    Ok((branch, end.failure().map(str::to_string)))
+}
+
+/// [`continue_branch_partial`] ending where `opts.stop` says
+/// ([`BranchStop`]), each orbit's stability given by `stable` (called once
+/// per orbit, in order, only with a stop: the whole basis' verdict of an
+/// orbit found on a subspace); the orbits and why the branch ended.
+///
+/// The arclength step: the secant of the last two orbits predicts; on a
+/// failed step (the corrector does not converge, lands farther than two
+/// steps away, falls onto the trivial equilibrium, or needs 40 % more
+/// harmonics than the last orbit: the orbit changing faster than the step)
+/// the predictor restarts from the last orbit alone, along its tangent (the
+/// bordered Jacobian's null vector, [`hb::tangent`]; the arclength's
+/// hyperplane normal to it), at the same step and then halved down to 1/32;
+/// after a failure the step grows back only when the corrector contracts
+/// fast (at most 5 iterations).
+pub fn continue_branch_until<S, F>(
+    s: &S,
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+    mut stable: F,
+) -> Result<(Vec<PeriodicOrbit>, BranchEnd)>
+where
+    S: PeriodicSystem + ?Sized,
+    F: FnMut(&PeriodicOrbit) -> Result<bool>,
+{
     let h = s.length_scale();
     let lead = s.lead();
     let sc = Scales::of_hopf(s, p_c, omega);
@@ -810,10 +1010,29 @@ pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
         }
         HopfType::Subcritical => amplitude_pair(probe?)?,
     };
+    let mut rule = opts.stop.map(StopRule::new);
+    let mut judge = |o: &PeriodicOrbit| -> Result<Option<BranchEnd>> {
+        match &mut rule {
+            Some(r) => {
+                let st = stable(o)?;
+                Ok(r.after(o.p_inf / p_c, o.amplitude, st))
+            }
+            None => Ok(None),
+        }
+    };
+    for k in 0..branch.len() {
+        if let Some(end) = judge(&branch[k])? {
+            branch.truncate(k + 1);
+            return Ok((branch, end));
+        }
+    }
     // The arclength step: halved (down to 1/32 of the option) when the
     // corrector fails or lands on the trivial equilibrium, doubled back
-    // towards the option after each orbit it converges.
+    // towards the option after each orbit it converges (after a failure,
+    // only when it contracts fast).
     let mut shrink = 1.0f64;
+    let mut tangent: Option<Tangent> = None;
+    let mut failed_before = false;
     while branch.len() < opts.orbits {
         let k = branch.len();
         let (xa, xb) = (
@@ -831,40 +1050,70 @@ pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
             opts.step
         };
         let ds = full * shrink;
-        let failure = match arclength_step(s, &sc, &branch[k - 2], &branch[k - 1], tau, ds, opts)? {
+        let step = match &tangent {
+            None => arclength_step(s, &sc, &branch[k - 2], &branch[k - 1], tau, ds, opts)?,
+            Some(t) => tangent_step(s, &sc, &branch[k - 1], t, ds, opts)?,
+        };
+        let last = &branch[k - 1];
+        let failure = match step {
             // The trivial equilibrium q = 0 is a "periodic orbit" of every
             // period, and a long step can land the corrector on it: a branch
             // does not lose three decades of amplitude in one step, so that
             // is a failed step, not an orbit.
-            Some(o) if o.amplitude < 1e-3 * branch[k - 1].amplitude || o.amplitude < 1e-9 => {
+            Some(o) if o.amplitude < 1e-3 * last.amplitude || o.amplitude < 1e-9 => {
                 format!(
                     "the corrector fell onto the trivial equilibrium after orbit {k} (p_inf = \
                      {:.6}, A/h {:.3e} -> {:.3e})",
-                    branch[k - 1].p_inf,
-                    branch[k - 1].amplitude,
-                    o.amplitude
+                    last.p_inf, last.amplitude, o.amplitude
+                )
+            }
+            // The orbit's shape changing faster than the step follows it
+            // (harmonics grown by 40 % or more in one step: a sharp turn of
+            // the branch in the coordinates the arclength does not measure).
+            Some(o)
+                if shrink > 0.125 && o.harmonics >= 10 && 5 * o.harmonics >= 7 * last.harmonics =>
+            {
+                format!(
+                    "the harmonics needed jumped from {} to {} after orbit {k} (p_inf = {:.6})",
+                    last.harmonics, o.harmonics, last.p_inf
                 )
             }
             Some(o) => {
+                let fast = o.iterations <= 5;
                 branch.push(o);
-                shrink = (2.0 * shrink).min(1.0);
+                if let Some(end) = judge(&branch[k])? {
+                    return Ok((branch, end));
+                }
+                if !failed_before || fast {
+                    shrink = (2.0 * shrink).min(1.0);
+                }
+                tangent = None;
                 continue;
             }
             None => format!(
                 "corrector did not converge within 2 steps of orbit {k} (p_inf = {:.6})",
-                branch[k - 1].p_inf
+                last.p_inf
             ),
         };
+        failed_before = true;
+        // A failed step: first the same step again from the last orbit
+        // alone, along its tangent, then halved.
+        if tangent.is_none() {
+            if let Some(t) = tangent_at(s, &sc, last, tau, opts) {
+                tangent = Some(t);
+                continue;
+            }
+        }
         if shrink <= 1.0 / 32.0 {
             let why = format!(
-                "continuation: {failure}, down to 1/32 of the arclength step; use a smaller \
-                 continuation_step"
+                "continuation: {failure}, down to 1/32 of the arclength step from the tangent at \
+                 the last orbit; use a smaller continuation_step"
             );
-            return Ok((branch, Some(why)));
+            return Ok((branch, BranchEnd::CorrectorFailed(why)));
         }
         shrink *= 0.5;
     }
-    Ok((branch, None))
+    Ok((branch, BranchEnd::OrbitBudget))
 }
 
 /// The orbit with q_lead(0)/h = `a` and p free, by the solver of `opts`

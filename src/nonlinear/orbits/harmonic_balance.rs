@@ -355,6 +355,117 @@ fn parameter_column(n: usize, ev: &Evaluation, nb: usize) -> Vec<f64> {
     out
 }
 
+/// Newton's matrix at an evaluation: the rows of R = 0 and of the phase in
+/// the unknowns (Q/h, T/T₀, and p/p_c when free), and the closure's row
+/// (module docs; all scaled).
+fn bordered_jacobian(
+    sc: &Scales,
+    ev: &Evaluation,
+    n: usize,
+    lead: usize,
+    h: f64,
+    nh: usize,
+    period: f64,
+    closure: Closure,
+) -> Mat<f64> {
+    let nb = 2 * nh + 1;
+    let dim = n * nb;
+    let free_p = matches!(closure, Closure::Linear { .. });
+    let size = dim + 1 + free_p as usize;
+    let omega0 = 2.0 * PI / sc.t0;
+    let omega = 2.0 * PI / period;
+    // Unknowns: Q/h (dim), T/T₀, and p/p_c when free.
+    let mut jac = Mat::<f64>::zeros(size, size);
+    let sres = 1.0 / (h * omega0 * omega0);
+    for c in 0..dim {
+        for r in 0..dim {
+            jac[(r, c)] = ev.jq[(r, c)];
+        }
+    }
+    // ∂/∂(T/T₀) = ∂R/∂ω · dω/d(T/T₀) = ∂R/∂ω · (−ω² T₀ / 2π) (scaled).
+    let dw = -omega * omega * sc.t0 / (2.0 * PI);
+    let dp = if free_p {
+        parameter_column(n, ev, nb)
+    } else {
+        Vec::new()
+    };
+    for r in 0..dim {
+        jac[(r, dim)] = ev.domega[r] * dw * sres;
+        if free_p {
+            jac[(r, dim + 1)] = dp[r] * sc.p_c * sres;
+        }
+    }
+    for k in 1..=nh {
+        jac[(dim, 2 * k * n + lead)] = k as f64;
+    }
+    if let Closure::Linear { c, .. } = closure {
+        jac[(dim + 1, lead)] = c[0];
+        for k in 1..=nh {
+            jac[(dim + 1, (2 * k - 1) * n + lead)] = c[0];
+        }
+        jac[(dim + 1, dim)] = c[1];
+        jac[(dim + 1, dim + 1)] = c[2];
+    }
+    jac
+}
+
+/// The branch's tangent at a converged orbit (series, T, p), from the orbit
+/// alone: the null vector of the rows of R = 0 and of the phase, bordered
+/// by the row `c` of the observed triple (q_lead(0)/h, T/T₀, p/p_c),
+///
+/// ```text
+/// [ ∂(R, phase)/∂(Q/h, T/T₀, p/p_c) ; c·∂obs ] t = [0 ; 1]
+/// ```
+///
+/// so that c · obs(t) = 1 (c the last secant: the tangent keeps the branch's
+/// direction); `None` when the evaluation leaves the physical range.
+/// Returned as (dQ/h series, dT/T₀, dp/p_c).
+pub fn tangent<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    orbit: &HbGuess,
+    c: [f64; 3],
+    opts: &HarmonicBalanceOptions,
+) -> Option<(FourierSeries, f64, f64)> {
+    let n = s.coordinates();
+    let lead = s.lead();
+    let omega0 = 2.0 * PI / sc.t0;
+    let nh = orbit.series.harmonics;
+    let dim = n * (2 * nh + 1);
+    let omega = 2.0 * PI / orbit.period;
+    let ev = evaluate(
+        s,
+        &orbit.series,
+        omega,
+        orbit.p_inf,
+        omega0,
+        opts.degree,
+        true,
+    )?;
+    let closure = Closure::Linear { c, rhs: 0.0 };
+    let jac = bordered_jacobian(
+        sc,
+        &ev,
+        n,
+        lead,
+        s.length_scale(),
+        nh,
+        orbit.period,
+        closure,
+    );
+    let e = Mat::from_fn(dim + 2, 1, |r, _| (r == dim + 1) as u8 as f64);
+    let t = jac.partial_piv_lu().solve(&e);
+    if !(0..dim + 2).all(|r| t[(r, 0)].is_finite()) {
+        return None;
+    }
+    let series = FourierSeries {
+        coordinates: n,
+        harmonics: nh,
+        coef: (0..dim).map(|r| t[(r, 0)]).collect(),
+    };
+    Some((series, t[(dim, 0)], t[(dim + 1, 0)]))
+}
+
 /// q_lead(0)/h of a scaled series (module docs: the amplitude).
 fn lead_at_zero(series: &FourierSeries, lead: usize, h: f64) -> f64 {
     let n = series.coordinates;
@@ -442,38 +553,7 @@ fn newton<S: PeriodicSystem + ?Sized>(
                 iterations: it,
             }));
         }
-        // Unknowns: Q/h (dim), T/T₀, and p/p_c when free.
-        let mut jac = Mat::<f64>::zeros(size, size);
-        let sres = 1.0 / (h * omega0 * omega0);
-        for c in 0..dim {
-            for r in 0..dim {
-                jac[(r, c)] = ev.jq[(r, c)];
-            }
-        }
-        // ∂/∂(T/T₀) = ∂R/∂ω · dω/d(T/T₀) = ∂R/∂ω · (−ω² T₀ / 2π) (scaled).
-        let dw = -omega * omega * sc.t0 / (2.0 * PI);
-        let dp = if free_p {
-            parameter_column(n, &ev, nb)
-        } else {
-            Vec::new()
-        };
-        for r in 0..dim {
-            jac[(r, dim)] = ev.domega[r] * dw * sres;
-            if free_p {
-                jac[(r, dim + 1)] = dp[r] * sc.p_c * sres;
-            }
-        }
-        for k in 1..=nh {
-            jac[(dim, 2 * k * n + lead)] = k as f64;
-        }
-        if let Closure::Linear { c, .. } = closure {
-            jac[(dim + 1, lead)] = c[0];
-            for k in 1..=nh {
-                jac[(dim + 1, (2 * k - 1) * n + lead)] = c[0];
-            }
-            jac[(dim + 1, dim)] = c[1];
-            jac[(dim + 1, dim + 1)] = c[2];
-        }
+        let jac = bordered_jacobian(sc, &ev, n, lead, h, nh, period, closure);
         let rhs = Mat::from_fn(size, 1, |r, _| {
             if r < dim {
                 -ev.residual[r]

@@ -22,7 +22,7 @@ use super::bifurcation::{
 use super::symmetry::{FixedSubspace, O2Action};
 use super::travelling::{TravellingWave, WaveProblem};
 use crate::error::Result;
-use crate::nonlinear::orbits::continuation::{ContinuationOptions, HopfType};
+use crate::nonlinear::orbits::continuation::{BranchEnd, ContinuationOptions, HopfType};
 use crate::nonlinear::orbits::periodic::{PeriodicOrbit, PeriodicSystem};
 use std::f64::consts::PI;
 
@@ -86,11 +86,29 @@ pub fn standing_in_full_basis<S: PeriodicSystem + ?Sized>(
     omega: f64,
     opts: &ContinuationOptions,
 ) -> Result<StandingBranch> {
+    standing_in_full_basis_from(full, sub, branch, Vec::new(), folds, p_c, omega, opts)
+}
+
+/// [`standing_in_full_basis`] with the multipliers of the branch's first
+/// orbits already known (`known`, in order: those the continuation took
+/// to decide where to stop); the others are computed.
+#[allow(clippy::too_many_arguments)]
+pub fn standing_in_full_basis_from<S: PeriodicSystem + ?Sized>(
+    full: &S,
+    sub: &FixedSubspace<'_, S>,
+    branch: &[PeriodicOrbit],
+    known: Vec<StandingWaveStability>,
+    folds: &[(usize, PeriodicOrbit)],
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+) -> Result<StandingBranch> {
     let steps = monodromy_steps(sub, omega);
-    let stability = branch
-        .iter()
-        .map(|o| standing_wave_stability(full, sub, o, steps))
-        .collect::<Result<Vec<_>>>()?;
+    let mut stability = known;
+    stability.truncate(branch.len());
+    for o in &branch[stability.len()..] {
+        stability.push(standing_wave_stability(full, sub, o, steps)?);
+    }
     let located =
         standing_wave_bifurcations(full, sub, branch, &stability, p_c, omega, steps, opts)?;
     let mut bifurcations = located.bifurcations;
@@ -124,6 +142,8 @@ pub fn standing_in_full_basis<S: PeriodicSystem + ?Sized>(
 pub struct TravellingBranch {
     pub waves: Vec<TravellingWave>,
     pub hopf_type: HopfType,
+    /// Why the branch ended.
+    pub end: BranchEnd,
     pub bifurcations: Vec<Bifurcation>,
     /// Why the branch stopped short of its orbits, and why a bifurcation
     /// between two waves was not located.
@@ -142,11 +162,13 @@ pub fn travelling_branch<S: PeriodicSystem + ?Sized>(
     opts: &ContinuationOptions,
 ) -> Result<TravellingBranch> {
     let problem = WaveProblem::new(full, action)?;
-    let (waves, hopf_type, stopped) = problem.continue_branch_partial(p_c, omega, opts)?;
+    let (waves, hopf_type, end) = problem.continue_branch_until(p_c, omega, opts)?;
     let located = travelling_wave_bifurcations(&problem, &waves, p_c, omega, opts)?;
+    let stopped = end.failure().map(str::to_string);
     Ok(TravellingBranch {
         waves,
         hopf_type,
+        end,
         bifurcations: located.bifurcations,
         notes: stopped.into_iter().chain(located.failed).collect(),
     })

@@ -33,7 +33,7 @@
 
 use super::symmetry::{FixedSubspace, O2Action};
 use crate::error::{Error, Result};
-use crate::nonlinear::orbits::continuation::{ContinuationOptions, HopfType};
+use crate::nonlinear::orbits::continuation::{BranchEnd, ContinuationOptions, HopfType, StopRule};
 use crate::nonlinear::orbits::fourier::FourierSeries;
 use crate::nonlinear::orbits::harmonic_balance::Closure;
 use crate::nonlinear::orbits::periodic::PeriodicSystem;
@@ -71,6 +71,10 @@ pub struct TravellingWave {
     /// d(p/p_c) / d(rhs of the closure) at the solution (for an amplitude
     /// closure: d(p/p_c)/da; its zero is a fold).
     pub dp_dclosure: f64,
+    /// d(q₀/h, c/c₀, p/p_c) / d(rhs of the closure): the branch's tangent
+    /// from this wave alone (the bordered Jacobian's null vector, scaled so
+    /// that the closure's row of it is 1); empty at a fixed p.
+    pub tangent: Vec<f64>,
     pub iterations: usize,
 }
 
@@ -319,12 +323,14 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
             let lu = jac.partial_piv_lu();
             let converged = norm < tol || (norm < 100.0 * tol && last.1 < 1e-13);
             if converged {
-                let dp = if free_p {
+                let tangent: Vec<f64> = if free_p {
                     let e = Mat::from_fn(size, 1, |r, _| (r == size - 1) as u8 as f64);
-                    lu.solve(&e)[(n + 1, 0)]
+                    let t = lu.solve(&e);
+                    (0..size).map(|r| t[(r, 0)]).collect()
                 } else {
-                    0.0
+                    Vec::new()
                 };
+                let dp = tangent.get(n + 1).copied().unwrap_or(0.0);
                 let wave = TravellingWave {
                     p_inf: p,
                     amplitude: q0[lead].abs() / h,
@@ -338,6 +344,7 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
                     floquet_max: 0.0,
                     stable: false,
                     dp_dclosure: dp,
+                    tangent,
                     iterations: it,
                 };
                 return self.with_stability(wave, &lin.jacobian).map(Some);
@@ -518,13 +525,30 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
 
     /// [`Self::continue_branch`], keeping the waves found when the corrector
     /// fails past the first two: those, the Hopf type, and why the branch
-    /// stopped short (`None`: all `orbits` waves).
+    /// stopped short (`None`: all `orbits` waves, or a limit of `opts.stop`).
     pub fn continue_branch_partial(
         &self,
         p_c: f64,
         omega: f64,
         opts: &ContinuationOptions,
     ) -> Result<(Vec<TravellingWave>, HopfType, Option<String>)> {
+        let (branch, side, end) = self.continue_branch_until(p_c, omega, opts)?;
+        Ok((branch, side, end.failure().map(str::to_string)))
+    }
+
+    /// [`Self::continue_branch_partial`] ending where `opts.stop` says
+    /// ([`BranchStop`](super::continuation::BranchStop), each wave's
+    /// stability its own); the waves, the Hopf type and why the branch
+    /// ended. A failed step restarts from the last wave alone, along its
+    /// tangent ([`TravellingWave::tangent`]), at the same step, then halved
+    /// down to 1/32; after a failure the step grows back only when Newton
+    /// converges in at most 5 iterations.
+    pub fn continue_branch_until(
+        &self,
+        p_c: f64,
+        omega: f64,
+        opts: &ContinuationOptions,
+    ) -> Result<(Vec<TravellingWave>, HopfType, BranchEnd)> {
         let h = self.system.length_scale();
         let lead = self.system.lead();
         let sc = WaveScales {
@@ -547,28 +571,69 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
         let mut branch = vec![first, second];
         let observed =
             |w: &TravellingWave| [w.q0[lead] / h, w.wave_speed / sc.c0, w.p_inf / sc.p_c];
+        let mut rule = opts.stop.map(StopRule::new);
+        let mut judge = |w: &TravellingWave| {
+            rule.as_mut()
+                .and_then(|r| r.after(w.p_inf / p_c, w.amplitude, w.stable))
+        };
+        for k in 0..branch.len() {
+            if let Some(end) = judge(&branch[k]) {
+                branch.truncate(k + 1);
+                return Ok((branch, side, end));
+            }
+        }
+        let n = self.system.coordinates();
         let mut shrink = 1.0f64;
+        let mut restart = false;
+        let mut failed_before = false;
         while branch.len() < opts.orbits {
             let k = branch.len();
             let (wa, wb) = (&branch[k - 2], &branch[k - 1]);
             let (xa, xb) = (observed(wa), observed(wb));
-            let (tau, norm) = crate::nonlinear::orbits::continuation::unit_secant(&xa, &xb);
+            let (secant, norm) = crate::nonlinear::orbits::continuation::unit_secant(&xa, &xb);
             let full = if k == 2 {
                 norm.max(opts.step.min(norm * 4.0))
             } else {
                 opts.step
             };
             let ds = full * shrink;
-            let f = ds / norm;
-            let guess = WaveGuess {
-                q0: wb
-                    .q0
-                    .iter()
-                    .zip(&wa.q0)
-                    .map(|(b, a)| b + f * (b - a))
-                    .collect(),
-                wave_speed: wb.wave_speed + f * (wb.wave_speed - wa.wave_speed),
-                p_inf: wb.p_inf + f * (wb.p_inf - wa.p_inf),
+            // The last wave's tangent in the observed triple (for a restart).
+            let t = &wb.tangent;
+            let t_obs = (t.len() == n + 2).then(|| [t[lead], t[n], t[n + 1]]);
+            let t_norm = t_obs.map_or(0.0, |o| o.iter().map(|v| v * v).sum::<f64>().sqrt());
+            let along_tangent = restart && t_norm.is_finite() && t_norm > 0.0;
+            let (tau, guess) = if along_tangent {
+                // Oriented along the secant: the branch's direction.
+                let o = t_obs.expect("a tangent");
+                let sign = if o.iter().zip(&secant).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                let f = sign * ds / t_norm;
+                (
+                    o.map(|v| sign * v / t_norm),
+                    WaveGuess {
+                        q0: wb.q0.iter().zip(t).map(|(q, d)| q + f * d * h).collect(),
+                        wave_speed: wb.wave_speed + f * t[n] * sc.c0,
+                        p_inf: wb.p_inf + f * t[n + 1] * sc.p_c,
+                    },
+                )
+            } else {
+                let f = ds / norm;
+                (
+                    secant,
+                    WaveGuess {
+                        q0: wb
+                            .q0
+                            .iter()
+                            .zip(&wa.q0)
+                            .map(|(b, a)| b + f * (b - a))
+                            .collect(),
+                        wave_speed: wb.wave_speed + f * (wb.wave_speed - wa.wave_speed),
+                        p_inf: wb.p_inf + f * (wb.p_inf - wa.p_inf),
+                    },
+                )
             };
             let rhs = tau.iter().zip(&xb).map(|(t, o)| t * o).sum::<f64>() + ds;
             let closure = Closure::Linear { c: tau, rhs };
@@ -597,8 +662,15 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
                     )
                 }
                 Ok(Some(w)) => {
+                    let fast = w.iterations <= 5;
                     branch.push(w);
-                    shrink = (2.0 * shrink).min(1.0);
+                    if let Some(end) = judge(&branch[k]) {
+                        return Ok((branch, side, end));
+                    }
+                    if !failed_before || fast {
+                        shrink = (2.0 * shrink).min(1.0);
+                    }
+                    restart = false;
                     continue;
                 }
                 Ok(None) | Err(Error::Other(_)) => format!(
@@ -607,15 +679,23 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
                 ),
                 Err(e) => return Err(e),
             };
+            failed_before = true;
+            // A failed step: the same step again from the last wave alone,
+            // along its tangent, then halved.
+            if !restart && t_norm.is_finite() && t_norm > 0.0 {
+                restart = true;
+                continue;
+            }
             if shrink <= 1.0 / 32.0 {
                 let why = format!(
-                    "travelling-wave continuation: {failure}, down to 1/32 of the arclength step"
+                    "travelling-wave continuation: {failure}, down to 1/32 of the arclength step \
+                     from the tangent at the last wave"
                 );
-                return Ok((branch, side, Some(why)));
+                return Ok((branch, side, BranchEnd::CorrectorFailed(why)));
             }
             shrink *= 0.5;
         }
-        Ok((branch, side, None))
+        Ok((branch, side, BranchEnd::OrbitBudget))
     }
 
     /// The fold of a branch between its waves k and k + 1 (where dp/ds

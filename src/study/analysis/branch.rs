@@ -23,13 +23,13 @@ use super::nonlinear::{NonlinearKind, NonlinearSettings, PreparedNonlinear, prep
 use super::{AnalysisError, Conditions, OnMesh, Result, ShellModel, WaveContext};
 use crate::nonlinear::model::condensed::QuasiStaticAxisymmetric;
 use crate::nonlinear::orbits::continuation::{
-    ContinuationOptions, HopfType, PeriodicSolver, continue_branch, continue_branch_partial,
+    BranchStop, ContinuationOptions, HopfType, PeriodicSolver, continue_branch, continue_branch_until,
     fold_point, hopf_point,
 };
 use crate::nonlinear::orbits::periodic::PeriodicSystem;
-use crate::nonlinear::waves::bifurcation::{Bifurcation, BifurcationKind};
+use crate::nonlinear::waves::bifurcation::{Bifurcation, BifurcationKind, standing_wave_stability};
 use crate::nonlinear::waves::branches::{
-    BranchStability, StablePoint, Wave, lowest_stable, standing_in_full_basis, travelling_branch,
+    BranchStability, StablePoint, Wave, lowest_stable, standing_in_full_basis_from, travelling_branch,
 };
 use crate::nonlinear::waves::symmetry::{FixedSubspace, O2Action, reflection_fixed_operators};
 use crate::study::spec::{ContinuationSpec, Flow};
@@ -110,6 +110,9 @@ pub struct WaveOrbits {
     /// Why the branch stopped short of its orbits or a bifurcation was not
     /// located (the record's `note` of the wave).
     pub notes: Vec<String>,
+    /// Why the branch ended (`BranchEnd::as_str`; the record's `end`), when
+    /// it was continued with a stop (`None`: to its orbit count).
+    pub end: Option<&'static str>,
 }
 
 /// One orbit of a wave branch.
@@ -251,11 +254,16 @@ pub fn branch(
     })
 }
 
-/// The continuation options of a branch.
+/// The continuation options of a branch: with companions (the boundary),
+/// each wave's branch ends at the limits of the spec ([`BranchStop`]).
 fn continuation_options(c: &ContinuationSpec) -> ContinuationOptions {
     let mut copts = ContinuationOptions {
         orbits: c.orbits,
         step: c.step,
+        stop: c.companions.then_some(BranchStop {
+            p_min: c.p_min,
+            amplitude_max: c.amplitude_max,
+        }),
         ..Default::default()
     };
     if c.shooting {
@@ -295,8 +303,18 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
     let hopf_hz = omega / (2.0 * std::f64::consts::PI);
     let mut branches = Vec::new();
     if c.waves.standing {
-        let (orbits, stopped) = continue_branch_partial(&sub, p_c, omega, &copts)
-            .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
+        // Each orbit's whole-basis multipliers as it is found: they decide
+        // where the branch ends, and are kept for its bifurcations.
+        let steps = crate::nonlinear::waves::monodromy_steps(&sub, omega);
+        let mut known = Vec::new();
+        let (orbits, end) = continue_branch_until(&sub, p_c, omega, &copts, |o| {
+            let st = standing_wave_stability(full, &sub, o, steps)?;
+            let stable = st.stable;
+            known.push(st);
+            Ok(stable)
+        })
+        .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
+        let stopped = end.failure().map(str::to_string);
         let points: Vec<OrbitPoint> = orbits.iter().map(Into::into).collect();
         let folds = ContinuedBranch::find_folds(&points);
         let refined: Vec<_> = folds
@@ -308,8 +326,9 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
             .zip(&refined)
             .filter_map(|(&k, r)| r.as_ref().ok().map(|o| (k, o.clone())))
             .collect();
-        let sw = standing_in_full_basis(full, &sub, &orbits, &at_folds, p_c, omega, &copts)
-            .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
+        let sw =
+            standing_in_full_basis_from(full, &sub, &orbits, known, &at_folds, p_c, omega, &copts)
+                .map_err(|source| AnalysisError::Continuation { p_inf: p_c, source })?;
         let orbits = points
             .iter()
             .zip(&sw.stability)
@@ -335,6 +354,7 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
                     .collect(),
                 bifurcations: sw.bifurcations,
                 notes: stopped.into_iter().chain(sw.notes).collect(),
+                end: copts.stop.map(|_| end.as_str()),
             }),
         });
     }
@@ -385,6 +405,7 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
                     orbits,
                     bifurcations: tw.bifurcations.clone(),
                     notes: tw.notes.clone(),
+                    end: copts.stop.map(|_| tw.end.as_str()),
                 }
             })
             .map_err(|e| e.to_string());

@@ -91,8 +91,10 @@ impl Study {
                 // Without companions a job is what it was before them.
                 if c.companions {
                     k.push_str(&format!(
-                        ";companions=true;waves={}",
-                        c.waves.names().join(",")
+                        ";companions=true;waves={};continuation_p_min={};continuation_amplitude_max={}",
+                        c.waves.names().join(","),
+                        bits(c.p_min),
+                        bits(c.amplitude_max)
                     ));
                 }
             }

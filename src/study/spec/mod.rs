@@ -179,7 +179,18 @@ pub struct ContinuationSpec {
     pub companions: bool,
     /// `waves` (default both; `["standing"]` without companions).
     pub waves: WaveSet,
+    /// With companions, where each wave's branch ends besides its orbit
+    /// budget (`nonlinear::orbits::continuation::BranchStop`): p∞/p_c below
+    /// `continuation_p_min` (default 0.5), A/h above
+    /// `continuation_amplitude_max` (default 3), or its stable stretch
+    /// passed; `continuation_orbits` is then an upper bound (default 200).
+    pub p_min: f64,
+    pub amplitude_max: f64,
 }
+
+/// `continuation_orbits` with companions when not given: an upper bound,
+/// the branch ending at the limits of [`ContinuationSpec::p_min`].
+pub const COMPANION_ORBITS: usize = 200;
 
 /// The wave branches of a continuation (`[nonlinear] waves`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -216,6 +227,8 @@ impl Default for ContinuationSpec {
             shooting: false,
             companions: true,
             waves: WaveSet::BOTH,
+            p_min: 0.5,
+            amplitude_max: 3.0,
         }
     }
 }

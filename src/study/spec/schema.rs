@@ -79,6 +79,8 @@ pub(super) struct NonlinearSection {
     pub(super) lco: Option<toml::Value>,
     pub(super) continuation_orbits: Option<i64>,
     pub(super) continuation_step: Option<f64>,
+    pub(super) continuation_p_min: Option<f64>,
+    pub(super) continuation_amplitude_max: Option<f64>,
     pub(super) continuation_axisymmetric: Option<String>,
     pub(super) periodic_solver: Option<String>,
     /// A list of `"standing"`, `"travelling"` (checked in [`Validator::nonlinear`](super::validate::Validator::nonlinear)).

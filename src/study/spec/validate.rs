@@ -10,6 +10,7 @@ use crate::study::error::StudyError;
 
 use super::schema::{FlowSection, FlutterSection, NonlinearSection, ShellSection, StudyFile};
 use super::{
+    COMPANION_ORBITS,
     Analysis, ContinuationSpec, Flow, FlutterOptions, MeshChoice, NonlinearModel, NonlinearOptions,
     PistonModel, Study, WaveSet,
 };
@@ -532,7 +533,13 @@ impl Validator<'_> {
         }
         let continuation = if continued {
             let c = ContinuationSpec::default();
-            let orbits = n.continuation_orbits.unwrap_or(c.orbits as i64);
+            let companions_given = n.companions.unwrap_or(c.companions);
+            let default_orbits = if companions_given {
+                COMPANION_ORBITS
+            } else {
+                c.orbits
+            };
+            let orbits = n.continuation_orbits.unwrap_or(default_orbits as i64);
             if !(3..=1000).contains(&orbits) {
                 errors.push(self.invalid(
                     "nonlinear.continuation_orbits",
@@ -587,6 +594,38 @@ impl Validator<'_> {
                     "travelling waves need the companions sin nθ (companions = true)",
                 ));
             }
+            let p_min = n.continuation_p_min.unwrap_or(c.p_min);
+            if !(p_min.is_finite() && (0.0..1.0).contains(&p_min)) {
+                errors.push(self.invalid(
+                    "nonlinear.continuation_p_min",
+                    p_min,
+                    "must lie in [0, 1) (p_inf / p_c below which a branch ends)",
+                ));
+            }
+            let amplitude_max = n.continuation_amplitude_max.unwrap_or(c.amplitude_max);
+            if !(amplitude_max.is_finite() && amplitude_max > 0.0) {
+                errors.push(self.invalid(
+                    "nonlinear.continuation_amplitude_max",
+                    amplitude_max,
+                    "must be a positive A/h (above it a branch ends)",
+                ));
+            }
+            for (key, given) in [
+                ("nonlinear.continuation_p_min", n.continuation_p_min),
+                (
+                    "nonlinear.continuation_amplitude_max",
+                    n.continuation_amplitude_max,
+                ),
+            ] {
+                if let (Some(v), false) = (given, companions) {
+                    errors.push(self.invalid(
+                        key,
+                        v,
+                        "ends the branches of the nonlinear flutter boundary: only with \
+                         companions = true",
+                    ));
+                }
+            }
             if companions && shooting {
                 return Err(self.invalid(
                     "nonlinear.periodic_solver",
@@ -602,6 +641,8 @@ impl Validator<'_> {
                 shooting,
                 companions,
                 waves,
+                p_min,
+                amplitude_max,
             })
         } else {
             for (key, given) in [
@@ -612,6 +653,14 @@ impl Validator<'_> {
                 (
                     "nonlinear.continuation_step",
                     n.continuation_step.map(|v| v.to_string()),
+                ),
+                (
+                    "nonlinear.continuation_p_min",
+                    n.continuation_p_min.map(|v| v.to_string()),
+                ),
+                (
+                    "nonlinear.continuation_amplitude_max",
+                    n.continuation_amplitude_max.map(|v| v.to_string()),
                 ),
                 (
                     "nonlinear.continuation_axisymmetric",
