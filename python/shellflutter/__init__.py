@@ -31,6 +31,7 @@ from ._shellflutter import (
     RunSummary,
     Shell,
     __version__,
+    _nonlinear_critical,
     _read_records,
     flutter,
     frequency_point,
@@ -56,6 +57,7 @@ __all__ = [
     "lco_branch",
     "limit_cycle",
     "modes",
+    "nonlinear_critical",
     "read_results",
     "run_study",
 ]
@@ -82,6 +84,21 @@ def read_results(path, as_frame=False):
         record = json.loads(text)
         record.pop("check", None)
         records.append(record)
+    # Boundary records (with companions) get their group's nonlinear critical
+    # n, as the table and the plot state it.
+    if any("lowest_stable_lco" in r for r in records):
+        groups = nonlinear_critical(paths)
+        for r in records:
+            if "lowest_stable_lco" not in r:
+                continue
+            c = next(
+                (g for g in groups if (g["pm"], g["px"], g["mach"]) == (r["pm"], r["px"], r.get("mach"))),
+                None,
+            )
+            if c is not None:
+                r["nonlinear_critical_n"] = c["n"]
+                r["nonlinear_critical_established"] = c["established"]
+                r["nonlinear_critical_note"] = "; ".join(c["why"])
     if not as_frame:
         return records
     try:
@@ -91,3 +108,15 @@ def read_results(path, as_frame=False):
             "read_results(..., as_frame=True) needs pandas: pip install pandas"
         ) from e
     return pandas.DataFrame.from_records(records)
+
+
+def nonlinear_critical(path):
+    """The nonlinear critical n of each (pm, px, mach) of the boundary records
+    (records with companions) in one result file or a list of files: a list of
+    dicts ``{pm, px, mach, n, p_inf, p_over_pc, p_c, wave, amplitude,
+    lco_freq_hz, established, why}``, ``n`` the row of the lowest stable limit
+    cycle (None when no row has one), ``established`` false where a neighbouring
+    row is missing, not answered or not converged, or the minimum lies on the
+    grid's edge (``why`` says which), as ``shellflutter table`` states it."""
+    paths = [path] if isinstance(path, (str, os.PathLike)) else list(path)
+    return [json.loads(t) for t in _nonlinear_critical([os.fspath(p) for p in paths])]

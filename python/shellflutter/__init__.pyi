@@ -320,3 +320,9 @@ def read_results(
 ) -> Any:
     """The records of a result file (or of several: the shards of a study) as a
     list of dicts, or a pandas DataFrame with as_frame=True."""
+
+def nonlinear_critical(
+    path: str | PathLike[str] | Sequence[str | PathLike[str]],
+) -> list[dict[str, Any]]:
+    """The nonlinear critical n of each (pm, px, mach) of the boundary records: n,
+    p_inf, p_over_pc, p_c, wave, amplitude, lco_freq_hz, established, why."""

@@ -1203,6 +1203,29 @@ fn _read_records(py: Python<'_>, paths: Vec<PathBuf>) -> PyResult<(Vec<String>, 
     Ok((results.lines.into_iter().map(|r| r.text).collect(), faults))
 }
 
+/// The nonlinear critical n of each (pm, px, mach) of the boundary records
+/// in `paths` (`shellflutter::study::boundary`, as the table and the plot
+/// state it), one JSON object each.
+#[pyfunction]
+fn _nonlinear_critical(py: Python<'_>, paths: Vec<PathBuf>) -> PyResult<Vec<String>> {
+    let results = py
+        .detach(|| shellflutter::study::results::read_results(&paths))
+        .map_err(study_error)?;
+    let lines: Vec<_> = results.lines.iter().collect();
+    Ok(shellflutter::study::boundary::nonlinear_critical(&lines)
+        .into_iter()
+        .map(|c| {
+            serde_json::json!({
+                "pm": c.pm, "px": c.px, "mach": c.mach, "n": c.n, "p_inf": c.p_inf,
+                "p_over_pc": c.p_over_pc, "p_c": c.p_c, "wave": c.wave,
+                "amplitude": c.amplitude, "lco_freq_hz": c.lco_freq_hz,
+                "established": c.established, "why": c.why,
+            })
+            .to_string()
+        })
+        .collect())
+}
+
 #[pymodule]
 fn _shellflutter(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // Parallelism is between calls; inside one, faer runs sequentially (as
@@ -1227,6 +1250,7 @@ fn _shellflutter(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lco_branch, m)?)?;
     m.add_function(wrap_pyfunction!(run_study, m)?)?;
     m.add_function(wrap_pyfunction!(_read_records, m)?)?;
+    m.add_function(wrap_pyfunction!(_nonlinear_critical, m)?)?;
     m.add("AnalysisFailed", m.py().get_type::<AnalysisFailed>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

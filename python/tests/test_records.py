@@ -149,3 +149,30 @@ continuation_orbits = 5
     assert orbits["p_inf"].tolist() == [o["p_inf"] for o in branch[0]["branch"]]
     assert orbits["stable"].dtype == bool and len(orbits["amplitude"]) == 5
     assert b.hopf_p_inf == branch[0]["hopf_p_inf"]
+
+
+def test_read_results_names_the_nonlinear_critical_n(tmp_path):
+    """Hand-made boundary records (pm = 0, n = 20..23): the critical n is n = 21's
+    lowest stable p_inf, established (its neighbours answered, inside the grid) as
+    ``shellflutter table`` states it (study::boundary)."""
+    import json
+
+    def row(n, low):
+        wave = lambda w: {"wave": w, "hopf_type": "subcritical", "end": "amplitude-cap",
+                          "branch": [{"p_inf": 0.5, "amplitude": 2.9, "lco_freq_hz": 250.0,
+                                      "stable": False, "floquet_max": 1.1}]}
+        return {"id": f"{n:016x}", "analysis": "nonlinear", "n": n, "pm": 0.0, "px": 0.0,
+                "mach": 3.0, "status": "ok", "p_inf": 0.6, "lco": "continuation",
+                "branches": [wave("standing"), wave("travelling")],
+                "lowest_stable_lco": None if low is None else {
+                    "p_inf": low, "p_over_pc": low / 0.6, "wave": "standing",
+                    "amplitude": 2.0, "lco_freq_hz": 250.0}}
+
+    path = tmp_path / "b.jsonl"
+    path.write_text("".join(json.dumps(row(n, low)) + "\n"
+                            for n, low in [(20, 0.50), (21, 0.44), (22, None), (23, 0.47)]))
+    records = sf.read_results(path)
+    assert {r["nonlinear_critical_n"] for r in records} == {21}
+    assert all(r["nonlinear_critical_established"] for r in records)
+    (group,) = sf.nonlinear_critical(path)
+    assert (group["n"], group["p_inf"], group["established"]) == (21, 0.44, True)

@@ -333,7 +333,11 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
             (
                 "nonlinear",
                 "continuation_orbits",
-                set(continuation.orbits.to_string()),
+                set(if continuation.companions {
+                    crate::study::spec::COMPANION_ORBITS.to_string()
+                } else {
+                    continuation.orbits.to_string()
+                }),
             ),
             (
                 "nonlinear",
@@ -359,6 +363,16 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
                 "nonlinear",
                 "waves",
                 set(format!("{:?}", continuation.waves.names())),
+            ),
+            (
+                "nonlinear",
+                "continuation_p_min",
+                set(float(continuation.p_min)),
+            ),
+            (
+                "nonlinear",
+                "continuation_amplitude_max",
+                set(float(continuation.amplitude_max)),
             ),
         ]),
         _ => {}

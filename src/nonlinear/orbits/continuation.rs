@@ -886,15 +886,16 @@ pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
 /// per orbit, in order, only with a stop: the whole basis' verdict of an
 /// orbit found on a subspace); the orbits and why the branch ended.
 ///
-/// The arclength step: the secant of the last two orbits predicts; on a
+/// The arclength step: the secant of the last two orbits predicts; a
 /// failed step (the corrector does not converge, lands farther than two
 /// steps away, falls onto the trivial equilibrium, or needs 40 % more
 /// harmonics than the last orbit: the orbit changing faster than the step)
-/// the predictor restarts from the last orbit alone, along its tangent (the
-/// bordered Jacobian's null vector, [`hb::tangent`]; the arclength's
-/// hyperplane normal to it), at the same step and then halved down to 1/32;
-/// after a failure the step grows back only when the corrector contracts
-/// fast (at most 5 iterations).
+/// is halved, down to 1/32 of the step, as a branch always did; where that
+/// fails too the predictor restarts from the last orbit alone, along its
+/// tangent (the bordered Jacobian's null vector, [`hb::tangent`]; the
+/// arclength's hyperplane normal to it), at the whole step and halved again
+/// down to 1/32; from then on the step grows back only when the corrector
+/// contracts fast (at most 5 iterations).
 pub fn continue_branch_until<S, F>(
     s: &S,
     p_c: f64,
@@ -1095,12 +1096,15 @@ where
                 last.p_inf
             ),
         };
-        failed_before = true;
-        // A failed step: first the same step again from the last orbit
-        // alone, along its tangent, then halved.
-        if tangent.is_none() {
+        // A failed step: halved from the secant, as a branch always did (so
+        // a branch that recovers takes the same steps), down to 1/32; then
+        // from the last orbit alone, along its tangent, at the whole step and
+        // halved again.
+        if shrink <= 1.0 / 32.0 && tangent.is_none() {
             if let Some(t) = tangent_at(s, &sc, last, tau, opts) {
                 tangent = Some(t);
+                failed_before = true;
+                shrink = 1.0;
                 continue;
             }
         }

@@ -539,10 +539,11 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
     /// [`Self::continue_branch_partial`] ending where `opts.stop` says
     /// ([`BranchStop`](super::continuation::BranchStop), each wave's
     /// stability its own); the waves, the Hopf type and why the branch
-    /// ended. A failed step restarts from the last wave alone, along its
-    /// tangent ([`TravellingWave::tangent`]), at the same step, then halved
-    /// down to 1/32; after a failure the step grows back only when Newton
-    /// converges in at most 5 iterations.
+    /// ended. A failed step is halved from the secant down to 1/32 as
+    /// before; where that fails too it restarts from the last wave alone,
+    /// along its tangent ([`TravellingWave::tangent`]), at the whole step,
+    /// halved again down to 1/32; from then on the step grows back only
+    /// when Newton converges in at most 5 iterations.
     pub fn continue_branch_until(
         &self,
         p_c: f64,
@@ -679,11 +680,13 @@ impl<'a, S: PeriodicSystem + ?Sized> WaveProblem<'a, S> {
                 ),
                 Err(e) => return Err(e),
             };
-            failed_before = true;
-            // A failed step: the same step again from the last wave alone,
-            // along its tangent, then halved.
-            if !restart && t_norm.is_finite() && t_norm > 0.0 {
+            // A failed step: halved from the secant as a branch always did,
+            // down to 1/32; then from the last wave alone, along its tangent,
+            // at the whole step and halved again.
+            if shrink <= 1.0 / 32.0 && !restart && t_norm.is_finite() && t_norm > 0.0 {
                 restart = true;
+                failed_before = true;
+                shrink = 1.0;
                 continue;
             }
             if shrink <= 1.0 / 32.0 {
