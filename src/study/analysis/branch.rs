@@ -23,13 +23,14 @@ use super::nonlinear::{NonlinearKind, NonlinearSettings, PreparedNonlinear, prep
 use super::{AnalysisError, Conditions, OnMesh, Result, ShellModel, WaveContext};
 use crate::nonlinear::model::condensed::QuasiStaticAxisymmetric;
 use crate::nonlinear::orbits::continuation::{
-    BranchStop, ContinuationOptions, HopfType, PeriodicSolver, continue_branch, continue_branch_until,
-    fold_point, hopf_point,
+    BranchStop, ContinuationOptions, HopfType, PeriodicSolver, continue_branch,
+    continue_branch_until, fold_point, hopf_point,
 };
 use crate::nonlinear::orbits::periodic::PeriodicSystem;
 use crate::nonlinear::waves::bifurcation::{Bifurcation, BifurcationKind, standing_wave_stability};
 use crate::nonlinear::waves::branches::{
-    BranchStability, StablePoint, Wave, lowest_stable, standing_in_full_basis_from, travelling_branch,
+    BranchStability, StablePoint, Wave, lowest_stable, standing_in_full_basis_from,
+    travelling_branch,
 };
 use crate::nonlinear::waves::symmetry::{FixedSubspace, O2Action, reflection_fixed_operators};
 use crate::study::spec::{ContinuationSpec, Flow};
@@ -305,7 +306,7 @@ fn waves(prepared: &PreparedNonlinear, opts: &BranchOptions) -> Result<OnMesh<Co
     if c.waves.standing {
         // Each orbit's whole-basis multipliers as it is found: they decide
         // where the branch ends, and are kept for its bifurcations.
-        let steps = crate::nonlinear::waves::monodromy_steps(&sub, omega);
+        let steps = crate::nonlinear::waves::branches::monodromy_steps(&sub, omega);
         let mut known = Vec::new();
         let (orbits, end) = continue_branch_until(&sub, p_c, omega, &copts, |o| {
             let st = standing_wave_stability(full, &sub, o, steps)?;

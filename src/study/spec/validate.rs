@@ -10,9 +10,8 @@ use crate::study::error::StudyError;
 
 use super::schema::{FlowSection, FlutterSection, NonlinearSection, ShellSection, StudyFile};
 use super::{
-    COMPANION_ORBITS,
-    Analysis, ContinuationSpec, Flow, FlutterOptions, MeshChoice, NonlinearModel, NonlinearOptions,
-    PistonModel, Study, WaveSet,
+    Analysis, COMPANION_ORBITS, ContinuationSpec, Flow, FlutterOptions, MeshChoice, NonlinearModel,
+    NonlinearOptions, PistonModel, Study, WaveSet,
 };
 
 /// The largest n accepted: far beyond any physical use, small enough for
