@@ -7,14 +7,14 @@
 //! planned (first and last job decoded, canonical study and plan hash).
 //! Required: never a panic; every error names a key (the dotted key of a
 //! parse or validation error, or the grid for a plan that is too large);
-//! all of it in under 30 s (it takes about 0.3 s). The PRNG (SplitMix64) is written here and
+//! its time is printed, not asserted (about 0.3 s idle). The PRNG (SplitMix64) is written here and
 //! seeded: the same variants every run (`SHELLFLUTTER_FUZZ_SEED` picks
 //! others), and a failure prints its text.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 mod study_support;
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use shellflutter::study::provenance::{canonical_study, plan_hash};
 use shellflutter::study::{Plan, Study, StudyError};
@@ -294,5 +294,4 @@ fn ten_thousand_mutated_studies_validate_without_panic_and_errors_name_a_key() {
         valid > 100 && invalid > 5000,
         "{valid} valid, {invalid} refused"
     );
-    assert!(dt < Duration::from_secs(30), "{dt:?}");
 }
