@@ -361,7 +361,7 @@ fn arclength_step<S: PeriodicSystem + ?Sized>(
 /// arclength, and its unit observed direction; `None` for shooting orbits
 /// or where the bordered system is singular.
 struct Tangent {
-    series: crate::nonlinear::orbits::fourier::FourierSeries,
+    series: FourierSeries,
     period: f64,
     p_inf: f64,
     observed: [f64; 3],
