@@ -636,7 +636,13 @@ fn a_huge_forced_plan_starts_at_once_and_honours_a_signal() {
     let o = go(&["run", p(&study), "--out", p(&out)]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("pass --force"), "{}", stderr(&o));
-    let mut child = bin()
+    // Through `env --default-signal=INT` (coreutils), as in study_signals.rs: a
+    // test run started in the background of a non-interactive shell inherits
+    // SIGINT ignored, and the run would never see it.
+    let exe = bin().get_program().to_owned();
+    let mut child = Command::new("env")
+        .arg("--default-signal=INT")
+        .arg(exe)
         .args([
             "run",
             p(&study),

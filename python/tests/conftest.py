@@ -52,8 +52,12 @@ def run_cli(cli, study_text, tmp_path, name="s"):
 
 
 def comparable(record):
-    """A record without what differs between two runs of one job: its plan hash."""
+    """A record without what differs between two runs of one job: its plan hash,
+    and the nonlinear critical n that `read_results` adds to a boundary record
+    from the other rows of its file (a job's own record has none)."""
     r = dict(record)
     r.pop("plan", None)
     r.pop("check", None)
+    for key in ("nonlinear_critical_n", "nonlinear_critical_established", "nonlinear_critical_note"):
+        r.pop(key, None)
     return r
