@@ -149,7 +149,10 @@ impl OutputLock {
         let path = lock_path(out);
         let locked = || StudyError::Locked {
             out: out.to_path_buf(),
-            holder: if std::fs::symlink_metadata(&path).is_ok() {
+            // The holder locks the output first and creates its lock file
+            // just after: a run started at the same moment waits for it (up
+            // to a second) before it calls the lock file deleted.
+            holder: if lock_file_appears(&path) {
                 holder_line(&path)
             } else {
                 format!(
@@ -321,6 +324,17 @@ pub fn check_ours(out: &Path) -> Result<(), StudyError> {
 /// What the holder of the lock at `path` wrote there. A run that has just
 /// taken the lock writes its line a moment later, so an empty file is read
 /// again for up to a second before it is reported as such.
+/// Whether `path` exists now or within a second (polled every 10 ms).
+fn lock_file_appears(path: &Path) -> bool {
+    for _ in 0..100 {
+        if std::fs::symlink_metadata(path).is_ok() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    false
+}
+
 fn holder_line(path: &Path) -> String {
     for _ in 0..100 {
         let text = std::fs::read_to_string(path).unwrap_or_default();
