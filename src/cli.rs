@@ -144,6 +144,19 @@ pub enum Command {
         /// with companions draw the nonlinear flutter boundary against n by default).
         #[arg(long, value_enum, default_value_t = PlotAxes::Default)]
         axes: PlotAxes,
+        /// Draw only the records of these circumferential wave numbers
+        /// (e.g. `--n 24,25`): a readable bifurcation diagram of a study with
+        /// many curves.
+        #[arg(long, value_delimiter = ',', value_name = "N")]
+        n: Vec<usize>,
+        /// Draw only the records of these internal pressures (e.g. `--pm 0.5`).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            value_name = "PM",
+            allow_negative_numbers = true
+        )]
+        pm: Vec<f64>,
     },
 }
 
@@ -213,7 +226,15 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             out,
             require_complete,
             axes,
-        } => write_plot(&results, &out, require_complete, axes),
+            n,
+            pm,
+        } => write_plot(
+            &results,
+            &out,
+            require_complete,
+            axes,
+            &plot::Selection { n, pm },
+        ),
     }
 }
 
@@ -410,6 +431,7 @@ fn write_plot(
     out: &Path,
     require_complete: bool,
     axes: PlotAxes,
+    selection: &plot::Selection,
 ) -> Result<ExitCode> {
     // The refusals of `run --out`, and never over an input.
     plot::check_figure_out(out, paths)?;
@@ -417,9 +439,9 @@ fn write_plot(
     warn_unreadable(&res);
     check_complete(&res, require_complete)?;
     let fig = match axes {
-        PlotAxes::Default => plot::figure(&res),
-        PlotAxes::Seed => plot::seed_axes(&res),
-        PlotAxes::Branches => plot::branch_diagram(&res),
+        PlotAxes::Default => plot::figure_of_selection(&res, selection),
+        PlotAxes::Seed => plot::seed_axes(&res, selection),
+        PlotAxes::Branches => plot::branch_diagram(&res, selection),
     }
     .with_context(|| list(paths))?;
     plot::write_svg(&fig, out)?;

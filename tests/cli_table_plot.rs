@@ -90,8 +90,9 @@ fn shipped_modes_study_gives_tables_and_a_plot() {
     ]);
     let text = std::fs::read_to_string(&svg).unwrap();
     let elements = svg_elements(&text);
-    // Two curves (pm = 0, 0.5) of 40 points each.
-    assert_eq!(elements.iter().filter(|e| *e == "circle").count(), 80);
+    // Two curves (pm = 0, 0.5) of 40 points each, and a dot in each of
+    // their legend entries.
+    assert_eq!(elements.iter().filter(|e| *e == "circle").count(), 80 + 2);
     assert!(text.contains("pm = 0.5"), "legend");
     assert!(text.contains("Lowest natural frequency"));
 }
@@ -248,4 +249,154 @@ fn limit_cycle_table_and_bifurcation_plot() {
         stderr(&o)
     );
     svg_elements(&std::fs::read_to_string(&svg).unwrap());
+}
+
+/// A text or a circle of an SVG written by `plot`, as a box in pixels.
+#[derive(Debug, Clone)]
+struct Drawn {
+    text: Option<String>,
+    font: f64,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+}
+
+fn attribute(tag: &str, name: &str) -> Option<f64> {
+    let at = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+    tag[at..].split('"').next()?.parse().ok()
+}
+
+/// The boxes of the texts and circles of a `plot` SVG, and its size. A
+/// text's width is taken as 0.6 of its font size a character (sans-serif
+/// averages about 0.55; `plot` wraps its lines by the same measure);
+/// plotters writes `y` at the top of the text (`dy="0.76em"`). Rotated
+/// texts (the y axis' label) are turned about their anchor.
+fn drawn_boxes(svg: &str) -> ((f64, f64), Vec<Drawn>) {
+    let root = &svg[..svg.find('>').unwrap()];
+    let size = (
+        attribute(root, "width").unwrap(),
+        attribute(root, "height").unwrap(),
+    );
+    let mut out = Vec::new();
+    for piece in svg.split('<').skip(1) {
+        let (tag, rest) = piece.split_once('>').unwrap_or((piece, ""));
+        if tag.starts_with("text ") {
+            let content = rest.trim().to_string();
+            let font = attribute(tag, "font-size").unwrap();
+            let (x, y) = (attribute(tag, "x").unwrap(), attribute(tag, "y").unwrap());
+            let w = 0.6 * font * content.chars().count() as f64;
+            let (x0, x1) = if tag.contains("text-anchor=\"middle\"") {
+                (x - w / 2.0, x + w / 2.0)
+            } else {
+                (x, x + w)
+            };
+            let (x0, x1, y0, y1) = if tag.contains("rotate(270") {
+                (x, x + font, y - (x1 - x), y + (x - x0))
+            } else {
+                (x0, x1, y, y + font)
+            };
+            out.push(Drawn {
+                text: Some(content),
+                font,
+                x0,
+                x1,
+                y0,
+                y1,
+            });
+        } else if tag.starts_with("circle ") {
+            let (cx, cy, r) = (
+                attribute(tag, "cx").unwrap(),
+                attribute(tag, "cy").unwrap(),
+                attribute(tag, "r").unwrap(),
+            );
+            out.push(Drawn {
+                text: None,
+                font: 0.0,
+                x0: cx - r,
+                x1: cx + r,
+                y0: cy - r,
+                y1: cy + r,
+            });
+        }
+    }
+    (size, out)
+}
+
+/// Every text of the shipped references' figures lies inside the canvas,
+/// and no legend entry covers a point: the legend is under the chart. The
+/// boxes are computed from the SVG (the default figure of the boundary
+/// study with its footnotes; its 44-curve branch diagram, both waves; a
+/// selection of it; the stability map).
+#[test]
+fn plot_text_fits_the_canvas_and_the_legend_covers_no_point() {
+    let dir = tmpdir("plot-layout");
+    let boundary = "results/reference/olson-fung-flutter-boundary.jsonl";
+    let cases: [(&str, &[&str]); 4] = [
+        (boundary, &[]),
+        (boundary, &["--axes", "branches"]),
+        (
+            boundary,
+            &["--axes", "branches", "--n", "24,25", "--pm", "0"],
+        ),
+        ("results/reference/olson-fung-flutter.jsonl", &[]),
+    ];
+    for (k, (input, extra)) in cases.iter().enumerate() {
+        let svg = dir.join(format!("fig{k}.svg"));
+        let mut args = vec!["plot", input, "--out", svg.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = run_ok(&args);
+        let text = std::fs::read_to_string(&svg).unwrap();
+        svg_elements(&text);
+        let ((w, h), boxes) = drawn_boxes(&text);
+        let at = format!("{input} {extra:?}: {}", stdout(&o));
+        for b in boxes.iter().filter(|b| b.text.is_some()) {
+            assert!(
+                b.x0 >= 0.0 && b.x1 <= w && b.y0 >= 0.0 && b.y1 <= h,
+                "{at}: text {b:?} outside the {w} x {h} canvas"
+            );
+        }
+        // The legend's texts: 13 px nominal (plotters writes 0.806 of it).
+        let legend: Vec<&Drawn> = boxes
+            .iter()
+            .filter(|b| b.text.is_some() && (b.font - 13.0 * 0.806).abs() < 0.05)
+            .collect();
+        assert!(!legend.is_empty(), "{at}: no legend");
+        for l in &legend {
+            for c in boxes.iter().filter(|b| b.text.is_none()) {
+                let apart = c.x1 <= l.x0 || c.x0 >= l.x1 || c.y1 <= l.y0 || c.y0 >= l.y1;
+                assert!(apart, "{at}: legend text {l:?} covers the point {c:?}");
+            }
+        }
+        if k == 1 {
+            // Both waves of every record: 22 records, 44 curves.
+            for wave in ["standing", "travelling"] {
+                let entries = legend
+                    .iter()
+                    .filter(|l| l.text.as_deref().unwrap().contains(wave))
+                    .count();
+                assert_eq!(entries, 22, "{at}: {wave} legend entries");
+            }
+        }
+        if k == 2 {
+            assert!(text.contains("selected: --n 24,25 --pm 0"), "{at}");
+            assert_eq!(legend.len(), 4, "{at}: n = 24, 25 at pm = 0, two waves");
+        }
+    }
+    // A selection of nothing is refused, naming the option and what the
+    // files hold.
+    let o = run(&[
+        "plot",
+        boundary,
+        "--out",
+        dir.join("none.svg").to_str().unwrap(),
+        "--n",
+        "99",
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--n 99 selects no record: the files hold n = 20, 21"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -345,7 +345,7 @@ fn boundary_table_and_plot_across_n() {
     let svg = dir.join("b.svg");
     shellflutter::study::plot::write_svg(&fig, &svg).unwrap();
     svg_elements(&std::fs::read_to_string(&svg).unwrap());
-    let diagram = branch_diagram(&res).unwrap();
+    let diagram = branch_diagram(&res, &Default::default()).unwrap();
     assert!(diagram.title.starts_with("Bifurcation diagram"));
 }
 

@@ -16,7 +16,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::study::error::StudyError;
-use crate::study::results::{ResultLine, Results};
+use crate::study::results::{FoldLine, OrbitLine, ResultLine, Results};
 use crate::study::spec::Analysis;
 use crate::study::table::{opt_cmp, sig};
 
@@ -79,17 +79,112 @@ pub struct Figure {
 /// their labels led by the plan (only the plans whose records give the
 /// figure of the first plan are drawn).
 pub fn figure(results: &Results) -> Result<Figure, StudyError> {
-    let plans = results.plans();
+    figure_of_selection(results, &Selection::default())
+}
+
+/// Which records a figure draws (`plot --n`, `--pm`); an empty list keeps
+/// every value. The figure's completeness is still that of the files.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Selection {
+    pub n: Vec<usize>,
+    pub pm: Vec<f64>,
+}
+
+impl Selection {
+    fn keeps(&self, l: &ResultLine) -> bool {
+        (self.n.is_empty() || self.n.contains(&l.n))
+            && (self.pm.is_empty()
+                || self
+                    .pm
+                    .iter()
+                    .any(|p| (p - l.pm).abs() <= 1e-9 * p.abs().max(1.0)))
+    }
+
+    /// The records kept; none kept is an error naming the option, its
+    /// value and the values the files hold.
+    pub fn apply(&self, results: &Results) -> Result<Results, StudyError> {
+        if *self == Selection::default() {
+            return Ok(results.clone());
+        }
+        let kept = Results {
+            lines: results
+                .lines
+                .iter()
+                .filter(|l| self.keeps(l))
+                .cloned()
+                .collect(),
+            ..results.clone()
+        };
+        if kept.lines.is_empty() {
+            let mut ns: Vec<usize> = results.lines.iter().map(|l| l.n).collect();
+            ns.sort_unstable();
+            ns.dedup();
+            let mut pms: Vec<f64> = results.lines.iter().map(|l| l.pm).collect();
+            pms.sort_by(f64::total_cmp);
+            pms.dedup();
+            let list = |v: Vec<String>| v.join(", ");
+            return Err(StudyError::NoResults(format!(
+                "{} selects no record: the files hold n = {} and pm = {}",
+                self.describe(),
+                list(ns.iter().map(|n| n.to_string()).collect()),
+                list(pms.iter().map(|&p| sig(p)).collect()),
+            )));
+        }
+        Ok(kept)
+    }
+
+    /// `--n 24,25 --pm 0`, as given.
+    fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if !self.n.is_empty() {
+            let v: Vec<String> = self.n.iter().map(|n| n.to_string()).collect();
+            parts.push(format!("--n {}", v.join(",")));
+        }
+        if !self.pm.is_empty() {
+            let v: Vec<String> = self.pm.iter().map(|&p| sig(p)).collect();
+            parts.push(format!("--pm {}", v.join(",")));
+        }
+        parts.join(" ")
+    }
+
+    /// The figure's title with the selection named.
+    fn titled(&self, fig: Figure) -> Figure {
+        if *self == Selection::default() {
+            return fig;
+        }
+        Figure {
+            title: format!("{} -- selected: {}", fig.title, self.describe()),
+            ..fig
+        }
+    }
+}
+
+/// [`figure`] of the selected records.
+pub fn figure_of_selection(results: &Results, sel: &Selection) -> Result<Figure, StudyError> {
+    figure_by(results, sel, figure_in_placeholders)
+}
+
+/// The figure `build` makes of the selected records, with the plans under
+/// its title, their completeness and the study's pressure unit.
+fn figure_by(
+    results: &Results,
+    sel: &Selection,
+    build: fn(&Results) -> Result<Figure, StudyError>,
+) -> Result<Figure, StudyError> {
+    let whole = results;
+    let results = &sel.apply(whole)?;
+    let plans = whole.plans();
     let named: Vec<String> = plans
         .iter()
-        .map(|p| match results.coverage(p).incomplete() {
-            Some(c) => format!("{} -- {c}", results.describe_plan(p)),
-            None => results.describe_plan(p),
+        .map(|p| match whole.coverage(p).incomplete() {
+            Some(c) => format!("{} -- {c}", whole.describe_plan(p)),
+            None => whole.describe_plan(p),
         })
         .collect();
-    let incomplete = !results.incomplete_plans().is_empty();
-    let unknown = plans.iter().any(|p| results.coverage(p).planned.is_none());
-    let mark = |mut f: Figure| {
+    let incomplete = !whole.incomplete_plans().is_empty();
+    let unknown = plans.iter().any(|p| whole.coverage(p).planned.is_none());
+    let mark = |f: Figure| {
+        let mut f = sel.titled(f);
         if unknown {
             f.title = format!("{} -- COMPLETENESS UNKNOWN (no meta)", f.title);
         } else if incomplete {
@@ -98,11 +193,13 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
         f
     };
     if plans.len() <= 1 {
-        return figure_of_plan(results).map(|f| mark(Figure { plans: named, ..f }));
+        return figure_of_plan(results, build).map(|f| mark(Figure { plans: named, ..f }));
     }
-    let mut figures = plans
+    // The plans with selected records (every plan without a selection).
+    let drawn = results.plans();
+    let mut figures = drawn
         .iter()
-        .map(|p| (p, figure_of_plan(&results.of_plan(p))));
+        .map(|p| (p, figure_of_plan(&results.of_plan(p), build)));
     let (first_plan, first) = figures.next().expect("several plans");
     let mut fig = first?;
     let label =
@@ -144,10 +241,13 @@ pub fn figure(results: &Results) -> Result<Figure, StudyError> {
 /// replaced by the study's (`psi`) or by `unit of E`.
 const PRESSURE_UNIT: &str = "PRESSURE_UNIT";
 
-fn figure_of_plan(results: &Results) -> Result<Figure, StudyError> {
+fn figure_of_plan(
+    results: &Results,
+    build: fn(&Results) -> Result<Figure, StudyError>,
+) -> Result<Figure, StudyError> {
     let units = results.plans().first().and_then(|p| results.units(p));
     let unit = crate::study::spec::pressure_unit(units);
-    figure_in_placeholders(results).map(|f| Figure {
+    build(results).map(|f| Figure {
         x_label: f.x_label.replace(PRESSURE_UNIT, unit),
         y_label: f.y_label.replace(PRESSURE_UNIT, unit),
         ..f
@@ -351,8 +451,8 @@ const FREQUENCY_AMPLITUDE: &str = "Frequency-amplitude curves";
 /// each curve in order of amplitude so that a backbone bending back reads as
 /// one line. Other records are refused: the seed's axes are those of its
 /// frequency–amplitude figures only.
-pub fn seed_axes(results: &Results) -> Result<Figure, StudyError> {
-    let fig = figure(results)?;
+pub fn seed_axes(results: &Results, sel: &Selection) -> Result<Figure, StudyError> {
+    let fig = figure_of_selection(results, sel)?;
     if !fig.title.starts_with(FREQUENCY_AMPLITUDE) {
         return Err(StudyError::NoResults(format!(
             "--axes seed draws frequency-amplitude records (seed Fig. 3-4); these give \"{}\"",
@@ -443,35 +543,43 @@ fn continued_branches(results: &Results) -> Figure {
     };
     let all: Vec<_> = lines.iter().map(|l| parts(l)).collect();
     let varies = |i: usize| all.iter().any(|p| p[i].1 != all[0][i].1);
-    let curves = lines
-        .iter()
-        .zip(&all)
-        .map(|(l, p)| {
-            let b = l.branch.as_deref().unwrap_or_default();
-            let mut label: Vec<String> = (0..p.len())
-                .filter(|&i| varies(i) || i == 0)
-                .map(|i| format!("{} = {}", p[i].0, p[i].1))
-                .collect();
-            if let Some(t) = &l.hopf_type {
-                label.push(t.clone());
+    let curve = |label: Vec<String>, b: &[OrbitLine], folds: &[FoldLine]| Curve {
+        label: label.join(", "),
+        points: b.iter().map(|o| (o.p_inf, o.amplitude)).collect(),
+        hollow: b.iter().map(|o| !o.stable).collect(),
+        unstable: b.iter().map(|o| !o.stable).collect(),
+        folds: folds.iter().map(|f| (f.p_inf, f.amplitude)).collect(),
+        ..Default::default()
+    };
+    let mut curves = Vec::new();
+    for (l, p) in lines.iter().zip(&all) {
+        let label: Vec<String> = (0..p.len())
+            .filter(|&i| varies(i) || i == 0)
+            .map(|i| format!("{} = {}", p[i].0, p[i].1))
+            .collect();
+        let with = |mut label: Vec<String>, more: &[Option<&str>]| {
+            label.extend(more.iter().flatten().map(|s| s.to_string()));
+            label
+        };
+        match l.branches.as_deref() {
+            // Records with companions: each wave's branch (stability in the
+            // whole basis), standing and travelling.
+            Some(waves) if waves.iter().any(|w| w.branch.is_some()) => {
+                for w in waves {
+                    let Some(b) = w.branch.as_deref() else {
+                        continue;
+                    };
+                    let label = with(label.clone(), &[Some(&w.wave), w.hopf_type.as_deref()]);
+                    curves.push(curve(label, b, w.fold.as_deref().unwrap_or_default()));
+                }
             }
-            Curve {
-                label: label.join(", "),
-                points: b.iter().map(|o| (o.p_inf, o.amplitude)).collect(),
-                hollow: b.iter().map(|o| !o.stable).collect(),
-                unstable: b.iter().map(|o| !o.stable).collect(),
-                folds: l
-                    .fold
-                    .as_deref()
-                    .unwrap_or_default()
-                    .iter()
-                    .map(|f| (f.p_inf, f.amplitude))
-                    .collect(),
-                critical: None,
-                ..Default::default()
+            _ => {
+                let b = l.branch.as_deref().unwrap_or_default();
+                let label = with(label, &[l.hopf_type.as_deref()]);
+                curves.push(curve(label, b, l.fold.as_deref().unwrap_or_default()));
             }
-        })
-        .collect();
+        }
+    }
     Figure {
         analysis: Analysis::Nonlinear,
         title: "Bifurcation diagram: stable orbits solid, unstable dashed, folds x".into(),
@@ -485,9 +593,10 @@ fn continued_branches(results: &Results) -> Figure {
 }
 
 /// The bifurcation diagram of any continued branches (`plot --axes
-/// branches`): the top-level branch of each record, the standing wave's
-/// with companions.
-pub fn branch_diagram(results: &Results) -> Result<Figure, StudyError> {
+/// branches`): each record's branch; with companions, each wave's
+/// (standing and travelling, stability in the whole basis). `--n` and
+/// `--pm` select the records of a readable figure.
+pub fn branch_diagram(results: &Results, sel: &Selection) -> Result<Figure, StudyError> {
     if !results.lines.iter().any(|l| l.branch.is_some()) {
         return Err(StudyError::NoResults(
             "--axes branches draws continued branches (lco = \"continuation\"); these records \
@@ -495,7 +604,7 @@ pub fn branch_diagram(results: &Results) -> Result<Figure, StudyError> {
                 .into(),
         ));
     }
-    Ok(continued_branches(results))
+    figure_by(results, sel, |r| Ok(continued_branches(r)))
 }
 
 /// The nonlinear flutter boundary of records with companions (the default
@@ -686,33 +795,6 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
-/// The corner of the plot whose quarter holds the fewest points (the
-/// legend's place), in the order upper right, upper left, lower right,
-/// lower left on a tie.
-fn emptiest_corner(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
-    let count = |right: bool, upper: bool| {
-        points
-            .iter()
-            .filter(|p| {
-                let fx = (p.0 - x.0) / (x.1 - x.0);
-                let fy = (p.1 - y.0) / (y.1 - y.0);
-                (if right { fx > 0.55 } else { fx < 0.45 })
-                    && (if upper { fy > 0.55 } else { fy < 0.45 })
-            })
-            .count()
-    };
-    [
-        (true, true, SeriesLabelPosition::UpperRight),
-        (false, true, SeriesLabelPosition::UpperLeft),
-        (true, false, SeriesLabelPosition::LowerRight),
-        (false, false, SeriesLabelPosition::LowerLeft),
-    ]
-    .into_iter()
-    .min_by_key(|(r, u, _)| count(*r, *u))
-    .map(|(_, _, pos)| pos)
-    .expect("four corners")
-}
-
 /// Draws the figure into an SVG file.
 /// Refuses a figure's `--out` that would overwrite something else: one of
 /// the inputs or their side files (by name or the same file under another
@@ -782,6 +864,95 @@ pub fn check_figure_out(out: &Path, inputs: &[impl AsRef<Path>]) -> Result<(), S
     Ok(())
 }
 
+/// The canvas: its width, and the chart's height (frame, ticks and axis
+/// labels) between the header and what is written under it.
+const WIDTH: u32 = 960;
+const CHART_HEIGHT: u32 = 600;
+/// The legend: font size, line height, the width of an entry's sample
+/// (a line and a dot) before its label.
+const LEGEND_FONT: i32 = 13;
+const LEGEND_LINE: i32 = 16;
+const LEGEND_SAMPLE: i32 = 32;
+
+/// One legend entry: its place under the chart (px from the legend's top
+/// left), its label's lines, and whether its curve is drawn dashed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegendEntry {
+    pub x: i32,
+    pub y: i32,
+    pub lines: Vec<String>,
+    pub dashed: bool,
+}
+
+/// The legend laid out under the chart: entries in as many columns of
+/// equal width as fit the canvas, labels wrapped to a column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegendLayout {
+    pub entries: Vec<LegendEntry>,
+    pub height: u32,
+}
+
+/// Characters of a `size` px sans-serif line in `px` pixels (a character is
+/// about 0.6 of the size wide).
+fn chars_in(px: i32, size: i32) -> usize {
+    (px * 10 / (size * 6)).max(8) as usize
+}
+
+pub fn legend_layout(curves: &[Curve]) -> LegendLayout {
+    let usable = WIDTH as i32 - 32;
+    let longest = curves
+        .iter()
+        .map(|c| c.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let text_px = (longest as i32 * LEGEND_FONT * 6 + 9) / 10;
+    let column = (LEGEND_SAMPLE + text_px + 24).min(usable);
+    let columns = (usable / column).max(1) as usize;
+    let width = chars_in(column - LEGEND_SAMPLE - 24, LEGEND_FONT);
+    let mut entries = Vec::new();
+    let mut y = 4;
+    for row in curves.chunks(columns) {
+        let mut tallest = 1;
+        for (k, c) in row.iter().enumerate() {
+            let lines = wrap(&c.label, width);
+            tallest = tallest.max(lines.len());
+            entries.push(LegendEntry {
+                x: 16 + k as i32 * column,
+                y,
+                lines,
+                dashed: !c.unstable.is_empty() && c.unstable.iter().all(|u| *u),
+            });
+        }
+        y += LEGEND_LINE * tallest as i32 + 4;
+    }
+    LegendLayout {
+        entries,
+        height: if curves.is_empty() { 0 } else { y as u32 + 4 },
+    }
+}
+
+/// The notes under a figure, wrapped to the canvas: what its marks mean.
+fn footnotes(fig: &Figure, y_top: f64) -> Vec<String> {
+    let mut notes = Vec::new();
+    if fig.curves.iter().any(|c| !c.marks.is_empty()) {
+        notes.push(
+            "at p_c, no stable limit cycle: triangle = none up to the branches' physical limits, \
+             square = not reached (a branch ended short); hollow dot = not converged in the basis",
+        );
+    }
+    if fig
+        .curves
+        .iter()
+        .any(|c| c.points.iter().any(|p| p.1 > y_top))
+    {
+        notes.push("triangles: onsets above the axis (unconverged), drawn at its top");
+    }
+    notes
+        .iter()
+        .flat_map(|n| wrap(n, chars_in(WIDTH as i32 - 32, 12)))
+        .collect()
+}
+
 pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
     let err = |e: &dyn std::fmt::Display| StudyError::Plot(format!("{}: {e}", path.display()));
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -796,16 +967,23 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
 
     // The title, and under it the plans naming their shells, wrapped to the
     // canvas (22 px and 12 px sans-serif: about 0.6 of the size a character).
-    let title = wrap(&fig.title, 960 * 10 / (22 * 6) - 2);
+    let title = wrap(&fig.title, chars_in(WIDTH as i32, 22) - 2);
     let plan_lines: Vec<String> = fig
         .plans
         .iter()
-        .flat_map(|p| wrap(p, (960 - 32) * 10 / (12 * 6)))
+        .flat_map(|p| wrap(p, chars_in(WIDTH as i32 - 32, 12)))
         .collect();
     let header = 14 + 26 * title.len() as u32 + 16 * plan_lines.len() as u32;
-    let root = SVGBackend::new(path, (960, 640 + header - 40)).into_drawing_area();
+    // Under the chart, outside its frame: the legend (it never covers a
+    // point), then the footnotes, both wrapped to the canvas.
+    let legend = legend_layout(&fig.curves);
+    let notes = footnotes(fig, y1);
+    let below = legend.height + 14 * notes.len() as u32 + 8;
+    let height = header + CHART_HEIGHT + below;
+    let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let (top, body) = root.split_vertically(header);
+    let (top, rest) = root.split_vertically(header);
+    let (body, _) = rest.split_vertically(CHART_HEIGHT);
     let centred = TextStyle::from(("sans-serif", 22).into_font()).pos(
         plotters::style::text_anchor::Pos::new(
             plotters::style::text_anchor::HPos::Center,
@@ -815,7 +993,7 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
     for (i, line) in title.iter().enumerate() {
         top.draw(&Text::new(
             line.as_str(),
-            (480, 10 + 26 * i as i32),
+            (WIDTH as i32 / 2, 10 + 26 * i as i32),
             centred.clone(),
         ))
         .map_err(|e| err(&e))?;
@@ -882,24 +1060,19 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
         if runs.is_empty() {
             runs.push((0, n.saturating_sub(1), false)); // one point, or none
         }
-        for (k, &(a, b, d)) in runs.iter().enumerate() {
+        for &(a, b, d) in &runs {
             let run = curve
                 .points
                 .get(a..=b)
                 .unwrap_or_default()
                 .iter()
                 .map(|&p| clip(p));
-            let drawn = if d {
+            if d {
                 chart.draw_series(DashedLineSeries::new(run, 8, 6, color.stroke_width(2)))
             } else {
                 chart.draw_series(LineSeries::new(run, color.stroke_width(2)))
             }
             .map_err(|e| err(&e))?;
-            if k == 0 {
-                drawn.label(curve.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            }
         }
         chart
             .draw_series(
@@ -965,38 +1138,36 @@ pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), StudyError> {
                 .map_err(|e| err(&e))?;
         }
     }
-    if fig.curves.iter().any(|c| !c.marks.is_empty()) {
-        root.draw(&Text::new(
-            "at p_c, no stable limit cycle: triangle = none up to the branches' physical limits, \
-             square = not reached (a branch ended short); hollow dot = not converged in the basis",
-            (96, (640 + header - 40) as i32 - 28),
-            ("sans-serif", 12),
-        ))
-        .map_err(|e| err(&e))?;
-    }
-    if fig.curves.iter().any(|c| c.points.iter().any(|p| p.1 > y1)) {
-        root.draw(&Text::new(
-            "triangles: onsets above the axis (unconverged), drawn at its top",
-            (96, (640 + header - 40) as i32 - 14),
-            ("sans-serif", 12),
-        ))
-        .map_err(|e| err(&e))?;
-    }
-    if !fig.curves.is_empty() {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(emptiest_corner(
-                &fig.curves
-                    .iter()
-                    .flat_map(|c| c.points.iter().map(|&p| clip(p)))
-                    .collect::<Vec<_>>(),
-                (x0, x1),
-                (y0, y1),
-            ))
-            .draw()
+    let legend_top = (header + CHART_HEIGHT) as i32;
+    for (i, entry) in legend.entries.iter().enumerate() {
+        let color = curve_colour(i);
+        let (x, y) = (entry.x, legend_top + entry.y);
+        let sample =
+            |a: i32, b: i32| PathElement::new(vec![(a, y + 8), (b, y + 8)], color.stroke_width(2));
+        if entry.dashed {
+            root.draw(&sample(x, x + 9)).map_err(|e| err(&e))?;
+            root.draw(&sample(x + 15, x + 24)).map_err(|e| err(&e))?;
+        } else {
+            root.draw(&sample(x, x + 24)).map_err(|e| err(&e))?;
+        }
+        root.draw(&Circle::new((x + 12, y + 8), 3, color.filled()))
             .map_err(|e| err(&e))?;
+        for (k, line) in entry.lines.iter().enumerate() {
+            root.draw(&Text::new(
+                line.as_str(),
+                (x + LEGEND_SAMPLE, y + 2 + LEGEND_LINE * k as i32),
+                ("sans-serif", LEGEND_FONT),
+            ))
+            .map_err(|e| err(&e))?;
+        }
+    }
+    for (i, line) in notes.iter().enumerate() {
+        root.draw(&Text::new(
+            line.as_str(),
+            (16, legend_top + legend.height as i32 + 14 * i as i32),
+            ("sans-serif", 12),
+        ))
+        .map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())

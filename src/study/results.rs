@@ -114,6 +114,8 @@ pub struct WaveBranchLine {
     pub note: Option<String>,
     #[serde(default)]
     pub branch: Option<Vec<OrbitLine>>,
+    #[serde(default)]
+    pub fold: Option<Vec<FoldLine>>,
 }
 
 /// The lowest stable limit cycle of a record (`lowest_stable_lco`).
