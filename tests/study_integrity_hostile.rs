@@ -13,13 +13,13 @@
 mod study_support;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output, Stdio};
 
 use shellflutter::study::collector::{lock_path, rejected_path};
 use shellflutter::study::provenance::meta_path;
 use study_support::{
-    line_count, lines_of, small_modes, sorted_lines, stderr, stdout, tmpdir, write,
+    HOLD_ENV, HeldRun, line_count, lines_of, small_modes, sorted_lines, stderr, stdout, tmpdir,
+    write,
 };
 
 fn bin() -> Command {
@@ -353,48 +353,10 @@ fn without_a_meta_completeness_is_unknown() {
     go_ok(&["table", p(&reference), "--require-complete"]);
 }
 
+/// The hold hook (`HOLD_ENV`) keeps the run writing when the test acts,
+/// however loaded the machine; a build without the hook falls back on this
+/// job delay.
 const DELAY_ENV: &str = "SHELLFLUTTER_TEST_JOB_DELAY_MS";
-/// The jobs after the first N wait until the run is killed or has heard a
-/// signal: the run is still writing when the test acts, however loaded the
-/// machine (a build without the hook falls back on the job delay).
-const HOLD_ENV: &str = "SHELLFLUTTER_TEST_HOLD_AFTER_JOBS";
-
-fn wait_for(what: &str, child: &mut Child, mut cond: impl FnMut() -> bool) {
-    // Generous: a loaded machine may take long to start; never a timing assert.
-    let t0 = Instant::now();
-    while !cond() {
-        if let Some(status) = child.try_wait().unwrap() {
-            panic!("the run ended ({status}) before {what}");
-        }
-        if t0.elapsed() > Duration::from_secs(120) {
-            // SIGKILL: a run stuck before its first job may not heed SIGTERM.
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("no progress in two minutes: {what}");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-fn signal(child: &Child, sig: i32) {
-    // SAFETY: kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, sig) }, 0);
-}
-
-/// Waits for the child to end, however long it takes, but never more than
-/// two minutes (a hang is a failure).
-fn wait_end(mut child: Child) -> (Option<i32>, String) {
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            panic!("the run did not end");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let o = child.wait_with_output().unwrap();
-    (o.status.code(), stderr(&o))
-}
 
 #[test]
 fn an_output_cut_under_a_running_writer_stops_the_run() {
@@ -409,15 +371,14 @@ fn an_output_cut_under_a_running_writer_stops_the_run() {
     let out = dir.join("out.jsonl");
     // Five jobs written, the sixth held until SIGTERM: the run writes after
     // the cut whatever the machine's load.
-    let mut child = bin()
-        .args(["run", p(&study), "--out", p(&out), "--threads", "1"])
+    let mut cmd = bin();
+    cmd.args(["run", p(&study), "--out", p(&out), "--threads", "1"])
         .env(DELAY_ENV, "40")
         .env(HOLD_ENV, "5")
         .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait_for("5 records on file", &mut child, || line_count(&out) >= 5);
+        .stderr(Stdio::piped());
+    let mut run = HeldRun::of(cmd);
+    run.wait_until("5 records on file", |_| line_count(&out) >= 5);
     let before = line_count(&out);
     std::fs::OpenOptions::new()
         .write(true)
@@ -425,8 +386,8 @@ fn an_output_cut_under_a_running_writer_stops_the_run() {
         .unwrap()
         .set_len(0)
         .unwrap();
-    signal(&child, libc::SIGTERM);
-    let (code, err) = wait_end(child);
+    run.signal(libc::SIGTERM);
+    let (code, err) = run.end();
     assert_eq!(code, Some(1), "{err}");
     assert!(
         err.contains("was cut while this run was writing it"),
@@ -504,17 +465,16 @@ fn a_closed_stderr_never_changes_the_exit_code() {
         &small_modes("slow", "{ from = 1, to = 30, step = 1 }", GRID_PM),
     );
     let out = dir.join("slow.jsonl");
-    let mut child = bin()
-        .args(["run", p(&slow), "--out", p(&out), "--threads", "1"])
+    let mut cmd = bin();
+    cmd.args(["run", p(&slow), "--out", p(&out), "--threads", "1"])
         .env(DELAY_ENV, "50")
         .env(HOLD_ENV, "1")
         .stdout(Stdio::null())
-        .stderr(closed_pipe())
-        .spawn()
-        .unwrap();
-    wait_for("a record on file", &mut child, || line_count(&out) >= 1);
-    signal(&child, libc::SIGTERM);
-    let (code, _) = wait_end(child);
+        .stderr(closed_pipe());
+    let mut run = HeldRun::of(cmd);
+    run.wait_until("a record on file", |_| line_count(&out) >= 1);
+    run.signal(libc::SIGTERM);
+    let (code, _) = run.end();
     assert_eq!(code, Some(143));
 }
 
@@ -633,8 +593,8 @@ fn a_huge_forced_plan_starts_at_once_and_honours_a_signal() {
     // test run started in the background of a non-interactive shell inherits
     // SIGINT ignored, and the run would never see it.
     let exe = bin().get_program().to_owned();
-    let mut child = Command::new("env")
-        .arg("--default-signal=INT")
+    let mut cmd = Command::new("env");
+    cmd.arg("--default-signal=INT")
         .arg(exe)
         .args([
             "run",
@@ -646,12 +606,11 @@ fn a_huge_forced_plan_starts_at_once_and_honours_a_signal() {
             "2",
         ])
         .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait_for("the first record", &mut child, || line_count(&out) >= 1);
-    signal(&child, libc::SIGINT);
-    let (code, err) = wait_end(child);
+        .stderr(Stdio::piped());
+    let mut run = HeldRun::of(cmd);
+    run.wait_until("the first record", |_| line_count(&out) >= 1);
+    run.signal(libc::SIGINT);
+    let (code, err) = run.end();
     assert_eq!(code, Some(130), "{err}");
     assert!(err.contains("interrupted: "), "{err}");
 
@@ -887,20 +846,19 @@ fn a_deleted_lock_file_is_named_as_deleted() {
         &small_modes("lock", "{ from = 1, to = 30, step = 1 }", GRID_PM),
     );
     let out = dir.join("out.jsonl");
-    let mut child = bin()
-        .args(["run", p(&study), "--out", p(&out), "--threads", "1"])
+    let mut cmd = bin();
+    cmd.args(["run", p(&study), "--out", p(&out), "--threads", "1"])
         .env(DELAY_ENV, "100")
         .env(HOLD_ENV, "1")
         .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait_for("a record on file", &mut child, || line_count(&out) >= 1);
+        .stderr(Stdio::piped());
+    let mut run = HeldRun::of(cmd);
+    run.wait_until("a record on file", |_| line_count(&out) >= 1);
     std::fs::remove_file(lock_path(&out)).unwrap();
     let o = go(&["run", p(&study), "--out", p(&out)]);
     let err = stderr(&o);
-    signal(&child, libc::SIGKILL);
-    let _ = wait_end(child);
+    run.signal(libc::SIGKILL);
+    let _ = run.end();
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("being written by another run"), "{err}");
     assert!(

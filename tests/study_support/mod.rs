@@ -281,26 +281,24 @@ impl HeldRun {
         HeldRun::of(cmd)
     }
 
-    /// A run started by `cmd` (its stderr must be piped).
+    /// A run started by `cmd`; its stderr is read as it comes when piped
+    /// (otherwise [`HeldRun::stderr`] stays empty).
     pub fn of(mut cmd: Command) -> HeldRun {
         let mut child = cmd.spawn().unwrap();
-        let pipe = child.stderr.take().unwrap();
         let err = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
         let into = err.clone();
-        let reader = std::thread::spawn(move || {
-            use std::io::BufRead;
-            for line in std::io::BufReader::new(pipe).lines() {
-                let Ok(line) = line else { break };
-                let mut e = into.lock().unwrap();
-                e.push_str(&line);
-                e.push('\n');
-            }
+        let reader = child.stderr.take().map(|pipe| {
+            std::thread::spawn(move || {
+                use std::io::BufRead;
+                for line in std::io::BufReader::new(pipe).lines() {
+                    let Ok(line) = line else { break };
+                    let mut e = into.lock().unwrap();
+                    e.push_str(&line);
+                    e.push('\n');
+                }
+            })
         });
-        HeldRun {
-            child,
-            err,
-            reader: Some(reader),
-        }
+        HeldRun { child, err, reader }
     }
 
     /// The stderr so far.
