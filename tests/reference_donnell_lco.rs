@@ -429,3 +429,281 @@ fn inplane_end_conditions_move_the_fold_little() {
     assert!((f_sf - f_d).abs() < 2e-3, "folds {f_sf} vs {f_d}");
     assert!((a_sf - a_d).abs() < 1e-2, "A/h {a_sf} vs {a_d}");
 }
+
+/// The engine on the comparison basis (seed shell, n = 24, pm = 0, 160
+/// elements, 4 axial modes of cos nθ, 2 of cos 2nθ, 12 axisymmetric Ritz
+/// modes, Donnell strains, Legendre in-plane fields of degree 16), with or
+/// without `StructureOptions::static_inplane_modes`.
+fn engine_comparison_system(
+    static_inplane_modes: bool,
+) -> (
+    shellflutter::nonlinear::NonlinearModalSystem,
+    shellflutter::shell::StructuralSystem,
+    shellflutter::nonlinear::StructureOptions,
+) {
+    use shellflutter::nonlinear::{
+        BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
+    };
+    use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
+    let shell = shellflutter::samples::seed_shell();
+    let mesh = Mesh::uniform(shell.length, 160).unwrap();
+    let ends = Ends::both(EndCondition::SimplySupported);
+    let sys = StructuralSystem::new(&shell, ends, &mesh, 24).unwrap();
+    let structure = StructureOptions {
+        static_inplane_modes,
+        ..StructureOptions::donnell()
+    };
+    let opts = NonlinearOptions {
+        basis: BasisSpec {
+            axial_modes: 4,
+            companion: false,
+            double_modes: Some(2),
+            axisymmetric_modes: Some(12),
+            ..Default::default()
+        },
+        structure,
+        steps_per_period: Some(100),
+        ..Default::default()
+    };
+    let m = NonlinearModalSystem::new(
+        &sys,
+        Prestress::default(),
+        &shellflutter::samples::seed_flow(),
+        NonlinearModel::Coupled,
+        &opts,
+    )
+    .unwrap();
+    (m, sys, structure)
+}
+
+/// The dominant sine `sin(mπx/L)` of a mode's w and its sign.
+fn dominant_sine(
+    m: &shellflutter::nonlinear::NonlinearModalSystem,
+    i: usize,
+    length: f64,
+) -> (u32, f64) {
+    let c: Vec<f64> = (1..40u32)
+        .map(|k| {
+            let kk = k as f64 * std::f64::consts::PI / length;
+            m.rule
+                .x
+                .iter()
+                .zip(&m.rule.weight)
+                .zip(&m.basis[i].w)
+                .map(|((x, g), w)| 2.0 / length * w * (kk * x).sin() * g)
+                .sum()
+        })
+        .collect();
+    let j = (0..c.len())
+        .max_by(|&a, &b| c[a].abs().total_cmp(&c[b].abs()))
+        .unwrap();
+    (j as u32 + 1, c[j].signum())
+}
+
+/// Why the engine's limit cycles sat 2.5 % below the reference's: its
+/// Legendre in-plane fields are K-orthogonalised against FE modes whose
+/// in-plane parts carry their inertia, so they hold radial displacement in
+/// the shapes of the dynamic modes. With `static_inplane_modes` (each mode
+/// given the static in-plane field of its own w first) they hold none, and
+/// the lead row's `q_lead q_a²` terms (second differences of the modal
+/// accelerations at p = 0, q_lead = 2h, q_a = ±0.3h) equal the reference's
+/// (displacement in-plane model, J = 48, Sanders linear) within 1e-4 for
+/// a = 1, 2, 3, 5 (measured ≤ 1.8e-6, as the `q_lead q_a` terms);
+/// without it they differ by 119 %, 26 %, 9.3 %, 0.28 %. Also the condensed
+/// fields' max |w| against their max |u|, |v|: measured 4.2e-2 without and
+/// 1.6e-13 with (asserted < 1e-9). About 5 s.
+#[test]
+fn static_inplane_modes_give_the_reference_lead_row() {
+    use shellflutter::nonlinear::model::structure::structure_fields;
+    use shellflutter::reference::donnell_backbone::ModeKind;
+    use shellflutter::shell::Prestress;
+    use shellflutter::shell::element::{U, V, W};
+    let h = 0.004;
+    let reference = LcoModel::new(
+        &DonnellShell::OLSON_FUNG,
+        &comparison_basis(24, 4, 2, 12),
+        PistonFlow::SEED,
+        LcoOptions {
+            sanders_linear: true,
+            inplane: Some(InplaneSeries { terms: 48 }),
+            ..LcoOptions::default()
+        },
+    )
+    .unwrap();
+    let nr = reference.equations.len();
+    for static_inplane_modes in [false, true] {
+        let (eng, sys, structure) = engine_comparison_system(static_inplane_modes);
+        let (_, inplane) = structure_fields(
+            &sys,
+            Prestress::default(),
+            &eng.rule,
+            &eng.basis,
+            &structure,
+        )
+        .unwrap();
+        let w_share = inplane
+            .iter()
+            .map(|(f, _)| {
+                let (mut w, mut uv) = (0.0f64, 0.0f64);
+                for r in &f.raw {
+                    w = w.max(r[W].abs());
+                    uv = uv.max(r[U].abs()).max(r[V].abs());
+                }
+                w / uv
+            })
+            .fold(0.0, f64::max);
+        println!(
+            "static_inplane_modes {static_inplane_modes}: condensed fields' max |w|/max |u, v| {w_share:.2e}"
+        );
+        let ne = eng.basis.len();
+        let length = sys.shell.length;
+        let (m_lead, s_lead) = dominant_sine(&eng, 0, length);
+        assert_eq!(m_lead, 1);
+        let mut rels = Vec::new();
+        for k in [1u32, 2, 3, 5] {
+            let ie = (0..ne)
+                .find(|&i| eng.basis[i].n == 0 && dominant_sine(&eng, i, length).0 == k)
+                .unwrap();
+            let s_a = dominant_sine(&eng, ie, length).1;
+            let jr = (0..nr)
+                .find(|&j| {
+                    let md = &reference.equations.modes[j];
+                    md.kind == ModeKind::Axisymmetric && md.m == k
+                })
+                .unwrap();
+            // The lead's acceleration in both, at (q_lead, q_a).
+            let lead_row = |ql: f64, qa: f64| -> (f64, f64) {
+                let mut ye = vec![0.0; 2 * ne];
+                ye[0] = s_lead * ql;
+                ye[ie] = s_a * qa;
+                let mut de = vec![0.0; 2 * ne];
+                eng.coupled_rhs(0.0, true, &ye, &mut de);
+                let mut yr = vec![0.0; 2 * nr];
+                yr[0] = ql;
+                yr[jr] = qa;
+                (s_lead * de[ne], reference.accelerations(0.0, &yr)[0])
+            };
+            let (ql, qa) = (2.0 * h, 0.3 * h);
+            let (mut even, mut odd) = ([0.0; 2], [0.0; 2]);
+            for (sl, sa) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+                let (e, r) = lead_row(sl * ql, sa * qa);
+                even[0] += sl * e / 4.0;
+                even[1] += sl * r / 4.0;
+                odd[0] += sl * sa * e / 4.0;
+                odd[1] += sl * sa * r / 4.0;
+            }
+            let (e0, r0) = lead_row(ql, 0.0);
+            let (ce, cr) = (even[0] - e0, even[1] - r0);
+            let rel = ce / cr - 1.0;
+            println!(
+                "  a = {k}: q_lead q_a² terms engine {ce:+.6e}, reference {cr:+.6e} ({rel:+.2e}); q_lead q_a engine {:+.6e}, reference {:+.6e}",
+                odd[0], odd[1]
+            );
+            rels.push(rel);
+        }
+        if static_inplane_modes {
+            assert!(w_share < 1e-9, "{w_share:e}");
+            for r in &rels {
+                assert!(r.abs() < 1e-4, "{rels:?}");
+            }
+        } else {
+            // The shipped treatment: the a = 1, 2 terms far outside that tolerance.
+            assert!(rels[0].abs() > 0.5 && rels[1].abs() > 0.1, "{rels:?}");
+        }
+    }
+}
+
+/// The engine's standing-wave branch with `static_inplane_modes` against the
+/// reference's (displacement in-plane model, J = 48, Sanders linear; the
+/// same v = 0, N_x = 0 ends as the engine) on the comparison basis: the fold
+/// within 1e-3 in p/p_c (measured: engine 0.807802, reference 0.807535) and
+/// A/h at 0.85, 0.90, 0.95 p_c within 1e-2 (measured 2.7420/2.9920/3.1715
+/// against 2.7448/2.9943/3.1737). Without the option the engine's fold is
+/// 0.788227 (printed). Each model's p/p_c is against its own linear onset.
+/// About 40 s.
+#[test]
+#[ignore]
+fn static_inplane_modes_close_the_fold_gap() {
+    use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+    use shellflutter::nonlinear::orbits::continuation::{
+        ContinuationOptions, continue_branch, fold_point, hopf_point,
+    };
+    let ratios = [0.85, 0.90, 0.95];
+    let engine = |static_inplane_modes| {
+        let (m, _, _) = engine_comparison_system(static_inplane_modes);
+        let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+        let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
+        let copts = ContinuationOptions {
+            orbits: 90,
+            step: 0.05,
+            ..Default::default()
+        };
+        let b = continue_branch(&c, pc, w, &copts).unwrap();
+        let k = (1..b.len() - 1)
+            .find(|&k| b[k].p_inf < b[k - 1].p_inf && b[k].p_inf <= b[k + 1].p_inf)
+            .expect("a fold on the engine's branch");
+        let f = fold_point(&c, &b, k, pc, w, &copts).unwrap();
+        let p: Vec<f64> = b.iter().map(|o| o.p_inf / pc).collect();
+        // A/h at p/p_c = r on the stable branch past the fold: cubic Lagrange
+        // interpolation in p/p_c through the 4 orbits around r.
+        let past: Vec<f64> = ratios
+            .iter()
+            .map(|&r| {
+                let j = (k..b.len() - 1)
+                    .find(|&j| (p[j] - r) * (p[j + 1] - r) <= 0.0)
+                    .expect("the branch passes r");
+                assert!(b[j].stable && b[j + 1].stable);
+                let lo = j.saturating_sub(1).max(k).min(b.len() - 4);
+                (0..4)
+                    .map(|i| {
+                        b[lo + i].amplitude
+                            * (0..4)
+                                .filter(|&q| q != i)
+                                .map(|q| (r - p[lo + q]) / (p[lo + i] - p[lo + q]))
+                                .product::<f64>()
+                    })
+                    .sum::<f64>()
+            })
+            .collect();
+        println!(
+            "engine, static_inplane_modes {static_inplane_modes}: p_c {pc:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {past:.4?}",
+            f.p_inf / pc,
+            f.amplitude
+        );
+        (f.p_inf / pc, past)
+    };
+    let (fold_shipped, _) = engine(false);
+    let (fold_e, past_e) = engine(true);
+    let model = LcoModel::new(
+        &DonnellShell::OLSON_FUNG,
+        &comparison_basis(24, 4, 2, 12),
+        PistonFlow::SEED,
+        LcoOptions {
+            sanders_linear: true,
+            inplane: Some(InplaneSeries { terms: 48 }),
+            ..LcoOptions::default()
+        },
+    )
+    .unwrap();
+    let br = model.branch(4.0, 0.1, 3.6).unwrap();
+    let pc = br.hopf.p_inf;
+    let fold = model.fold(&br).unwrap();
+    let past_r: Vec<f64> = ratios
+        .iter()
+        .map(|&r| model.orbit_at(&br, fold.a0, r * pc).unwrap().amplitude)
+        .collect();
+    println!(
+        "reference: fold p/p_c {:.6} (A/h {:.4}), A/h past it {past_r:.4?}",
+        fold.p_inf / pc,
+        fold.amplitude
+    );
+    println!(
+        "fold: engine − reference {:+.2e} (shipped treatment {:+.2e})",
+        fold_e - fold.p_inf / pc,
+        fold_shipped - fold.p_inf / pc
+    );
+    assert!((fold_e - fold.p_inf / pc).abs() < 1e-3);
+    for (e, r) in past_e.iter().zip(&past_r) {
+        assert!((e - r).abs() < 1e-2, "{past_e:?} vs {past_r:?}");
+    }
+}

@@ -122,6 +122,27 @@ pub struct StructureOptions {
     /// same degree) with the in-plane ones: the quasi-static axisymmetric
     /// response, whose breathing frequencies lie far above twice those of n.
     pub condense_axisymmetric_w: bool,
+    /// Before the Legendre condensation, give each dynamic mode the static
+    /// in-plane field of its own w in the in-plane space of its family,
+    /// `φ' = φ − Σ_k ψ_k (K_ψψ⁺ K_ψφ)_k` (`complete_inplane_statically`):
+    /// then `K(φ', ψ) = 0`, the K-orthogonalisation of `legendre_inplane`
+    /// leaves ψ as it is, and the condensed fields stay purely in-plane
+    /// (w = 0), as in Donnell's stress-function and displacement models.
+    ///
+    /// Without it (`false`, the default and the model of the shipped
+    /// results) the FE modes keep their in-plane parts, which carry their
+    /// in-plane inertia, so `K(φ, ψ) ≈ ω² M(φ, ψ) ≠ 0` and
+    /// `ψ' = ψ − Σ φ K(φ, ψ)/(ω² m)` holds radial displacement in the shapes of the
+    /// dynamic modes themselves: w that the piston forces (computed from
+    /// `Σ q_j w_j`) neither see nor load. The free structure hardly notices
+    /// (the thin-shell backbones of tests/nonlinear_donnell_reference.rs move
+    /// ≤ 2e-3 of ω_NL/ω − 1 away from its zero crossing), the flutter
+    /// limit cycles do: seed shell, n = 24, pm = 0, 4/2/12 modes, the fold
+    /// moves from 0.788227 to 0.807802 p_c, onto the independent Donnell
+    /// reference's 0.807535 (tests/reference_donnell_lco.rs). The completion
+    /// changes the modal stiffness `K(φ, φ)` by ≤ 3e-7 there; the basis keeps
+    /// the FE ω² and masses.
+    pub static_inplane_modes: bool,
 }
 
 /// The in-plane fields `(u, v)` (w = 0) condensed for each harmonic.
@@ -146,6 +167,7 @@ impl Default for StructureOptions {
             inplane_harmonics: [true; 5],
             inplane: InplaneBasis::Legendre { degree: 16 },
             condense_axisymmetric_w: false,
+            static_inplane_modes: false,
         }
     }
 }
@@ -929,6 +951,17 @@ pub fn structure_fields(
             }
             InplaneBasis::Legendre { degree } => {
                 for &t in trigs {
+                    if opts.static_inplane_modes {
+                        complete_inplane_statically(
+                            sys,
+                            prestress,
+                            rule,
+                            (k, t, degree),
+                            basis,
+                            &mut dynamic,
+                            opts.model,
+                        )?;
+                    }
                     let own: Vec<(&ModeFields, f64)> = basis
                         .iter()
                         .zip(&dynamic)
@@ -950,6 +983,82 @@ pub fn structure_fields(
         }
     }
     Ok((dynamic, inplane))
+}
+
+/// Gives the dynamic modes of family (k, t) (in `dynamic`, as `basis` lists
+/// them) the static in-plane field of their own w in the Legendre in-plane
+/// space ψ of the family (`StructureOptions::static_inplane_modes`):
+///
+/// ```text
+/// φ' = φ + Σ_k a_k ψ_k,   a = −K_ψψ⁺ K_ψφ   ⇒   K(φ', ψ_k) = 0 for every k
+/// ```
+///
+/// (K_ψψ⁺ by its eigen decomposition: the axial translation of free u ends
+/// carries no strain). The w of each mode, and so its piston forces and
+/// radial mass, are unchanged; its in-plane part becomes the one that
+/// minimises the strain energy of its w.
+fn complete_inplane_statically(
+    sys: &StructuralSystem,
+    prestress: Prestress,
+    rule: &AxialRule,
+    (k, t, degree): (usize, Trig, usize),
+    basis: &[BasisMode],
+    dynamic: &mut [ModeFields],
+    model: StructureModel,
+) -> Result<()> {
+    let shell = &sys.shell;
+    let r = shell.radius;
+    let psi: Vec<ModeFields> = legendre_fields(sys, rule, degree, &[U, V])
+        .into_iter()
+        .map(|raw| ModeFields::from_raw(k, t, raw, r, model))
+        .collect();
+    let mut form = crate::shell::element::stiffness_form(shell, k);
+    let ki = crate::shell::element::initial_stress_form(k, r, prestress);
+    for (row, add) in form.iter_mut().zip(ki) {
+        for (a, b) in row.iter_mut().zip(add) {
+            *a += b;
+        }
+    }
+    let m = psi.len();
+    let kpp =
+        faer::Mat::<f64>::from_fn(m, m, |a, b| psi[a].stiffness_with(&psi[b], &form, rule, r));
+    let d: Vec<f64> = (0..m)
+        .map(|a| kpp[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
+        .collect();
+    let scaled = faer::Mat::<f64>::from_fn(m, m, |a, b| {
+        0.5 * (kpp[(a, b)] + kpp[(b, a)]) / (d[a] * d[b])
+    });
+    let evd = scaled
+        .self_adjoint_eigen(faer::Side::Lower)
+        .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
+    let lam: Vec<f64> = evd.S().column_vector().iter().copied().collect();
+    let x = evd.U();
+    let lmax = lam.iter().copied().fold(0.0, f64::max);
+    let idx: Vec<usize> = (0..basis.len())
+        .filter(|&i| basis[i].n == k && basis[i].trig == t)
+        .collect();
+    let old: Vec<ModeFields> = idx.iter().map(|&i| dynamic[i].clone()).collect();
+    for (slot, &i) in idx.iter().enumerate() {
+        let phi = &old[slot];
+        let b: Vec<f64> = psi
+            .iter()
+            .map(|p| p.stiffness_with(phi, &form, rule, r))
+            .collect();
+        let mut a = vec![0.0; m];
+        for (c, &l) in lam.iter().enumerate() {
+            if !(l > 1e-12 * lmax) {
+                continue;
+            }
+            let proj: f64 = (0..m).map(|j| x[(j, c)] / d[j] * b[j]).sum();
+            for j in 0..m {
+                a[j] -= x[(j, c)] / d[j] * proj / l;
+            }
+        }
+        let mut parts = vec![(phi, 1.0)];
+        parts.extend(psi.iter().zip(&a).map(|(p, c)| (p, *c)));
+        dynamic[i] = ModeFields::combination(&parts, r, model);
+    }
+    Ok(())
 }
 
 /// Legendre in-plane fields of harmonic k (see [`InplaneBasis::Legendre`]),
