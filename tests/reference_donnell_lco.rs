@@ -430,11 +430,12 @@ fn inplane_end_conditions_move_the_fold_little() {
     assert!((a_sf - a_d).abs() < 1e-2, "A/h {a_sf} vs {a_d}");
 }
 
-/// The engine on the comparison basis (seed shell, n = 24, pm = 0, 160
+/// The engine on the comparison basis (seed shell, wave number n, pm = 0, 160
 /// elements, 4 axial modes of cos nθ, 2 of cos 2nθ, 12 axisymmetric Ritz
 /// modes, Donnell strains, Legendre in-plane fields of degree 16), with or
 /// without `StructureOptions::static_inplane_modes`.
 fn engine_comparison_system(
+    n: usize,
     static_inplane_modes: bool,
 ) -> (
     shellflutter::nonlinear::NonlinearModalSystem,
@@ -448,7 +449,7 @@ fn engine_comparison_system(
     let shell = shellflutter::samples::seed_shell();
     let mesh = Mesh::uniform(shell.length, 160).unwrap();
     let ends = Ends::both(EndCondition::SimplySupported);
-    let sys = StructuralSystem::new(&shell, ends, &mesh, 24).unwrap();
+    let sys = StructuralSystem::new(&shell, ends, &mesh, n).unwrap();
     let structure = StructureOptions {
         static_inplane_modes,
         ..StructureOptions::donnell()
@@ -532,7 +533,7 @@ fn static_inplane_modes_give_the_reference_lead_row() {
     .unwrap();
     let nr = reference.equations.len();
     for static_inplane_modes in [false, true] {
-        let (eng, sys, structure) = engine_comparison_system(static_inplane_modes);
+        let (eng, sys, structure) = engine_comparison_system(24, static_inplane_modes);
         let (_, inplane) = structure_fields(
             &sys,
             Prestress::default(),
@@ -615,12 +616,13 @@ fn static_inplane_modes_give_the_reference_lead_row() {
 
 /// The engine's standing-wave branch with `static_inplane_modes` against the
 /// reference's (displacement in-plane model, J = 48, Sanders linear; the
-/// same v = 0, N_x = 0 ends as the engine) on the comparison basis: the fold
-/// within 1e-3 in p/p_c (measured: engine 0.807802, reference 0.807535) and
-/// A/h at 0.85, 0.90, 0.95 p_c within 1e-2 (measured 2.7420/2.9920/3.1715
-/// against 2.7448/2.9943/3.1737). Without the option the engine's fold is
-/// 0.788227 (printed). Each model's p/p_c is against its own linear onset.
-/// About 40 s.
+/// same v = 0, N_x = 0 ends as the engine) on the comparison basis, n = 24
+/// and 21: the fold within 1e-3 in p/p_c and A/h at 0.85, 0.90, 0.95 p_c
+/// within 1e-2. Measured, engine against reference: n = 24 fold 0.807802 and
+/// 0.807535, A/h 2.7420/2.9920/3.1715 and 2.7448/2.9943/3.1737; n = 21 fold
+/// 0.724644 and 0.724304, A/h 4.3634/4.5631/4.7184 and 4.3670/4.5666/4.7217.
+/// Without the option the engine's folds are 0.788227 and 0.690769
+/// (printed). Each model's p/p_c is against its own linear onset. About 2 min.
 #[test]
 #[ignore]
 fn static_inplane_modes_close_the_fold_gap() {
@@ -629,81 +631,84 @@ fn static_inplane_modes_close_the_fold_gap() {
         ContinuationOptions, continue_branch, fold_point, hopf_point,
     };
     let ratios = [0.85, 0.90, 0.95];
-    let engine = |static_inplane_modes| {
-        let (m, _, _) = engine_comparison_system(static_inplane_modes);
-        let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
-        let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
-        let copts = ContinuationOptions {
-            orbits: 90,
-            step: 0.05,
-            ..Default::default()
+    // (n, engine orbits, reference's largest A/h): enough to pass 0.95 p_c.
+    for (n, orbits, a_max) in [(24, 90, 3.6), (21, 140, 5.0)] {
+        let engine = |static_inplane_modes| {
+            let (m, _, _) = engine_comparison_system(n, static_inplane_modes);
+            let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+            let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
+            let copts = ContinuationOptions {
+                orbits,
+                step: 0.05,
+                ..Default::default()
+            };
+            let b = continue_branch(&c, pc, w, &copts).unwrap();
+            let k = (1..b.len() - 1)
+                .find(|&k| b[k].p_inf < b[k - 1].p_inf && b[k].p_inf <= b[k + 1].p_inf)
+                .expect("a fold on the engine's branch");
+            let f = fold_point(&c, &b, k, pc, w, &copts).unwrap();
+            let p: Vec<f64> = b.iter().map(|o| o.p_inf / pc).collect();
+            // A/h at p/p_c = r on the stable branch past the fold: cubic
+            // Lagrange interpolation in p/p_c through the 4 orbits around r.
+            let past: Vec<f64> = ratios
+                .iter()
+                .map(|&r| {
+                    let j = (k..b.len() - 1)
+                        .find(|&j| (p[j] - r) * (p[j + 1] - r) <= 0.0)
+                        .expect("the branch passes r");
+                    assert!(b[j].stable && b[j + 1].stable);
+                    let lo = j.saturating_sub(1).max(k).min(b.len() - 4);
+                    (0..4)
+                        .map(|i| {
+                            b[lo + i].amplitude
+                                * (0..4)
+                                    .filter(|&q| q != i)
+                                    .map(|q| (r - p[lo + q]) / (p[lo + i] - p[lo + q]))
+                                    .product::<f64>()
+                        })
+                        .sum::<f64>()
+                })
+                .collect();
+            println!(
+                "n {n}, engine, static_inplane_modes {static_inplane_modes}: p_c {pc:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {past:.4?}",
+                f.p_inf / pc,
+                f.amplitude
+            );
+            (f.p_inf / pc, past)
         };
-        let b = continue_branch(&c, pc, w, &copts).unwrap();
-        let k = (1..b.len() - 1)
-            .find(|&k| b[k].p_inf < b[k - 1].p_inf && b[k].p_inf <= b[k + 1].p_inf)
-            .expect("a fold on the engine's branch");
-        let f = fold_point(&c, &b, k, pc, w, &copts).unwrap();
-        let p: Vec<f64> = b.iter().map(|o| o.p_inf / pc).collect();
-        // A/h at p/p_c = r on the stable branch past the fold: cubic Lagrange
-        // interpolation in p/p_c through the 4 orbits around r.
-        let past: Vec<f64> = ratios
+        let (fold_shipped, _) = engine(false);
+        let (fold_e, past_e) = engine(true);
+        let model = LcoModel::new(
+            &DonnellShell::OLSON_FUNG,
+            &comparison_basis(n as u32, 4, 2, 12),
+            PistonFlow::SEED,
+            LcoOptions {
+                sanders_linear: true,
+                inplane: Some(InplaneSeries { terms: 48 }),
+                ..LcoOptions::default()
+            },
+        )
+        .unwrap();
+        let br = model.branch(4.0, 0.1, a_max).unwrap();
+        let pc = br.hopf.p_inf;
+        let fold = model.fold(&br).unwrap();
+        let past_r: Vec<f64> = ratios
             .iter()
-            .map(|&r| {
-                let j = (k..b.len() - 1)
-                    .find(|&j| (p[j] - r) * (p[j + 1] - r) <= 0.0)
-                    .expect("the branch passes r");
-                assert!(b[j].stable && b[j + 1].stable);
-                let lo = j.saturating_sub(1).max(k).min(b.len() - 4);
-                (0..4)
-                    .map(|i| {
-                        b[lo + i].amplitude
-                            * (0..4)
-                                .filter(|&q| q != i)
-                                .map(|q| (r - p[lo + q]) / (p[lo + i] - p[lo + q]))
-                                .product::<f64>()
-                    })
-                    .sum::<f64>()
-            })
+            .map(|&r| model.orbit_at(&br, fold.a0, r * pc).unwrap().amplitude)
             .collect();
         println!(
-            "engine, static_inplane_modes {static_inplane_modes}: p_c {pc:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {past:.4?}",
-            f.p_inf / pc,
-            f.amplitude
+            "n {n}, reference: p_c {pc:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {past_r:.4?}",
+            fold.p_inf / pc,
+            fold.amplitude
         );
-        (f.p_inf / pc, past)
-    };
-    let (fold_shipped, _) = engine(false);
-    let (fold_e, past_e) = engine(true);
-    let model = LcoModel::new(
-        &DonnellShell::OLSON_FUNG,
-        &comparison_basis(24, 4, 2, 12),
-        PistonFlow::SEED,
-        LcoOptions {
-            sanders_linear: true,
-            inplane: Some(InplaneSeries { terms: 48 }),
-            ..LcoOptions::default()
-        },
-    )
-    .unwrap();
-    let br = model.branch(4.0, 0.1, 3.6).unwrap();
-    let pc = br.hopf.p_inf;
-    let fold = model.fold(&br).unwrap();
-    let past_r: Vec<f64> = ratios
-        .iter()
-        .map(|&r| model.orbit_at(&br, fold.a0, r * pc).unwrap().amplitude)
-        .collect();
-    println!(
-        "reference: fold p/p_c {:.6} (A/h {:.4}), A/h past it {past_r:.4?}",
-        fold.p_inf / pc,
-        fold.amplitude
-    );
-    println!(
-        "fold: engine − reference {:+.2e} (shipped treatment {:+.2e})",
-        fold_e - fold.p_inf / pc,
-        fold_shipped - fold.p_inf / pc
-    );
-    assert!((fold_e - fold.p_inf / pc).abs() < 1e-3);
-    for (e, r) in past_e.iter().zip(&past_r) {
-        assert!((e - r).abs() < 1e-2, "{past_e:?} vs {past_r:?}");
+        println!(
+            "n {n}, fold: engine − reference {:+.2e} (shipped treatment {:+.2e})",
+            fold_e - fold.p_inf / pc,
+            fold_shipped - fold.p_inf / pc
+        );
+        assert!((fold_e - fold.p_inf / pc).abs() < 1e-3, "n {n}");
+        for (e, r) in past_e.iter().zip(&past_r) {
+            assert!((e - r).abs() < 1e-2, "n {n}: {past_e:?} vs {past_r:?}");
+        }
     }
 }
