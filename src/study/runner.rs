@@ -836,12 +836,19 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         // stretch of the standing wave in a larger basis,
                         // about half a job more (n = 24, pm = 0: 114 s of
                         // CPU with it, 65-80 s without, load 10-12).
+                        // A branch ends at its stop rules (past its stable
+                        // stretch, an amplitude cap, a failed corrector)
+                        // long before the default budget of 200 orbits: 43 a
+                        // wave on average over the shipped boundary (standing
+                        // 26, travelling 60; 1941 s of CPU for its 22 jobs
+                        // with the check, 2 threads at load 4-6).
+                        let orbits = (c.orbits as f64).min(45.0);
                         let d = 2 * (nl.axial_modes + nl.double_modes.unwrap_or(nl.axial_modes));
                         let check = if c.basis_check.is_some() { 1.5 } else { 1.0 };
                         3.0 * solve
                             + check
                                 * (2.0 * tensors
-                                    + (c.orbits as f64 + 10.0)
+                                    + (orbits + 10.0)
                                         * (d as f64 / 28.0).powf(2.5)
                                         * (nl.steps_per_period as f64 / 100.0))
                     } else {
@@ -951,10 +958,9 @@ mod tests {
             ("olson-fung-fig3-geometric", 107.6),
             ("olson-fung-fig4-geometric", 64.0),
             ("olson-fung-lco-continuation", 101.2),
-            // 22 jobs at the mean of five measured (n = 24, pm = 0 and
-            // n = 20, 30 x pm = 0, 0.5: 45 s each, one and two threads at
-            // load 11-14; docs/harmonic-balance.md).
-            ("olson-fung-flutter-boundary", 990.0),
+            // The whole study with its stop rules and basis check, 2
+            // threads at load 4-6 (docs/nonlinear-waves.md).
+            ("olson-fung-flutter-boundary", 1941.0),
         ];
         for (name, cpu) in measured {
             let path = format!("{}/studies/{name}.toml", env!("CARGO_MANIFEST_DIR"));
