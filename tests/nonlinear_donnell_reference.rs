@@ -15,18 +15,19 @@
 //!   cancellation of the single-mode hardening, which amplifies the 0.4 % mesh
 //!   error of the FE mode): the nonlinear structure needs the fine mesh.
 //! - Seed, lead-only start (the kernel's default measurement): 1 % where
-//!   |ω_NL/ω − 1| > 1e-3 (A/h = 0.1 is −6.5e-5, within 1.1 %, and A/h = 1 is the
-//!   turning point of the curve, +1.2e-4 vs +1.7e-4: printed only).
+//!   |ω_NL/ω − 1| > 1e-3 (A/h = 0.1 is −6.5e-5, within 1.1 %: measured 0.97 %,
+//!   and A/h = 1 is the turning point of the curve, +1.26e-4 vs +1.67e-4:
+//!   printed only).
 //! - Thicker shells where Donnell's shallow-shell theory holds, 100 elements,
 //!   quasi-static start, with and without the axisymmetric family: **1 %** of
 //!   ω_NL/ω − 1, A/h = 0.1, 0.25, 0.5, 1, 1.5, 2:
 //!   - h = 0.016 in (h/R = 0.002, 4× the seed), (1, 20), 682 Hz: the linear ω²
 //!     of the FE model and of the reference differ by 0.75 % (0.37 % in ω), and
 //!     2ω is half the axisymmetric frequencies (2757 Hz), so they respond
-//!     quasi-statically, as in the seed; measured 0.34–0.49 % (lead alone),
-//!     0.31–0.71 % (with the family);
+//!     quasi-statically, as in the seed; measured 0.35–0.49 % (lead alone),
+//!     0.33–0.76 % (with the family);
 //!   - h = 0.04 in (h/R = 0.005, 10× the seed), (1, 32), 4356 Hz: ω² differ by
-//!     0.27 %; measured 0.09–0.14 % and 0.08–0.39 %.
+//!     0.27 %; measured 0.10–0.14 % and 0.09–0.39 %.
 //!   Donnell's shallow-shell errors fall like 1/n² (Donnell's and Sanders'
 //!   frequencies differ by 7.5 % at n = 5, 0.75 % at n = 20, nearly
 //!   independently of h/R), so the cases are chosen by n; and away from
@@ -40,7 +41,7 @@
 //!   3×3 shear-diaphragm problem, `linear_gap_is_in_plane_inertia_and_sanders_bending`);
 //!   the nonlinear shift ω_NL² − ω² also differs (FE 4.3–5.9 % below). The
 //!   test bounds the difference by that of ω_L², the denominator of
-//!   ω_NL/ω − 1 (7.5 %); measured 1.6–3.6 %. The 1 % is NOT met for
+//!   ω_NL/ω − 1 (7.5 %); measured 1.9–3.4 %. The 1 % is NOT met for
 //!   this shell, and is not expected: it is a comparison of two theories.
 //! - Linear gap decomposition: the FE ω² against the Sanders closed form (with
 //!   in-plane inertia, `reference::ss_stiffness_3x3`): mesh error ≤ 5e-4 on

@@ -26,7 +26,9 @@
 //!   relaxation converges in its degree (default 16 vs 32: 1e-4 relative).
 //! - Known physics (Evensen 1967; Dowell & Ventres 1968; Amabili & Païdoussis
 //!   2003): one mode hardens; with the axisymmetric family the seed shell's
-//!   (1, 23) mode softens at small amplitude. Signs, and the turning point printed.
+//!   (1, 23) mode softens at small amplitude. Signs, and where the lead-only
+//!   curve turns back above 1 against the independent Donnell reference
+//!   (`reference::donnell_backbone`): the same amplitude of the grid.
 //! - `linear` (the default) builds no structure: today's results bit for bit.
 
 use shellflutter::aero::Flow;
@@ -332,15 +334,53 @@ fn inplane_relaxation_removes_the_locking_and_converges() {
     assert!(((r16 - r32) / r32).abs() < 1e-4, "{r16} vs {r32}");
 }
 
-/// From both starts up to A/h = 2; from the lead-only start also at 3, where
-/// the curve turns back above 1. The quasi-static start at A/h = 3 is an
-/// error for this 7-mode basis, rightly: the energy along its slow manifold
-/// (the shell relaxed at q_lead held) peaks near A/h = 2.8, so the relaxed
-/// shell released there does not swing back through zero.
+/// From both starts up to A/h = 2; from the lead-only start also at 3. The
+/// quasi-static start at A/h = 3 is an error for this 7-mode basis, rightly:
+/// the energy along its slow manifold (the shell relaxed at q_lead held)
+/// peaks near A/h = 2.8, so the relaxed shell released there does not swing
+/// back through zero.
+///
+/// Where the lead-only curve comes back above 1 is checked against the
+/// independent Donnell stress-function reference (`reference::donnell_backbone`:
+/// lead (1, n) with the odd axisymmetric terms m = 1, 3, 5, the ones (1, n)²
+/// drives; lead-only start, the same amplitudes): the first amplitude above 1
+/// must be the reference's. Measured (lead-only, ω_NL/ω − 1, this model against
+/// the reference):
+/// - seed (1, 23): A/h 0.5 −1.154e-3 / −1.213e-3, A/h 1 +2.51e-4 / +1.67e-4, so
+///   both turn at 1. Near A/h 1 the curve is a cancellation of order 1e-4 between
+///   the single mode's hardening (+0.55) and the family's softening, which the
+///   20-element mesh (0.4 % on the FE mode) could move in sign; it does not here,
+///   and on 100 elements (tests/nonlinear_donnell_reference.rs) A/h 1 is
+///   +1.26e-4 against the reference's +1.67e-4;
+/// - thick (1, 5): A/h 2 −2.84e-2 / −2.67e-2, A/h 3 +3.36e-2 / +4.12e-2, both
+///   turn at 3, far from zero on either side (the shell lies outside Donnell's
+///   shallow-shell theory, ω² differ by 7.5 %, which cannot move a sign of
+///   that size).
+/// With the in-plane fields K-orthogonalised against the FE modes
+/// (`static_inplane_modes = false`, the former default) the seed's 20-element
+/// curve stayed below 1 up to A/h 2 and turned at 3, away from the reference.
 #[test]
 fn one_mode_hardens_and_the_axisymmetric_family_makes_it_soften() {
     use shellflutter::nonlinear::Start;
-    for (name, shell, n) in [("seed", seed_shell(), 23usize), ("thick", thick_shell(), 5)] {
+    use shellflutter::reference::donnell_backbone as dref;
+    for (name, shell, n, h) in [
+        (
+            "seed",
+            seed_shell(),
+            23usize,
+            dref::DonnellShell::OLSON_FUNG.h,
+        ),
+        ("thick", thick_shell(), 5, 0.08),
+    ] {
+        let rshell = dref::DonnellShell {
+            h,
+            ..dref::DonnellShell::OLSON_FUNG
+        };
+        let eq = dref::modal_equations(
+            &rshell,
+            &dref::DonnellBasis::with_axisymmetric(n as u32, 3, false),
+        )
+        .unwrap();
         let sys = system(&shell, n, 20);
         for start in [Start::LeadOnly, Start::QuasiStatic] {
             let build = |b: BasisSpec| {
@@ -359,6 +399,7 @@ fn one_mode_hardens_and_the_axisymmetric_family_makes_it_soften() {
             let one = build(basis(0, false, false));
             let axi = build(basis(6, false, false));
             let mut turn = None;
+            let mut ref_turn = None;
             let mut line = format!("{name} (1, {n}), {start:?}:");
             let amplitudes: &[f64] = match start {
                 Start::LeadOnly => &[0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0],
@@ -375,13 +416,23 @@ fn one_mode_hardens_and_the_axisymmetric_family_makes_it_soften() {
                 if turn.is_none() && r2 > 1.0 {
                     turn = Some(a);
                 }
+                if start == Start::LeadOnly {
+                    let r = eq
+                        .backbone_point(a, &dref::BackboneOptions::default())
+                        .unwrap()
+                        .ratio;
+                    line += &format!(" ref {:+.3e}", r - 1.0);
+                    if ref_turn.is_none() && r > 1.0 {
+                        ref_turn = Some(a);
+                    }
+                }
             }
             println!("{line}\n  {name}: back above 1 from A/h = {turn:?}");
             if start == Start::LeadOnly {
+                println!("  reference, lead-only: back above 1 from A/h = {ref_turn:?}");
                 assert_eq!(
-                    turn,
-                    Some(3.0),
-                    "{name}: the lead-only curve turns at A/h 3"
+                    turn, ref_turn,
+                    "{name}: the lead-only curve turns where the reference's does"
                 );
             }
         }

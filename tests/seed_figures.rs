@@ -13,7 +13,8 @@
 //! within 1e-9 relative of the reference (round-off of the eigen path between
 //! regenerations), `omega_spread` within 1e-9 absolute (a difference of ratios
 //! near 1, so its relative error is that of the ratios); the spreads against
-//! the tolerance with the measured margins (3.4x and 8x).
+//! the tolerance with the measured margins (backbone 3.7x below it, the
+//! beating release 2.7x above it).
 //!
 //! Cost: the trend is read from the reference files (no computation); the
 //! recomputed points are three lead-only points of the 14-mode geometric
@@ -23,7 +24,7 @@
 mod study_support;
 
 use shellflutter::aero::Flow;
-use shellflutter::nonlinear::time::frequency::OMEGA_SPREAD_TOLERANCE;
+use shellflutter::nonlinear::time::frequency::{OMEGA_SPREAD_TOLERANCE, single_frequency};
 use shellflutter::nonlinear::{
     NonlinearModalSystem, NonlinearModel, NonlinearOptions, Start, StructureModel, linear_onset,
 };
@@ -91,11 +92,24 @@ fn backbone_system(n: usize, pm: f64, start: Start) -> NonlinearModalSystem {
 }
 
 /// Measured (this basis, n = 28): quasi-static backbone points at p∞ = 0
-/// spread by 1.1e-4, 2.8e-4, 5.1e-4 at A/h = 1, 2, 3 (pm = 0) and by 2.9e-4,
-/// 2.7e-3, 4.1e-4 (pm = 0.5); the lead-only points of pm = 0.5 at their
-/// flutter onset by 8.1e-2 and 8.4e-2 at A/h = 2.5 and 3, where omega_ratio
-/// scatters (0.949, 1.031). The assertions keep the tolerance's margins:
-/// backbone below a third of it, the beating points above 5× it.
+/// spread by 1.1e-4, 2.7e-4, 5.4e-4 at A/h = 1, 2, 3 (pm = 0) and by 2.9e-4,
+/// 2.7e-3, 4.1e-4 (pm = 0.5): below a third of the tolerance, asserted. The
+/// lead-only points of pm = 0.5 at their flutter onset (p∞ = 1.28720) spread by
+/// 2.73e-2, 1.17e-1, 1.52e-1 at A/h = 2.5, 2.75, 3, where omega_ratio − 1
+/// scatters (+1.9e-4, −4.75e-2, −4.87e-2, against −8.2e-2, −9.5e-2, −1.10e-1
+/// from the quasi-static start at the same p∞): each is flagged (above the
+/// tolerance, asserted; 2.7×, 12×, 15× it).
+///
+/// The premise changed with the in-plane fields. With them K-orthogonalised
+/// against the FE modes (`static_inplane_modes = false`, the former default,
+/// whose condensed fields held radial displacement of the driven modes) the
+/// release beat by 8.1e-2 and 8.4e-2 at A/h 2.5 and 3, and this test asked
+/// for 5× the tolerance. With the static completion (the default, which puts
+/// the limit cycles on the independent Donnell reference's,
+/// tests/reference_donnell_lco.rs) it beats by 2.73e-2 at A/h 2.5: still
+/// flagged, by 2.7×. The size of a release's beat has no independent
+/// reference here, so only the flag is asserted, at every amplitude of the
+/// scatter.
 #[test]
 fn omega_spread_small_on_the_backbone_and_large_where_the_release_beats() {
     for pm in [0.0, 0.5] {
@@ -122,15 +136,19 @@ fn omega_spread_small_on_the_backbone_and_large_where_the_release_beats() {
     )
     .unwrap();
     let lead_only = backbone_system(28, 0.5, Start::LeadOnly);
-    for a in [2.5, 3.0] {
+    let settled = backbone_system(28, 0.5, Start::QuasiStatic);
+    for a in [2.5, 2.75, 3.0] {
         let pt = lead_only.frequency_point(p_inf, a).unwrap();
         let spread = pt.omega_spread.unwrap();
+        let qs = settled.frequency_point(p_inf, a).unwrap();
         println!(
-            "lead-only n = 28, pm = 0.5, p_inf = {p_inf:.5}, A/h = {a}: omega_ratio − 1 = {:+.4e}, omega_spread = {spread:.3e}",
-            pt.omega_ratio - 1.0
+            "lead-only n = 28, pm = 0.5, p_inf = {p_inf:.5}, A/h = {a}: omega_ratio − 1 = {:+.4e}, omega_spread = {spread:.3e}; quasi-static start: {:+.4e}, {:.3e}",
+            pt.omega_ratio - 1.0,
+            qs.omega_ratio - 1.0,
+            qs.omega_spread.unwrap()
         );
         assert!(
-            spread > 5.0 * OMEGA_SPREAD_TOLERANCE,
+            spread > OMEGA_SPREAD_TOLERANCE && !single_frequency(spread),
             "A/h = {a}: {spread:e}"
         );
     }
@@ -250,11 +268,14 @@ fn grid_amplitude(study: &str, n: u64, pm: f64, a: f64) -> f64 {
 /// Seed Fig. 3 with Donnell's strains, lead-only release at each n's onset
 /// (`studies/olson-fung-fig3-geometric.toml`, reference output). Measured:
 /// n = 20 falls to ω_NL/ω − 1 = −5.62e-3 at A/h = 1.7, rises through 0 near
-/// A/h = 2.55 and stays one frequency to A/h = 2.7 (+1.57e-3); from 2.8 on
-/// the release beats (omega_spread 1.2e-2 to 2.2e-2). n = 24 falls to
-/// −7.35e-3 at A/h = 1.6; from 1.8 on it beats (1.3e-2 to 8e-2) and scatters
-/// (−1.27e-2 to +4.4e-3), so its rise to +4.4e-3 at A/h = 3 is not one
-/// frequency. Bounds: at least 30 % inside the measured values.
+/// A/h = 2.53 and stays one frequency to A/h = 2.7 (+1.11e-3); from 2.8 on
+/// the release beats (omega_spread 1.2e-2 to 2.7e-2). n = 24 falls to
+/// −7.33e-3 at A/h = 1.7; from 1.8 on it beats (1.4e-2 to 1.1e-1) and scatters
+/// (−1.31e-2 to +3.4e-2), so its rise to +3.4e-2 at A/h = 3 is not one
+/// frequency. Bounds: at least 30 % inside the measured values, but for
+/// n = 20 at A/h 2.7: the bound 1e-3 is 10 % inside +1.11e-3 (+1.57e-3 with the
+/// former in-plane fields, `static_inplane_modes = false`), kept: it only
+/// says the curve is through 1.
 #[test]
 fn geometric_fig3_falls_then_rises_and_flags_the_beating() {
     let study = "olson-fung-fig3-geometric";
@@ -322,7 +343,8 @@ fn geometric_fig3_falls_then_rises_and_flags_the_beating() {
 /// subjected to internal pressure, the nondimensional frequency is greater
 /// than those of the pressurized shell" (seed §IV.2). Measured: pm = 0 falls
 /// to −2.05e-3 at A/h = 0.8 and rises through 1 at 1.1 (+2.0e-2 at 1.6, one
-/// frequency); pm = 0.5 falls to −5.98e-3 at 1.4. Both beat from A/h = 1.7–1.8.
+/// frequency); pm = 0.5 falls to −5.98e-3 at 1.4 and on to −6.92e-3 at 1.7,
+/// its last one-frequency point. Both beat from A/h = 1.7–1.8.
 #[test]
 fn geometric_fig4_unpressurised_above_pressurised() {
     let study = "olson-fung-fig4-geometric";

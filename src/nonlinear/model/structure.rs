@@ -129,8 +129,17 @@ pub struct StructureOptions {
     /// leaves ψ as it is, and the condensed fields stay purely in-plane
     /// (w = 0), as in Donnell's stress-function and displacement models.
     ///
-    /// Without it (`false`, the default and the model of the shipped
-    /// results) the FE modes keep their in-plane parts, which carry their
+    /// On by default, because it is the consistent reduction under flow: with
+    /// it q_j is exactly the amplitude of w_j, every radial displacement
+    /// carries its radial inertia and the piston pressure, and the condensed
+    /// fields (no w) take no work from the pressure, so condensing them
+    /// statically is exact under the quasi-static in-plane approximation. The
+    /// limit cycles then agree with the independent Donnell reference (fold
+    /// p/p_c within 3e-4 and A/h within 3e-3 at n = 24 and 21). `false` is
+    /// kept to reproduce the former treatment for comparison.
+    ///
+    /// Without it (`false`, the model of the results shipped before it
+    /// became the default) the FE modes keep their in-plane parts, which carry their
     /// in-plane inertia, so `K(φ, ψ) ≈ ω² M(φ, ψ) ≠ 0` and
     /// `ψ' = ψ − Σ φ K(φ, ψ)/(ω² m)` holds radial displacement in the shapes of the
     /// dynamic modes themselves: w that the piston forces (computed from
@@ -167,7 +176,7 @@ impl Default for StructureOptions {
             inplane_harmonics: [true; 5],
             inplane: InplaneBasis::Legendre { degree: 16 },
             condense_axisymmetric_w: false,
-            static_inplane_modes: false,
+            static_inplane_modes: true,
         }
     }
 }

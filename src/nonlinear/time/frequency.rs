@@ -38,11 +38,13 @@ impl Crossings {
 /// Chosen from measurements (seed shell, Donnell, 100 elements, the backbone
 /// basis: lead (1, n) with its companion, 5 axisymmetric and the cos 2nθ
 /// modes; A/h = 0.25, 0.5, …, 3): the quasi-static backbone points at p∞ = 0
-/// spread by at most 5.1e-4 at pm = 0 (n = 20, 23, 26, 28) and 2.7e-3 at
+/// spread by at most 5.4e-4 at pm = 0 (n = 20, 23, 26, 28) and 2.7e-3 at
 /// pm = 0.5 (n = 20, 24, 28; the largest n = 28 at A/h = 2); the lead-only
 /// points of n = 28, pm = 0.5 at its flutter onset, which scatter (ω_NL/ω =
-/// 0.949, 0.951, 1.031 at A/h = 2.5, 2.75, 3), spread by 8.1e-2 to 1.05e-1.
-/// 1e-2 lies 3.7× above the first and 8× below the second: a point whose
+/// 1.0002, 0.952, 0.951 at A/h = 2.5, 2.75, 3), spread by 2.7e-2 to 1.5e-1.
+/// 1e-2 lies 3.7× above the first and 2.7× below the second (8× with the
+/// in-plane fields of the former `StructureOptions::static_inplane_modes =
+/// false`, where the release spread by 8.1e-2 to 1.05e-1): a point whose
 /// frequency moves by more than 1 % from one period to the next is flagged,
 /// not drawn as a frequency (the curves' features, a dip of 0.5–0.7 %, are of
 /// that size).
