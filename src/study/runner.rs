@@ -838,10 +838,10 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         // CPU with it, 65-80 s without, load 10-12).
                         // A branch ends at its stop rules (past its stable
                         // stretch, an amplitude cap, a failed corrector)
-                        // long before the default budget of 200 orbits: 43 a
+                        // long before the default budget of 200 orbits: 41 a
                         // wave on average over the shipped boundary (standing
-                        // 26, travelling 60; 1941 s of CPU for its 22 jobs
-                        // with the check, 2 threads at load 4-6).
+                        // 31, travelling 52; 2638 s of CPU for its 22 jobs
+                        // with the check, 2 threads).
                         let orbits = (c.orbits as f64).min(45.0);
                         let d = 2 * (nl.axial_modes + nl.double_modes.unwrap_or(nl.axial_modes));
                         let check = if c.basis_check.is_some() { 1.5 } else { 1.0 };
@@ -959,8 +959,8 @@ mod tests {
             ("olson-fung-fig4-geometric", 64.0),
             ("olson-fung-lco-continuation", 101.2),
             // The whole study with its stop rules and basis check, 2
-            // threads at load 4-6 (docs/nonlinear-waves.md).
-            ("olson-fung-flutter-boundary", 1941.0),
+            // threads at load ~2 (docs/nonlinear-waves.md).
+            ("olson-fung-flutter-boundary", 2638.0),
         ];
         for (name, cpu) in measured {
             let path = format!("{}/studies/{name}.toml", env!("CARGO_MANIFEST_DIR"));
