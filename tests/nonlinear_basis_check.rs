@@ -56,8 +56,8 @@ fn seed_n24_boundary_moves_a_percent_in_the_larger_basis_and_is_flagged() {
     assert!((p0 / 0.4987298 - 1.0).abs() < 1e-5, "{l}");
     assert_eq!(l["check_basis"], serde_json::json!([16, 3, 30]), "{l}");
     // The larger basis' branch near its fold (the source above).
-    let (p_fold, a_fold) = (0.5043852870, 1.6393466);
-    let (p_orbit, a_orbit) = (0.5044035452, 1.6441580);
+    let (p_fold, a_fold): (f64, f64) = (0.5043852870, 1.6393466);
+    let (p_orbit, a_orbit): (f64, f64) = (0.5044035452, 1.6441580);
     let a_torus = 1.6516896;
     let curvature = (p_orbit - p_fold) / (a_orbit - a_fold).powi(2);
     let a = f(&l["check_amplitude"]);
