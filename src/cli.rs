@@ -69,8 +69,9 @@ pub enum Command {
     /// analysis with its default and meaning.
     New {
         /// The kind of study: modes, flutter, nonlinear (frequency-amplitude
-        /// points), lco (limit cycles by time simulation) or continuation
-        /// (branches of limit cycles).
+        /// points), lco (limit cycles by time simulation), continuation
+        /// (branches of limit cycles) or hopf (the Hopf points of the basis,
+        /// of a perfect or an imperfect shell).
         #[arg(value_enum)]
         analysis: NewKind,
         /// The file to write [default: ANALYSIS.toml]; `-` prints it. An
@@ -168,6 +169,7 @@ pub enum NewKind {
     Nonlinear,
     Lco,
     Continuation,
+    Hopf,
 }
 
 impl NewKind {
@@ -178,6 +180,7 @@ impl NewKind {
             NewKind::Nonlinear => template::Kind::Nonlinear,
             NewKind::Lco => template::Kind::Lco,
             NewKind::Continuation => template::Kind::Continuation,
+            NewKind::Hopf => template::Kind::Hopf,
         }
     }
 }
@@ -630,7 +633,7 @@ fn settings(study: &Study) -> Vec<String> {
     }
     let f = &study.flutter;
     let nl = &study.nonlinear;
-    let limit_cycles = nl.lco || nl.continuation.is_some();
+    let limit_cycles = nl.lco || nl.continuation.is_some() || nl.hopf;
     match study.analysis {
         Analysis::Modes => {}
         Analysis::Flutter => lines.push(format!(
@@ -654,6 +657,7 @@ fn settings(study: &Study) -> Vec<String> {
         let what = match (&nl.continuation, nl.lco) {
             (Some(_), _) => "lco = \"continuation\" (branches of limit cycles)",
             (None, true) => "lco = true (limit cycles by time simulation)",
+            (None, false) if nl.hopf => "lco = \"hopf\" (the Hopf points of the basis)",
             (None, false) => "lco = false (frequency-amplitude points)",
         };
         let start = match nl.start {
@@ -682,6 +686,28 @@ fn settings(study: &Study) -> Vec<String> {
             ));
         }
         lines.push(line);
+    }
+    if let Some(imp) = &study.imperfection {
+        let shapes: Vec<String> = imp
+            .shapes
+            .iter()
+            .map(|s| {
+                format!(
+                    "k = {}, {}, m = {}, amplitude = {}",
+                    s.n,
+                    match s.trig {
+                        shellflutter::nonlinear::Trig::Cos => "cos",
+                        shellflutter::nonlinear::Trig::Sin => "sin",
+                    },
+                    s.axial + 1,
+                    as_written(s.amplitude)
+                )
+            })
+            .collect();
+        lines.push(format!(
+            "imperfection: {} (A/h, times grid.imperfection)",
+            shapes.join("; ")
+        ));
     }
     lines
 }

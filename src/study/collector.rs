@@ -800,6 +800,7 @@ mod tests {
                 mach: None,
                 p_inf: None,
                 amplitude: None,
+                imperfection: None,
             },
             analysis: Analysis::Modes,
             model: None,

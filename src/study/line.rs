@@ -172,6 +172,9 @@ pub struct JobFields {
     /// cycle's).
     #[serde(default)]
     pub disturbance: Option<f64>,
+    /// A₀/h of a study with `grid.imperfection`.
+    #[serde(default)]
+    pub imperfection: Option<f64>,
 }
 
 impl JobFields {
@@ -208,7 +211,15 @@ impl JobFields {
             });
         }
         let amplitude = self.disturbance.or(self.amplitude);
-        let expected = plan.job_id_for(self.n, self.pm, self.px, self.mach, self.p_inf, amplitude);
+        let expected = plan.job_id_for(
+            self.n,
+            self.pm,
+            self.px,
+            self.mach,
+            self.p_inf,
+            amplitude,
+            self.imperfection,
+        );
         let id = match self.job_id() {
             Some(id) if id == expected => id,
             _ => {
@@ -218,7 +229,15 @@ impl JobFields {
                 });
             }
         };
-        match plan.index_of(self.n, self.pm, self.px, self.mach, self.p_inf, amplitude) {
+        match plan.index_of(
+            self.n,
+            self.pm,
+            self.px,
+            self.mach,
+            self.p_inf,
+            amplitude,
+            self.imperfection,
+        ) {
             Some(index) => Ok((id, index)),
             None => Err(LineFault::NotInPlan(self.describe(plan))),
         }
@@ -239,6 +258,7 @@ impl JobFields {
                     GridKey::Mach => show(self.mach),
                     GridKey::PInf => show(self.p_inf),
                     GridKey::Amplitude => show(amplitude),
+                    GridKey::Imperfection => show(self.imperfection),
                 };
                 format!("{} = {value}", key.name())
             })

@@ -25,6 +25,8 @@ pub struct Job {
     pub mach: Option<f64>,
     pub p_inf: Option<f64>,
     pub amplitude: Option<f64>,
+    /// A₀/h of a study with `grid.imperfection` (`None` without the axis).
+    pub imperfection: Option<f64>,
 }
 
 /// A job id: 64-bit FNV-1a of a canonical text, shown as 16 hex digits.
@@ -211,6 +213,7 @@ impl<'a> Plan<'a> {
             mach: None,
             p_inf: None,
             amplitude: None,
+            imperfection: None,
         };
         let mut rest = index;
         for &(key, axis) in self.axes.iter().rev() {
@@ -224,6 +227,7 @@ impl<'a> Plan<'a> {
                 GridKey::Mach => job.mach = Some(v),
                 GridKey::PInf => job.p_inf = Some(v),
                 GridKey::Amplitude => job.amplitude = Some(v),
+                GridKey::Imperfection => job.imperfection = Some(v),
             }
         }
         job.id = self.job_id(&job);
@@ -233,7 +237,7 @@ impl<'a> Plan<'a> {
     /// The id of a job: FNV-1a of the physics key followed by the text
     /// `;job;n=N;pm=B;px=B;mach=B;p_inf=B;amplitude=B`, each B the 16 hex
     /// digits of the float's bits, or `-` for a key the analysis does not
-    /// use. Hashed piece by piece: no allocation per job.
+    /// use, then `;imperfection=B` when the grid has that axis. Hashed piece by piece: no allocation per job.
     pub fn job_id(&self, job: &Job) -> JobId {
         let mut h = fnv1a(self.physics_hash, b";job;n=");
         h = fnv1a(h, job.n.to_string().as_bytes());
@@ -250,6 +254,11 @@ impl<'a> Plan<'a> {
                 None => fnv1a(h, b"-"),
             };
         }
+        // Only on the axis: the ids of perfect shells stay.
+        if let Some(x) = job.imperfection {
+            h = fnv1a(h, b";imperfection=");
+            h = fnv1a(h, &hex_bits(x));
+        }
         JobId(h)
     }
 
@@ -263,6 +272,7 @@ impl<'a> Plan<'a> {
         mach: Option<f64>,
         p_inf: Option<f64>,
         amplitude: Option<f64>,
+        imperfection: Option<f64>,
     ) -> JobId {
         let grid = &self.study.grid;
         self.job_id(&Job {
@@ -274,6 +284,7 @@ impl<'a> Plan<'a> {
             mach: mach.filter(|_| grid.mach.is_some()),
             p_inf: p_inf.filter(|_| grid.p_inf.is_some()),
             amplitude: amplitude.filter(|_| grid.amplitude.is_some()),
+            imperfection: imperfection.filter(|_| grid.imperfection.is_some()),
         })
     }
 
@@ -291,6 +302,7 @@ impl<'a> Plan<'a> {
         mach: Option<f64>,
         p_inf: Option<f64>,
         amplitude: Option<f64>,
+        imperfection: Option<f64>,
     ) -> Option<u64> {
         let mut index = 0u64;
         for &(key, axis) in &self.axes {
@@ -301,6 +313,7 @@ impl<'a> Plan<'a> {
                 GridKey::Mach => mach,
                 GridKey::PInf => p_inf,
                 GridKey::Amplitude => amplitude,
+                GridKey::Imperfection => imperfection,
             }?;
             if key == GridKey::N && (n as f64) as usize != n {
                 return None;
@@ -490,11 +503,19 @@ a_inf = 8400.0
         );
         let p = Plan::new(&s, "t").unwrap();
         for job in p.jobs(Shard::ALL) {
-            let found = p.index_of(job.n, job.pm, job.px, job.mach, job.p_inf, job.amplitude);
+            let found = p.index_of(
+                job.n,
+                job.pm,
+                job.px,
+                job.mach,
+                job.p_inf,
+                job.amplitude,
+                job.imperfection,
+            );
             assert_eq!(found, Some(job.index), "{job:?}");
         }
         let j = p.job(5);
-        let at = |n, pm, mach, amplitude| p.index_of(n, pm, j.px, mach, None, amplitude);
+        let at = |n, pm, mach, amplitude| p.index_of(n, pm, j.px, mach, None, amplitude, None);
         assert_eq!(
             at(j.n, -0.0, j.mach, j.amplitude).map(|i| p.job(i).pm),
             Some(0.0)
@@ -519,7 +540,7 @@ a_inf = 8400.0
         assert_eq!(at(j.n, j.pm, Some(f64::NAN), j.amplitude), None);
         // A key the grid does not have is ignored.
         assert_eq!(
-            p.index_of(j.n, j.pm, j.px, j.mach, Some(7.0), j.amplitude),
+            p.index_of(j.n, j.pm, j.px, j.mach, Some(7.0), j.amplitude, None),
             Some(5)
         );
     }

@@ -72,6 +72,7 @@ fn grid(g: &Grid) -> Value {
         mach: _,
         p_inf: _,
         amplitude: _,
+        imperfection: _,
     } = g;
     let mut m = Map::new();
     for key in GridKey::ALL {
@@ -97,6 +98,7 @@ pub fn canonical_study(study: &Study) -> Value {
         flutter,
         nonlinear,
         grid: g,
+        imperfection,
         units,
     } = study;
     let Shell {
@@ -172,6 +174,7 @@ pub fn canonical_study(study: &Study) -> Value {
             double_modes,
             start,
             continuation,
+            hopf,
         } = *nonlinear;
         doc["nonlinear"] = json!({
             "model": model.as_str(), "lco": lco, "axial_modes": axial_modes,
@@ -186,6 +189,10 @@ pub fn canonical_study(study: &Study) -> Value {
         // Only when given: the provenance of existing studies stays.
         if let Some(d) = double_modes {
             doc["nonlinear"]["double_modes"] = json!(d);
+        }
+        // Only when set: the plan hashes of other studies stay.
+        if hopf {
+            doc["nonlinear"]["lco"] = json!("hopf");
         }
         if let Some(c) = continuation {
             doc["nonlinear"]["lco"] = json!("continuation");
@@ -205,6 +212,25 @@ pub fn canonical_study(study: &Study) -> Value {
                 doc["nonlinear"]["waves"] = json!(c.waves.names());
             }
         }
+    }
+    // Only with the section: the plan hashes of perfect shells stay.
+    if let Some(imp) = imperfection {
+        let shapes: Vec<Value> = imp
+            .shapes
+            .iter()
+            .map(|s| {
+                json!({
+                    "k": s.n,
+                    "trig": match s.trig {
+                        crate::nonlinear::Trig::Cos => "cos",
+                        crate::nonlinear::Trig::Sin => "sin",
+                    },
+                    "m": s.axial + 1,
+                    "amplitude": num(s.amplitude),
+                })
+            })
+            .collect();
+        doc["imperfection"] = json!({ "shapes": shapes });
     }
     doc
 }

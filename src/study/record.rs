@@ -12,6 +12,7 @@ pub use crate::study::analysis::MeshUsed;
 pub use crate::study::analysis::branch::{ContinuedBranch, OrbitPoint, Waves};
 pub use crate::study::analysis::flutter::{FlutterCheck, FlutterOnset};
 pub use crate::study::analysis::frequency::FrequencyPoint;
+pub use crate::study::analysis::hopf::HopfPoints;
 pub use crate::study::analysis::modes::{MODES_KEPT, Modes};
 
 /// The result of one job: an analysis' result, or why there is none.
@@ -27,6 +28,8 @@ pub enum Outcome {
     /// A branch of periodic orbits continued from the Hopf point
     /// (`[nonlinear] lco = "continuation"`).
     Branch(ContinuedBranch),
+    /// The Hopf points of the basis (`[nonlinear] lco = "hopf"`).
+    Hopf(HopfPoints),
 }
 
 /// One job's line.
@@ -102,6 +105,7 @@ impl Serialize for Record {
                 Outcome::LimitCycle(c) => Some(c.p_inf),
                 // The branch starts at the Hopf point; its orbits carry their own.
                 Outcome::Branch(b) => Some(b.hopf_p_inf),
+                Outcome::Hopf(h) => Some(h.hopf_p_inf),
                 _ => j.p_inf,
             };
             m.serialize_entry("p_inf", &p_inf)?;
@@ -112,8 +116,14 @@ impl Serialize for Record {
                     m.serialize_entry("amplitude", &settled.then_some(c.amplitude))?;
                     m.serialize_entry("disturbance", &j.amplitude)?;
                 }
-                Outcome::Branch(_) => m.serialize_entry("amplitude", &None::<f64>)?,
+                Outcome::Branch(_) | Outcome::Hopf(_) => {
+                    m.serialize_entry("amplitude", &None::<f64>)?
+                }
                 _ => m.serialize_entry("amplitude", &j.amplitude)?,
+            }
+            // Only on the axis: the records of perfect shells stay.
+            if let Some(a) = j.imperfection {
+                m.serialize_entry("imperfection", &a)?;
             }
             if let Some(model) = self.model {
                 m.serialize_entry("model", model.as_str())?;
@@ -200,6 +210,22 @@ impl Serialize for Record {
                 m.serialize_entry("lco_last_change", &c.last_change)?;
                 m.serialize_entry("beyond_linear_structure", &c.beyond_linear_structure)?;
                 m.serialize_entry("peak_coordinates", &c.peak_coordinates)?;
+            }
+            Outcome::Hopf(h) => {
+                m.serialize_entry("status", "ok")?;
+                m.serialize_entry("omega_linear_hz", &None::<f64>)?;
+                m.serialize_entry("omega_ratio", &None::<f64>)?;
+                m.serialize_entry("lco", "hopf")?;
+                m.serialize_entry("hopf_p_inf", &h.hopf_p_inf)?;
+                m.serialize_entry("hopf_freq_hz", &h.hopf_freq_hz)?;
+                m.serialize_entry("basis_size", &h.basis_size)?;
+                if let Some(i) = &h.imperfect {
+                    let p: Vec<f64> = i.points.iter().map(|x| x.0).collect();
+                    let f: Vec<f64> = i.points.iter().map(|x| x.1).collect();
+                    m.serialize_entry("imperfect_hopf_p_inf", &p)?;
+                    m.serialize_entry("imperfect_hopf_freq_hz", &f)?;
+                    m.serialize_entry("imperfect_static_amplitude", &i.static_amplitude)?;
+                }
             }
             Outcome::Branch(b) => {
                 m.serialize_entry("status", "ok")?;
@@ -384,6 +410,7 @@ mod tests {
             mach: Some(3.0),
             p_inf: None,
             amplitude: None,
+            imperfection: None,
         }
     }
 

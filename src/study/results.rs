@@ -93,6 +93,28 @@ pub struct ResultLine {
     pub branches: Option<Vec<WaveBranchLine>>,
     #[serde(default)]
     pub lowest_stable_lco: Option<StableLine>,
+    /// `"continuation"`, `"hopf"` (branches and Hopf jobs).
+    #[serde(default)]
+    pub lco: Option<serde_json::Value>,
+    /// Hopf jobs (`lco = "hopf"`): the perfect shell's Hopf point, and with
+    /// `[imperfection]` the job's A₀/h and the imperfect shell's first two.
+    #[serde(default)]
+    pub hopf_p_inf: Option<f64>,
+    #[serde(default)]
+    pub imperfection: Option<f64>,
+    #[serde(default)]
+    pub imperfect_hopf_p_inf: Option<Vec<f64>>,
+    #[serde(default)]
+    pub imperfect_hopf_freq_hz: Option<Vec<f64>>,
+    #[serde(default)]
+    pub imperfect_static_amplitude: Option<f64>,
+}
+
+impl ResultLine {
+    /// A record of `lco = "hopf"`.
+    pub fn is_hopf(&self) -> bool {
+        self.lco.as_ref().and_then(|v| v.as_str()) == Some("hopf")
+    }
 }
 
 /// One wave's branch of a record with companions as read (its orbits are
@@ -584,6 +606,7 @@ fn in_grid(body: &[u8], analysis: &str, axes: &[(GridKey, Axis)]) -> Result<u128
             GridKey::Mach => f.mach,
             GridKey::PInf => f.p_inf,
             GridKey::Amplitude => amplitude,
+            GridKey::Imperfection => f.imperfection,
         };
         params.push(format!(
             "{} = {}",

@@ -739,6 +739,30 @@ fn outcome(g: &GroupContext, job: &Job) -> analysis::Result<(Outcome, MeshUsed)>
                         });
                     done(branch, Outcome::Branch)
                 }
+                NonlinearKind::Hopf => {
+                    let imperfect = match &study.imperfection {
+                        None => None,
+                        Some(imp) => {
+                            let system = g.wave.system_at(prepared.mesh.elements)?;
+                            let structure = settings
+                                .kernel_options(g.wave.model.damping_ratio(0))
+                                .structure;
+                            Some((system, structure, imp.scaled(job.imperfection.unwrap_or(1.0))))
+                        }
+                    };
+                    let input = imperfect.as_ref().map(|(system, structure, imperfection)| {
+                        analysis::hopf::ImperfectionInput {
+                            system,
+                            prestress: c.prestress(),
+                            structure: *structure,
+                            imperfection: imperfection.clone(),
+                        }
+                    });
+                    done(
+                        analysis::hopf::hopf(&prepared, study.flutter.p_inf_max, input)?,
+                        Outcome::Hopf,
+                    )
+                }
                 NonlinearKind::LimitCycle => done(
                     analysis::lco::limit_cycle(&prepared, &c)?,
                     Outcome::LimitCycle,

@@ -530,6 +530,9 @@ fn nonlinear(lines: &[&ResultLine], format: Format, units: Option<Units>, out: &
     if lines.iter().any(|l| l.lco_status.is_some()) {
         return limit_cycles(lines, format, (p, f), out);
     }
+    if lines.iter().any(|l| l.is_hopf()) {
+        return hopf_points(lines, format, (p, f), out);
+    }
     let mut lines = lines.to_vec();
     lines.sort_by(|a, b| {
         case_cmp(a, b)
@@ -589,6 +592,90 @@ fn nonlinear(lines: &[&ResultLine], format: Format, units: Option<Units>, out: &
                     l.omega_spread
                         .map_or("-".to_string(), |s| format!("{s:.2e}")),
                     md_cell(&frequency_note(l))
+                );
+            }
+        }
+    }
+}
+
+/// Hopf jobs (`lco = "hopf"`): the perfect shell's Hopf point and, with an
+/// imperfection, the imperfect shell's two and their split relative to it,
+/// one row per (n, pm, px, mach, A₀/h).
+fn hopf_points(
+    lines: &[&ResultLine],
+    format: Format,
+    (p, f): (Option<&str>, Option<&str>),
+    out: &mut String,
+) {
+    let mut lines = lines.to_vec();
+    lines.sort_by(|a, b| case_cmp(a, b).then(opt_cmp(a.imperfection, b.imperfection)));
+    let point = |l: &ResultLine, i: usize| l.imperfect_hopf_p_inf.as_ref().and_then(|v| v.get(i).copied());
+    let freq = |l: &ResultLine, i: usize| l.imperfect_hopf_freq_hz.as_ref().and_then(|v| v.get(i).copied());
+    let split = |l: &ResultLine| match (point(l, 0), point(l, 1), l.hopf_p_inf) {
+        (Some(a), Some(b), Some(c)) => Some((b - a) / c),
+        _ => None,
+    };
+    match format {
+        Format::Csv => {
+            out.push_str("n,pm,px,mach,imperfection,hopf_p_inf,hopf_freq_hz,imperfect_hopf_p_inf_1,imperfect_hopf_p_inf_2,imperfect_hopf_freq_hz_1,imperfect_hopf_freq_hz_2,split_over_pc,imperfect_static_amplitude,status,note\n");
+            for l in &lines {
+                let _ = writeln!(
+                    out,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    l.n,
+                    l.pm,
+                    l.px,
+                    csv_num(l.mach),
+                    csv_num(l.imperfection),
+                    csv_num(l.hopf_p_inf),
+                    csv_num(l.hopf_freq_hz),
+                    csv_num(point(l, 0)),
+                    csv_num(point(l, 1)),
+                    csv_num(freq(l, 0)),
+                    csv_num(freq(l, 1)),
+                    csv_num(split(l)),
+                    csv_num(l.imperfect_static_amplitude),
+                    l.status,
+                    csv_field(&message(l))
+                );
+            }
+        }
+        Format::Markdown => {
+            out.push_str("# Hopf points of the basis (perfect and imperfect shell)\n\n");
+            out.push_str(
+                "p_c: the perfect shell's Hopf point; p_1, p_2: the imperfect shell's first two \
+                 (one, then two pairs unstable), about its static equilibrium; split = (p_2 − p_1)/p_c; \
+                 static A/h = max |q_s|/h at p_1.\n\n",
+            );
+            let _ = writeln!(
+                out,
+                "| n | {} | {} | mach | A0/h | {} | f_c (Hz) | {} | {} | f_1 (Hz) | f_2 (Hz) | split | static A/h | note |",
+                head("pm", p),
+                head("px", f),
+                head("p_c", p),
+                head("p_1", p),
+                head("p_2", p)
+            );
+            out.push_str("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---|\n");
+            let o = |x: Option<f64>| x.map_or("-".to_string(), sig);
+            for l in &lines {
+                let _ = writeln!(
+                    out,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    l.n,
+                    sig(l.pm),
+                    sig(l.px),
+                    o(l.mach),
+                    o(l.imperfection),
+                    o(l.hopf_p_inf),
+                    o(l.hopf_freq_hz),
+                    o(point(l, 0)),
+                    o(point(l, 1)),
+                    o(freq(l, 0)),
+                    o(freq(l, 1)),
+                    split(l).map_or("-".to_string(), |s| format!("{s:.3e}")),
+                    o(l.imperfect_static_amplitude),
+                    md_cell(&message(l))
                 );
             }
         }

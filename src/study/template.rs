@@ -17,7 +17,7 @@ use crate::study::spec::{ContinuationSpec, FlutterOptions, MeshChoice, Nonlinear
 pub const REFERENCE: &str = include_str!("../../docs/study-file.md");
 
 /// The kinds of study a template is written for: the three analyses, the
-/// nonlinear one in its three forms (`[nonlinear] lco`).
+/// nonlinear one in its four forms (`[nonlinear] lco`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     Modes,
@@ -28,15 +28,19 @@ pub enum Kind {
     Lco,
     /// Branches of limit cycles (`lco = "continuation"`).
     Continuation,
+    /// The Hopf points of the basis, of a perfect or imperfect shell
+    /// (`lco = "hopf"`).
+    Hopf,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 5] = [
+    pub const ALL: [Kind; 6] = [
         Kind::Modes,
         Kind::Flutter,
         Kind::Nonlinear,
         Kind::Lco,
         Kind::Continuation,
+        Kind::Hopf,
     ];
 
     /// The name in the reference's "used by" column and on the command line.
@@ -47,6 +51,7 @@ impl Kind {
             Kind::Nonlinear => "nonlinear",
             Kind::Lco => "lco",
             Kind::Continuation => "continuation",
+            Kind::Hopf => "hopf",
         }
     }
 
@@ -67,6 +72,7 @@ impl Kind {
             Kind::Continuation => {
                 "Branches of limit cycles continued from the Hopf point, with their stability"
             }
+            Kind::Hopf => "Hopf points of the modal basis of a perfect and an imperfect shell",
         }
     }
 }
@@ -172,7 +178,7 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
     let flutter = FlutterOptions::default();
     let nonlinear = NonlinearOptions::default();
     let continuation = ContinuationSpec::default();
-    let limit_cycles = matches!(kind, Kind::Lco | Kind::Continuation);
+    let limit_cycles = matches!(kind, Kind::Lco | Kind::Continuation | Kind::Hopf);
     let structure = if limit_cycles {
         crate::nonlinear::StructureModel::Donnell
     } else {
@@ -206,7 +212,32 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
             set(r#"["simply-supported", "simply-supported"]"#.to_string()),
         ),
     ];
-    if kind == Kind::Continuation {
+    if kind == Kind::Hopf {
+        v.push((
+            "shell",
+            "elements",
+            costly(
+                "40".to_string(),
+                "the modes and their modal tensors are built on this mesh once per \
+                 (n, pm, px, mach), the imperfection's terms once per job (seconds); the \
+                 size of an imperfection's first-order split rests on the modes' small \
+                 membrane strain, which converges only past 320 elements \
+                 (docs/imperfections.md): this mesh shows how the points move, 640 \
+                 elements how far.",
+            ),
+        ));
+        v.push((
+            "shell",
+            "mesh_tolerance",
+            Unset {
+                example: format!("{:e}", MeshChoice::DEFAULT_TOLERANCE),
+                default: format!(
+                    "{:e}, used with elements = \"auto\"",
+                    MeshChoice::DEFAULT_TOLERANCE
+                ),
+            },
+        ));
+    } else if kind == Kind::Continuation {
         v.push((
             "shell",
             "elements",
@@ -260,7 +291,7 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
     let (n, pm) = match kind {
         Kind::Modes => ("{ from = 15, to = 30, step = 1 }", "[0.0, 0.5]"),
         Kind::Flutter => ("{ from = 20, to = 28, step = 1 }", "[0.0, 0.5]"),
-        Kind::Nonlinear | Kind::Lco => ("[23]", "[0.5]"),
+        Kind::Nonlinear | Kind::Lco | Kind::Hopf => ("[23]", "[0.5]"),
         Kind::Continuation => ("[24]", "[0.0]"),
     };
     v.extend([
@@ -299,6 +330,11 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
                 },
             ),
         ]),
+        Kind::Hopf => v.push((
+            "grid",
+            "imperfection",
+            set("[0.0, 0.02, 0.04]".to_string()),
+        )),
         _ => {}
     }
     match kind {
@@ -349,6 +385,9 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
         Kind::Lco | Kind::Continuation => {
             v.push(("flutter", "p_inf_max", set(float(flutter.p_inf_max))));
         }
+        // Above both Hopf points of n = 23, pm = 0.5 psi (0.64 psi), and
+        // 100× fewer eigenvalue samples to bracket them than the default.
+        Kind::Hopf => v.push(("flutter", "p_inf_max", set(float(2.0)))),
     }
     if kind == Kind::Modes || kind == Kind::Flutter {
         return v;
@@ -361,6 +400,7 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
     let lco = match kind {
         Kind::Lco => "true".to_string(),
         Kind::Continuation => quoted("continuation"),
+        Kind::Hopf => quoted("hopf"),
         _ => "false".to_string(),
     };
     let family = || Unset {
@@ -484,6 +524,14 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
                 )),
             ),
         ]),
+        Kind::Hopf => v.push((
+            "imperfection",
+            "shapes",
+            set(format!(
+                "[{{ k = {}, trig = \"cos\", m = 1, amplitude = 1.0 }}]",
+                2 * 23
+            )),
+        )),
         _ => {}
     }
     v

@@ -7,6 +7,7 @@
 //! frequency        omega_NL/omega at A/h (seed Eq. 22–24)          frequency::frequency_point
 //! lco              a limit cycle by time simulation                  lco::limit_cycle
 //! branch           periodic orbits continued from the Hopf point     branch::branch
+//! hopf             Hopf points of the basis, perfect and imperfect   hopf::hopf
 //! ```
 //!
 //! Each takes the shell model ([`ShellModel`]: the `[shell]` section), the
@@ -24,6 +25,7 @@ pub mod basis_check;
 pub mod branch;
 pub mod flutter;
 pub mod frequency;
+pub mod hopf;
 pub mod lco;
 pub mod modes;
 pub mod nonlinear;
@@ -62,6 +64,8 @@ pub enum AnalysisError {
     QuasiStatic(crate::Error),
     #[error("continuation: no Hopf point of the basis: {0}")]
     NoHopfPoint(crate::Error),
+    #[error("imperfection: no second Hopf point of the imperfect shell: {0}")]
+    ImperfectHopf(crate::Error),
     #[error("continuation from the Hopf point p_inf = {p_inf}: {source}")]
     Continuation { p_inf: f64, source: crate::Error },
     /// A panic in the kernel, caught so that one job never stops a study.

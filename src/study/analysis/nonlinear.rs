@@ -26,6 +26,8 @@ pub enum NonlinearKind {
     FrequencyPoint,
     LimitCycle,
     Branch,
+    /// The Hopf points of the basis (`lco = "hopf"`).
+    Hopf,
 }
 
 impl NonlinearSettings {
@@ -34,6 +36,7 @@ impl NonlinearSettings {
         match (self.nonlinear.continuation, self.nonlinear.lco) {
             (Some(_), _) => NonlinearKind::Branch,
             (None, true) => NonlinearKind::LimitCycle,
+            (None, false) if self.nonlinear.hopf => NonlinearKind::Hopf,
             (None, false) => NonlinearKind::FrequencyPoint,
         }
     }
@@ -50,6 +53,7 @@ impl NonlinearSettings {
             nonlinear: NonlinearOptions {
                 lco: kind == NonlinearKind::LimitCycle,
                 continuation,
+                hopf: kind == NonlinearKind::Hopf,
                 ..nl
             },
             ..*self
@@ -65,18 +69,20 @@ impl NonlinearSettings {
         // O(2)-symmetric: the rotations of an orbit are orbits too, so the
         // standing wave is solved on the reflection-fixed subspace and the
         // travelling wave as a relative equilibrium (`branch`).
+        // The Hopf points of `lco = "hopf"` are those of the whole companion
+        // basis: what an imperfection splits.
         let companions = nl.continuation.is_none_or(|c| c.companions);
         let basis = crate::nonlinear::BasisSpec {
             axial_modes: nl.axial_modes,
             axisymmetric_modes: nl.axisymmetric_modes,
             double_modes: nl.double_modes,
             companion: companions && d.basis.companion,
-            double_companion: nl.continuation.is_some() && companions,
+            double_companion: (nl.continuation.is_some() || nl.hopf) && companions,
             ..d.basis
         };
         // A limit cycle's onset must come from the same basis as its dynamics
         // (a smaller basis can flutter below the 10-mode onset).
-        let modes = if nl.lco || nl.continuation.is_some() {
+        let modes = if nl.lco || nl.continuation.is_some() || nl.hopf {
             basis.axial_modes
         } else {
             self.flutter.flutter_modes
@@ -105,8 +111,8 @@ impl NonlinearSettings {
 pub struct PreparedNonlinear {
     pub system: NonlinearModalSystem,
     /// Linear flutter onset of the basis, for jobs without their own p∞
-    /// (`None` when the conditions give p∞, and for a continued branch,
-    /// which finds its own Hopf point).
+    /// (`None` when the conditions give p∞, and for a continued branch or
+    /// a Hopf job, which find their own Hopf points).
     pub onset: Option<Result<f64>>,
     pub mesh: MeshUsed,
 }
@@ -140,7 +146,8 @@ pub fn prepare(
     let opts = settings.kernel_options(ctx.model.damping_ratio(0));
     let system =
         NonlinearModalSystem::new(&sys, prestress, &flow, settings.nonlinear.model, &opts)?;
-    let onset = (c.p_inf.is_none() && settings.nonlinear.continuation.is_none()).then(|| {
+    let finds_own = settings.nonlinear.continuation.is_some() || settings.nonlinear.hopf;
+    let onset = (c.p_inf.is_none() && !finds_own).then(|| {
         Ok(crate::nonlinear::linear_onset_damped(
             &sys,
             prestress,

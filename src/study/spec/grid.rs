@@ -1,5 +1,5 @@
 //! The grid of a study: each key (`n`, `pm`, `px`, `mach`, `p_inf`,
-//! `amplitude`) as written — a number, a list, `{from, to, step}` or
+//! `amplitude`, `imperfection`) as written — a number, a list, `{from, to, step}` or
 //! `{from, to, count}` — expanded into a lazy [`Axis`] (ranges stay ranges),
 //! the keys each analysis needs or refuses, and the job count.
 
@@ -9,7 +9,7 @@ use super::schema::{GridSection, RawAxis};
 use super::validate::{MAX_N, Validator, keep, none_of};
 use crate::study::error::StudyError;
 
-/// The grid keys, in plan order (n outermost, amplitude innermost).
+/// The grid keys, in plan order (n outermost, imperfection innermost).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GridKey {
     N,
@@ -18,16 +18,19 @@ pub enum GridKey {
     Mach,
     PInf,
     Amplitude,
+    /// A₀/h: the factor of every `[imperfection]` amplitude.
+    Imperfection,
 }
 
 impl GridKey {
-    pub const ALL: [GridKey; 6] = [
+    pub const ALL: [GridKey; 7] = [
         GridKey::N,
         GridKey::Pm,
         GridKey::Px,
         GridKey::Mach,
         GridKey::PInf,
         GridKey::Amplitude,
+        GridKey::Imperfection,
     ];
 
     pub fn name(self) -> &'static str {
@@ -38,6 +41,7 @@ impl GridKey {
             Self::Mach => "mach",
             Self::PInf => "p_inf",
             Self::Amplitude => "amplitude",
+            Self::Imperfection => "imperfection",
         }
     }
 }
@@ -134,6 +138,9 @@ pub struct Grid {
     /// linear flutter onset).
     pub p_inf: Option<Axis>,
     pub amplitude: Option<Axis>,
+    /// A₀/h of a study with `[imperfection]` (`None` also when absent: the
+    /// amplitudes as written).
+    pub imperfection: Option<Axis>,
 }
 
 impl Grid {
@@ -145,6 +152,7 @@ impl Grid {
             GridKey::Mach => self.mach.as_ref(),
             GridKey::PInf => self.p_inf.as_ref(),
             GridKey::Amplitude => self.amplitude.as_ref(),
+            GridKey::Imperfection => self.imperfection.as_ref(),
         }
     }
 
@@ -262,6 +270,21 @@ impl Validator<'_> {
             });
             keep(&mut errors, check);
         }
+        // A₀/h scales the shapes; a shape's sign is its own (the section).
+        let imperfection = keep(
+            &mut errors,
+            used(GridKey::Imperfection, &g.imperfection, false),
+        );
+        if let Some(a) = &given(&imperfection, &g.imperfection, "grid.imperfection") {
+            let check = self.check_values(a, "grid.imperfection", |x| {
+                (x >= 0.0).then_some(()).ok_or_else(|| {
+                    "must be ≥ 0 (A0/h scales the amplitudes of imperfection.shapes; \
+                     an inward axisymmetric shape is a negative amplitude there)"
+                        .to_string()
+                })
+            });
+            keep(&mut errors, check);
+        }
         none_of(self.file, errors)?;
         Ok(Grid {
             n: n.expect("checked"),
@@ -270,6 +293,7 @@ impl Validator<'_> {
             mach: mach.expect("checked"),
             p_inf: p_inf.expect("checked"),
             amplitude: amplitude.expect("checked"),
+            imperfection: imperfection.expect("checked"),
         })
     }
 

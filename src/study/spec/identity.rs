@@ -72,6 +72,10 @@ impl Study {
             if nl.start == crate::nonlinear::Start::QuasiStatic {
                 k.push_str(";start=quasi-static");
             }
+            // Only when set: the ids of existing studies stay.
+            if nl.hopf {
+                k.push_str(";lco=hopf");
+            }
             if let Some(c) = nl.continuation {
                 k.push_str(&format!(
                     ";lco=continuation;continuation_orbits={};continuation_step={}",
@@ -104,6 +108,27 @@ impl Study {
                     }
                 }
             }
+        }
+        // Only with the section: the ids of perfect shells stay.
+        if let Some(imp) = &self.imperfection {
+            k.push_str(";imperfection=");
+            let shapes: Vec<String> = imp
+                .shapes
+                .iter()
+                .map(|s| {
+                    format!(
+                        "{}:{}:{}:{}",
+                        s.n,
+                        match s.trig {
+                            crate::nonlinear::Trig::Cos => "cos",
+                            crate::nonlinear::Trig::Sin => "sin",
+                        },
+                        s.axial + 1,
+                        bits(s.amplitude)
+                    )
+                })
+                .collect();
+            k.push_str(&shapes.join(","));
         }
         k
     }

@@ -67,7 +67,7 @@ impl Analysis {
         match key {
             N | Pm | Px => true,
             Mach => self != Self::Modes,
-            PInf | Amplitude => self == Self::Nonlinear,
+            PInf | Amplitude | Imperfection => self == Self::Nonlinear,
         }
     }
 }
@@ -245,6 +245,11 @@ pub struct NonlinearOptions {
     /// `lco = "continuation"`: one continued branch of periodic orbits per
     /// (n, pm, px, mach) job, from the Hopf point of the basis (`lco` is then false).
     pub continuation: Option<ContinuationSpec>,
+    /// `lco = "hopf"`: the Hopf points of the coupled basis with its
+    /// companions (sin nθ, sin 2nθ) and no orbits: the perfect shell's, and
+    /// with `[imperfection]` the imperfect shell's first two (`lco` is then
+    /// false, `continuation` `None`).
+    pub hopf: bool,
 }
 
 /// `[nonlinear] lco = "continuation"` and its keys.
@@ -344,6 +349,7 @@ impl Default for NonlinearOptions {
             double_modes: None,
             start: crate::nonlinear::Start::LeadOnly,
             continuation: None,
+            hopf: false,
         }
     }
 }
@@ -366,6 +372,10 @@ pub struct Study {
     pub flutter: FlutterOptions,
     pub nonlinear: NonlinearOptions,
     pub grid: Grid,
+    /// `[imperfection]`: the shapes at the amplitudes written (axial index
+    /// 0-based), scaled by each job's `grid.imperfection` (1 without the
+    /// axis); `None`: the perfect shell.
+    pub imperfection: Option<crate::nonlinear::model::imperfection::Imperfection>,
     /// How results are labelled ([`Units`]); `None`: any consistent set.
     pub units: Option<Units>,
 }

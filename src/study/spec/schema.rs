@@ -20,6 +20,7 @@ pub(super) struct StudyFile {
     pub(super) grid: GridSection,
     pub(super) flutter: Option<FlutterSection>,
     pub(super) nonlinear: Option<NonlinearSection>,
+    pub(super) imperfection: Option<ImperfectionSection>,
     /// `"in-lbf-s"` or `"SI"` (checked in [`Validator::study`](super::validate::Validator::study)).
     pub(super) units: Option<String>,
 }
@@ -63,6 +64,8 @@ pub(super) struct GridSection {
     pub(super) mach: Option<RawAxis>,
     pub(super) p_inf: Option<RawAxis>,
     pub(super) amplitude: Option<RawAxis>,
+    /// The factor A₀/h of every `[imperfection]` amplitude.
+    pub(super) imperfection: Option<RawAxis>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -99,6 +102,29 @@ pub(super) struct NonlinearSection {
     pub(super) start: Option<String>,
 }
 
+/// `[imperfection]`: a stress-free initial radial deviation of the shell, a
+/// sum of modes of the perfect shell's basis.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ImperfectionSection {
+    pub(super) shapes: Vec<ShapeEntry>,
+}
+
+/// One shape `{ k, trig, m, amplitude }` of `imperfection.shapes` (checked
+/// in [`Validator::imperfection`](super::validate::Validator::imperfection)).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ShapeEntry {
+    /// Circumferential wave number of the shape: 0, n or 2n.
+    pub(super) k: i64,
+    /// `"cos"` or `"sin"` (default `"cos"`).
+    pub(super) trig: Option<String>,
+    /// Axial mode, 1-based (1: the family's lowest radial mode).
+    pub(super) m: i64,
+    /// Amplitude in units of h.
+    pub(super) amplitude: f64,
+}
+
 /// Every key a study file may hold, as the parser knows it: the fields of
 /// the serde schema above (`name`, `shell.E`, `nonlinear.lco`, …), read from
 /// the derived deserializers themselves, so that a key added to a section
@@ -113,6 +139,7 @@ pub fn accepted_keys() -> Vec<String> {
             "grid" => field_names::<GridSection>(),
             "flutter" => field_names::<FlutterSection>(),
             "nonlinear" => field_names::<NonlinearSection>(),
+            "imperfection" => field_names::<ImperfectionSection>(),
             _ => {
                 keys.push(top.to_string());
                 continue;

@@ -8,7 +8,9 @@ use std::fmt;
 use crate::shell::{EndCondition, Ends, Mesh, Shell};
 use crate::study::error::StudyError;
 
-use super::schema::{FlowSection, FlutterSection, NonlinearSection, ShellSection, StudyFile};
+use super::schema::{
+    FlowSection, FlutterSection, ImperfectionSection, NonlinearSection, ShellSection, StudyFile,
+};
 use super::{
     Analysis, COMPANION_ORBITS, ContinuationSpec, Flow, FlutterOptions, MeshChoice,
     NONLINEAR_BASIS_TOLERANCE, NonlinearModel, NonlinearOptions, PistonModel, Study, Units,
@@ -114,10 +116,12 @@ impl Validator<'_> {
                     .as_ref()
                     .and_then(|n| n.lco.as_ref())
                     .is_some_and(|v| {
-                        v.as_bool() == Some(true) || v.as_str() == Some("continuation")
+                        v.as_bool() == Some(true)
+                            || v.as_str() == Some("continuation")
+                            || v.as_str() == Some("hopf")
                     })
             },
-            |nl| nl.lco || nl.continuation.is_some(),
+            |nl| nl.lco || nl.continuation.is_some() || nl.hopf,
         );
         let grid = keep(&mut errors, self.grid(&raw.grid, analysis, lco));
         let (
@@ -146,6 +150,38 @@ impl Validator<'_> {
                 }
             }
         }
+        if nonlinear.hopf && analysis == Analysis::Nonlinear {
+            // A job's Hopf points are its result: no p∞ or amplitude of its own.
+            for (key, axis) in [
+                ("grid.p_inf", &grid.p_inf),
+                ("grid.amplitude", &grid.amplitude),
+            ] {
+                if let Some(a) = axis {
+                    errors.push(self.invalid(
+                        key,
+                        a.describe(),
+                        "lco = \"hopf\" finds each job's Hopf points: remove this key",
+                    ));
+                }
+            }
+        }
+        let imperfection = match &raw.imperfection {
+            Some(section) => keep(
+                &mut errors,
+                self.imperfection(section, analysis, &nonlinear, &grid),
+            ),
+            None => {
+                if let Some(a) = &grid.imperfection {
+                    errors.push(self.invalid(
+                        "grid.imperfection",
+                        a.describe(),
+                        "scales the amplitudes of an [imperfection] section, and the study has \
+                         none: add one, or remove this key",
+                    ));
+                }
+                None
+            }
+        };
         if let (Some(f), Some(m)) = (&flow, &grid.mach) {
             if f.piston_model == PistonModel::Modified {
                 // Krumhaar's (M²−2) factor turns the aerodynamic damping negative below √2.
@@ -177,6 +213,7 @@ impl Validator<'_> {
             flutter,
             nonlinear,
             grid,
+            imperfection,
             units,
         };
         self.check_bases(&study)?;
@@ -523,28 +560,36 @@ impl Validator<'_> {
             errors.push(self.invalid("nonlinear.axial_modes", axial_modes, "must lie in 1..=50"));
         }
         let model = n.model.unwrap_or(d.model);
-        let (lco, continued) = match &n.lco {
-            None | Some(toml::Value::Boolean(false)) => (false, false),
-            Some(toml::Value::Boolean(true)) => (true, false),
-            Some(toml::Value::String(s)) if s == "continuation" => (false, true),
+        let (lco, continued, hopf) = match &n.lco {
+            None | Some(toml::Value::Boolean(false)) => (false, false, false),
+            Some(toml::Value::Boolean(true)) => (true, false, false),
+            Some(toml::Value::String(s)) if s == "continuation" => (false, true, false),
+            Some(toml::Value::String(s)) if s == "hopf" => (false, false, true),
             Some(v) => {
                 errors.push(self.invalid(
                     "nonlinear.lco",
                     v,
-                    "expected true (time simulation), false or \"continuation\" (periodic orbits)",
+                    "expected true (time simulation), false, \"continuation\" (periodic orbits) \
+                     or \"hopf\" (the Hopf points of the basis)",
                 ));
-                (false, false)
+                (false, false, false)
             }
         };
-        if (lco || continued) && model != NonlinearModel::Coupled {
+        if (lco || continued || hopf) && model != NonlinearModel::Coupled {
             errors.push(self.invalid(
                 "nonlinear.lco",
                 if continued {
                     "\"continuation\""
+                } else if hopf {
+                    "\"hopf\""
                 } else {
                     "true"
                 },
-                "limit cycles use the coupled model: set model = \"coupled\"",
+                if hopf {
+                    "the Hopf points are those of the coupled basis: set model = \"coupled\""
+                } else {
+                    "limit cycles use the coupled model: set model = \"coupled\""
+                },
             ));
         }
         let continuation = if continued {
@@ -734,7 +779,7 @@ impl Validator<'_> {
         // Limit cycles are bounded by the structure's geometric nonlinearity
         // Donnell unless said otherwise; linear for everything else.
         let structure = match &n.structure {
-            None if lco || continued => crate::nonlinear::StructureModel::Donnell,
+            None if lco || continued || hopf => crate::nonlinear::StructureModel::Donnell,
             None => crate::nonlinear::StructureModel::Linear,
             Some(v) => v.parse().unwrap_or_else(|_| {
                 errors.push(self.invalid(
@@ -766,7 +811,7 @@ impl Validator<'_> {
         // Frequency–amplitude points start quasi-statically with a nonlinear
         // structure; limit cycles start from the lead mode (a disturbance, or
         // the Hopf eigenvector) whatever `start` says.
-        let frequency_runs = !lco && !continued;
+        let frequency_runs = !lco && !continued && !hopf;
         let start = match n.start.as_deref() {
             None if frequency_runs => crate::nonlinear::default_start(structure),
             None => crate::nonlinear::Start::LeadOnly,
@@ -804,6 +849,167 @@ impl Validator<'_> {
             double_modes,
             start,
             continuation,
+            hopf,
+        })
+    }
+
+    /// `[imperfection]`, against the sections it depends on: read only by
+    /// `lco = "hopf"` (the orbits of an imperfect shell are not computed:
+    /// another analysis would give the perfect shell's), Donnell's strains,
+    /// and every shape a mode of the basis at every n of the grid.
+    fn imperfection(
+        &self,
+        raw: &ImperfectionSection,
+        analysis: Analysis,
+        nl: &NonlinearOptions,
+        grid: &super::Grid,
+    ) -> Result<crate::nonlinear::model::imperfection::Imperfection, StudyError> {
+        use crate::nonlinear::Trig;
+        use crate::nonlinear::model::imperfection::{Imperfection, ImperfectionShape};
+        let mut errors = Vec::new();
+        let reader = "is read by analysis = \"nonlinear\" with lco = \"hopf\" only (the Hopf \
+                      points of the imperfect shell)";
+        if analysis != Analysis::Nonlinear || !nl.hopf {
+            let what = if analysis != Analysis::Nonlinear {
+                format!("analysis = \"{analysis}\"")
+            } else if nl.continuation.is_some() {
+                "lco = \"continuation\"".to_string()
+            } else if nl.lco {
+                "lco = true".to_string()
+            } else {
+                "lco = false".to_string()
+            };
+            let why = if analysis == Analysis::Nonlinear {
+                "; the limit cycles, branches and frequency points of an imperfect shell are \
+                 not implemented, and this analysis would compute the perfect shell's"
+            } else {
+                ""
+            };
+            return Err(self.invalid(
+                "imperfection",
+                format!("(present, with {what})"),
+                format!("{reader}{why}"),
+            ));
+        }
+        if nl.structure != crate::nonlinear::StructureModel::Donnell {
+            errors.push(self.invalid(
+                "nonlinear.structure",
+                format!("{:?}", nl.structure.as_str()),
+                "an [imperfection] needs Donnell's strains: structure = \"donnell\"",
+            ));
+        }
+        if raw.shapes.is_empty() {
+            errors.push(self.invalid(
+                "imperfection.shapes",
+                "[]",
+                "give at least one shape { k, trig, m, amplitude }",
+            ));
+        }
+        // The wave numbers of the grid (a range of n is at most MAX_N + 1 values).
+        let ns: Vec<usize> = (0..grid.n.len()).map(|i| grid.n.get(i) as usize).collect();
+        // Each accepted shape with its index in the list as written.
+        let mut shapes: Vec<(usize, ImperfectionShape)> = Vec::new();
+        for (i, s) in raw.shapes.iter().enumerate() {
+            let key = |field: &str| format!("imperfection.shapes[{i}].{field}");
+            let trig = match s.trig.as_deref() {
+                None | Some("cos") => Trig::Cos,
+                Some("sin") => Trig::Sin,
+                Some(v) => {
+                    errors.push(self.invalid(
+                        &key("trig"),
+                        format!("{v:?}"),
+                        "expected \"cos\" or \"sin\"",
+                    ));
+                    continue;
+                }
+            };
+            if !(0..=(2 * MAX_N as i64)).contains(&s.k) {
+                errors.push(self.invalid(&key("k"), s.k, "must be 0, n or 2n of the grid"));
+                continue;
+            }
+            let k = s.k as usize;
+            if k == 0 && trig == Trig::Sin {
+                errors.push(self.invalid(
+                    &key("trig"),
+                    "\"sin\"",
+                    "the axisymmetric family (k = 0) has no sin: trig = \"cos\"",
+                ));
+            }
+            // The family of k at each n, and its radial modes.
+            let mut modes = usize::MAX;
+            let mut bad_k = None;
+            for &n in &ns {
+                let family = if k == 0 {
+                    Some(nl.axisymmetric_modes.unwrap_or(nl.axial_modes))
+                } else if k == n {
+                    Some(nl.axial_modes)
+                } else if k == 2 * n {
+                    Some(nl.double_modes.unwrap_or(nl.axial_modes))
+                } else {
+                    None
+                };
+                match family {
+                    Some(m) => modes = modes.min(m),
+                    None => {
+                        bad_k = Some(n);
+                        break;
+                    }
+                }
+            }
+            if let Some(n) = bad_k {
+                errors.push(self.invalid(
+                    &key("k"),
+                    k,
+                    format!(
+                        "not a family of the basis at n = {n} of the grid: 0 (axisymmetric), \
+                         n = {n} or 2n = {}",
+                        2 * n
+                    ),
+                ));
+                continue;
+            }
+            if !(1..=modes as i64).contains(&s.m) {
+                errors.push(self.invalid(
+                    &key("m"),
+                    s.m,
+                    format!(
+                        "the axial mode (1-based) must lie in 1..={modes}, the radial modes of \
+                         the family k = {k} in the basis (nonlinear.axial_modes, \
+                         double_modes, axisymmetric_modes)"
+                    ),
+                ));
+                continue;
+            }
+            if !s.amplitude.is_finite() {
+                errors.push(self.invalid(
+                    &key("amplitude"),
+                    s.amplitude,
+                    "must be a finite A/h (signed: negative is inward for k = 0)",
+                ));
+                continue;
+            }
+            let shape = ImperfectionShape {
+                n: k,
+                trig,
+                axial: s.m as usize - 1,
+                amplitude: s.amplitude,
+            };
+            if let Some(&(j, _)) = shapes
+                .iter()
+                .find(|(_, o)| (o.n, o.trig, o.axial) == (k, trig, shape.axial))
+            {
+                errors.push(self.invalid(
+                    &format!("imperfection.shapes[{i}]"),
+                    format!("k = {k}, trig = {:?}, m = {}", s.trig.as_deref().unwrap_or("cos"), s.m),
+                    format!("the mode of imperfection.shapes[{j}] again: give it one amplitude"),
+                ));
+                continue;
+            }
+            shapes.push((i, shape));
+        }
+        none_of(self.file, errors)?;
+        Ok(Imperfection {
+            shapes: shapes.into_iter().map(|(_, s)| s).collect(),
         })
     }
 }
