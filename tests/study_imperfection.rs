@@ -332,3 +332,37 @@ fn shipped_studies_keep_their_plan_hashes_and_job_ids() {
     }
     assert!(checked >= 8, "{checked} shipped studies with a reference output");
 }
+
+/// The section and the axis are physics: they enter the plan hash and the job
+/// ids (a zero amplitude is another job than no section: its record has more
+/// fields), and each shape's amplitude does.
+#[test]
+fn the_section_and_the_axis_enter_the_plan_hash_and_the_ids() {
+    let study = |grid: &str, imperfection: &str| {
+        Study::from_toml(&hopf_study("t", grid, HOPF, imperfection), "t.toml").unwrap()
+    };
+    let ids = |s: &Study| -> Vec<String> {
+        Plan::new(s, "t")
+            .unwrap()
+            .jobs(Shard::ALL)
+            .map(|j| j.id.to_string())
+            .collect()
+    };
+    let perfect = study("", "");
+    let written = study("", SHAPE);
+    let axis = study("imperfection = [0.0, 1.0]", SHAPE);
+    let other = study(
+        "imperfection = [0.0, 1.0]",
+        "[imperfection]\nshapes = [{ k = 46, m = 1, amplitude = 0.5 }]",
+    );
+    let hashes: BTreeSet<String> = [&perfect, &written, &axis, &other]
+        .iter()
+        .map(|s| plan_hash(s).to_string())
+        .collect();
+    assert_eq!(hashes.len(), 4, "{hashes:?}");
+    let all: BTreeSet<String> = [&perfect, &written, &axis, &other]
+        .iter()
+        .flat_map(|s| ids(s))
+        .collect();
+    assert_eq!(all.len(), 1 + 1 + 2 + 2);
+}

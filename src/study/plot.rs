@@ -263,6 +263,8 @@ fn figure_in_placeholders(results: &Results) -> Result<Figure, StudyError> {
         Ok(continued_branches(results))
     } else if results.lines.iter().any(|l| l.lco_status.is_some()) {
         Ok(bifurcation(results))
+    } else if results.lines.iter().any(|l| l.is_hopf()) {
+        Ok(hopf_sensitivity(results))
     } else if results.has(Analysis::Nonlinear) {
         Ok(frequency_amplitude(results))
     } else if results.has(Analysis::Modes) {
@@ -516,6 +518,56 @@ fn bifurcation(results: &Results) -> Figure {
         y_label: "limit-cycle amplitude A/h (lead mode)".into(),
         x_is_n: false,
         curves,
+        plans: Vec::new(),
+        y_range: None,
+    }
+}
+
+/// Hopf jobs (`lco = "hopf"`): the imperfect shell's first and second Hopf
+/// points over the perfect shell's, p_j / p_c, against A₀/h, one curve per
+/// (n, pm, px, mach) and j (an imperfection-sensitivity curve). Records
+/// without an imperfection have no points (the table lists them).
+fn hopf_sensitivity(results: &Results) -> Figure {
+    let mut lines = sorted(results, Analysis::Nonlinear);
+    lines.sort_by(|a, b| a.n.cmp(&b.n).then(opt_cmp(a.imperfection, b.imperfection)));
+    let mut all = Vec::new();
+    for j in 0..2 {
+        let of_j = curves(
+            lines.clone(),
+            |l| (l.n, l.pm, l.px, l.mach),
+            |&(n, pm, px, mach)| {
+                vec![
+                    ("n".into(), n.to_string()),
+                    ("pm".into(), sig(pm)),
+                    ("px".into(), sig(px)),
+                    ("mach".into(), opt(mach)),
+                ]
+            },
+            |l| {
+                let p = l.imperfect_hopf_p_inf.as_ref()?.get(j).copied()?;
+                match (l.is_ok(), l.imperfection.or(Some(1.0)), l.hopf_p_inf) {
+                    (true, Some(a), Some(p_c)) => Some((a, p / p_c, false)),
+                    _ => None,
+                }
+            },
+        );
+        // The labels name what varies between the cases; j is said here.
+        all.extend(of_j.into_iter().map(|c| Curve {
+            label: if c.label.is_empty() {
+                format!("Hopf point {}", j + 1)
+            } else {
+                format!("Hopf point {}, {}", j + 1, c.label)
+            },
+            ..c
+        }));
+    }
+    Figure {
+        analysis: Analysis::Nonlinear,
+        title: "Hopf points of the imperfect shell".into(),
+        x_label: "imperfection amplitude A0/h (factor of imperfection.shapes)".into(),
+        y_label: "Hopf point p_j / p_c (perfect shell's)".into(),
+        x_is_n: false,
+        curves: all,
         plans: Vec::new(),
         y_range: None,
     }

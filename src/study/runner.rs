@@ -884,6 +884,17 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                 // settles or diverges, hundreds of periods: 1.2-1.5 s a job
                 // on one core (seed shell, 12 modes, linear structure, 100
                 // steps per shortest period), linear in the step count.
+                // Hopf jobs: the modal tensors, then ~250 eigen solves of the
+                // 2m state matrix for the perfect point (200 samples and the
+                // bisection) and as many per imperfect point, each after the
+                // static equilibrium's Newton: 0.7 s of CPU a job measured at
+                // 11 modes and 40 elements (load 8), the solves about m^3.
+                None if study.nonlinear.hopf => {
+                    let modes = nonlinear_basis_size(&study.nonlinear)
+                        + study.nonlinear.double_modes.unwrap_or(study.nonlinear.axial_modes);
+                    let imperfect = if study.imperfection.is_some() { 3.0 } else { 1.0 };
+                    3.0 * solve + 0.25 * imperfect * (modes as f64 / 11.0).powi(3)
+                }
                 None if study.nonlinear.lco => {
                     3.0 * solve + 1.3 * (study.nonlinear.steps_per_period as f64 / 100.0)
                 }

@@ -157,7 +157,7 @@ impl Grid {
     }
 
     /// Number of jobs, without expanding anything (u128: cannot overflow
-    /// for six axes of u64 lengths... in practice; saturates if it would).
+    /// for seven axes of u64 lengths... in practice; saturates if it would).
     pub fn job_count(&self) -> u128 {
         GridKey::ALL
             .iter()
