@@ -12,8 +12,8 @@
 //!   offset linear in A₀ (ratio 2 ± 0.2 between the two amplitudes, as the
 //!   kernel test `the_double_hopf_point_splits_under_an_imperfection` of
 //!   tests/nonlinear_imperfection.rs finds on the same shell, mesh and basis).
-//!   The size of the split on 40 elements is not converged physics
-//!   (docs/imperfections.md, "Mesh").
+//!   On 40 elements the split is within 2e-3 of its 640-element value
+//!   (docs/imperfections.md, "In a study"); the basis is not converged.
 //! - Shipped studies: their plan hashes (the metas of results/reference) and
 //!   job ids (their records) are those of the study file as parsed now, so a
 //!   study without the section plans exactly as before it existed.
