@@ -587,11 +587,11 @@ fn frequency_split_scales_as_the_selection_rules_say() {
 /// first order in A₀ (the selection rule of the frequency test), and both
 /// points tend to the perfect one as A₀ → 0 (ratio of the offsets at 0.02 and
 /// 0.04 within 10 % of 2).
-/// The size of the split on this 40-element mesh is mostly discretisation
-/// error of the modes' membrane strain (`first_order_split_against_the_mesh`:
-/// the first-order stiffness split is ~100× its converged value at 40
-/// elements); the properties asserted (two points, linear in A₀, continuous
-/// at A₀ = 0) hold on any mesh.
+/// With the in-plane fields relaxed (these options) the split on this
+/// 40-element mesh is within 2e-3 of its 640-element value (the study of
+/// docs/imperfections.md, "In a study"), unlike the locked first-order split
+/// of `first_order_split_against_the_mesh`; the properties asserted (two
+/// points, linear in A₀, continuous at A₀ = 0) hold on any mesh.
 #[test]
 fn the_double_hopf_point_splits_under_an_imperfection() {
     let shell = seed_shell();
@@ -782,4 +782,57 @@ fn axisymmetric_first_order_term_matches_the_donnell_closed_form() {
         first.abs() / closed
     );
     assert!((first.abs() / closed - 1.0).abs() < 1e-2);
+}
+
+/// The first-order split of `first_order_split_against_the_mesh` with the
+/// in-plane fields relaxed (the default: every harmonic's Legendre fields
+/// condensed, K₀ the Schur complement), in both treatments of the dynamic
+/// modes' in-plane parts: `static_inplane_modes` true (the default: each
+/// mode's w completed by its static in-plane field, the fields carry no w)
+/// and false (the FE modes' own in-plane parts). The relaxation replaces the
+/// FE modes' membrane strain, the residual the locked split needs 640
+/// elements for. Asserted: the default treatment converged, 160 against 640
+/// elements within 1 %. Printed beside the Donnell closed form of the locked
+/// test (its stress function is the relaxed membrane state).
+#[test]
+#[ignore]
+fn relaxed_first_order_split_against_the_mesh() {
+    let shell = seed_shell();
+    let a = 0.05;
+    let (e, h, l, r) = (shell.e, shell.h, shell.length, shell.radius);
+    let (lam, k) = (PI / l, N as f64 / r);
+    let closed = 8.0 * e * h * (a * h) * l * k * k * lam.powi(4) / (lam * lam + k * k).powi(2);
+    let mut default = Vec::new();
+    for elements in [20, 40, 160, 640] {
+        let sys = system(&shell, elements);
+        for static_modes in [true, false] {
+            let mut opts = options(true);
+            opts.structure.static_inplane_modes = static_modes;
+            let im = imperfect(
+                &sys,
+                Prestress::default(),
+                &opts,
+                vec![shape(2 * N, Trig::Cos, a)],
+            );
+            let b = &im.system.basis;
+            let s = b
+                .iter()
+                .position(|m| m.n == N && m.trig == Trig::Sin && m.axial == 0)
+                .unwrap();
+            let t = im.terms.as_ref().unwrap();
+            let split = t.stiffness[(0, 0)] - t.stiffness[(s, s)];
+            println!(
+                "{elements} elements, static_inplane_modes = {static_modes}: relaxed K0_cc − K0_ss = \
+                 {split:.4e} (Donnell closed form ±{closed:.4e})"
+            );
+            if static_modes {
+                default.push(split);
+            }
+        }
+    }
+    let (coarse, fine) = (default[2], default[3]);
+    assert!(
+        (fine - coarse).abs() < 0.01 * fine.abs(),
+        "{coarse} vs {fine}"
+    );
 }

@@ -219,11 +219,9 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
             costly(
                 "40".to_string(),
                 "the modes and their modal tensors are built on this mesh once per \
-                 (n, pm, px, mach), the imperfection's terms once per job (seconds); the \
-                 size of an imperfection's first-order split rests on the modes' small \
-                 membrane strain, which converges only past 320 elements \
-                 (docs/imperfections.md): this mesh shows how the points move, 640 \
-                 elements how far.",
+                 (n, pm, px, mach), the imperfection's terms once per job (about a second \
+                 here); the split of the Hopf points at 0.02 h moves by 2e-3 of itself \
+                 from 40 to 640 elements (docs/imperfections.md), at 99 s of CPU a job.",
             ),
         ));
         v.push((
