@@ -230,7 +230,9 @@ fn run_study(dir: &std::path::Path, file: &str, text: &str) -> Vec<serde_json::V
 }
 
 fn bits(v: &serde_json::Value) -> u64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}")).to_bits()
+    v.as_f64()
+        .unwrap_or_else(|| panic!("not a number: {v}"))
+        .to_bits()
 }
 
 #[test]
@@ -268,8 +270,14 @@ fn the_double_hopf_point_splits_linearly_and_zero_amplitude_is_the_perfect_shell
     // A₀ = 0: the imperfect shell is the perfect one.
     let zero = &imperfect[0];
     assert_eq!(zero["imperfection"].as_f64(), Some(0.0));
-    assert_eq!(bits(&zero["imperfect_hopf_p_inf"][0]), bits(&p["hopf_p_inf"]));
-    assert_eq!(bits(&zero["imperfect_hopf_freq_hz"][0]), bits(&p["hopf_freq_hz"]));
+    assert_eq!(
+        bits(&zero["imperfect_hopf_p_inf"][0]),
+        bits(&p["hopf_p_inf"])
+    );
+    assert_eq!(
+        bits(&zero["imperfect_hopf_freq_hz"][0]),
+        bits(&p["hopf_freq_hz"])
+    );
     assert_eq!(zero["imperfect_static_amplitude"].as_f64(), Some(0.0));
     // The double pair: the second point at the first to the bisection's 1e-10.
     let second = zero["imperfect_hopf_p_inf"][1].as_f64().unwrap();
@@ -287,7 +295,10 @@ fn the_double_hopf_point_splits_linearly_and_zero_amplitude_is_the_perfect_shell
         .collect();
     for (r, d) in imperfect[1..].iter().zip(&offsets) {
         assert!(d[1] - d[0] > 1e-4, "no split: {r}");
-        assert!(r["imperfect_static_amplitude"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(
+            r["imperfect_static_amplitude"].as_f64().unwrap() > 0.0,
+            "{r}"
+        );
     }
     for k in 0..2 {
         let ratio = offsets[1][k] / offsets[0][k];
@@ -325,12 +336,22 @@ fn shipped_studies_keep_their_plan_hashes_and_job_ids() {
         let recs = records(&[std::path::Path::new(&out)]);
         assert!(!recs.is_empty(), "{stem}");
         for id in recs.keys() {
-            assert!(ids.contains(id), "{stem}: record {id} is no job of the plan now");
+            assert!(
+                ids.contains(id),
+                "{stem}: record {id} is no job of the plan now"
+            );
         }
-        println!("{stem}: plan {} and {} record ids unchanged", plan_hash(&study), recs.len());
+        println!(
+            "{stem}: plan {} and {} record ids unchanged",
+            plan_hash(&study),
+            recs.len()
+        );
         checked += 1;
     }
-    assert!(checked >= 8, "{checked} shipped studies with a reference output");
+    assert!(
+        checked >= 8,
+        "{checked} shipped studies with a reference output"
+    );
 }
 
 /// The section and the axis are physics: they enter the plan hash and the job

@@ -82,7 +82,8 @@ fn plan_id(n: usize, pm: f64) -> String {
     let text = small_modes("hostile", GRID_N, GRID_PM);
     let study = shellflutter::study::Study::from_toml(&text, "s.toml").unwrap();
     let plan = shellflutter::study::Plan::new(&study, "s.toml").unwrap();
-    plan.job_id_for(n, pm, 0.0, None, None, None, None).to_string()
+    plan.job_id_for(n, pm, 0.0, None, None, None, None)
+        .to_string()
 }
 
 #[test]

@@ -747,7 +747,11 @@ fn outcome(g: &GroupContext, job: &Job) -> analysis::Result<(Outcome, MeshUsed)>
                             let structure = settings
                                 .kernel_options(g.wave.model.damping_ratio(0))
                                 .structure;
-                            Some((system, structure, imp.scaled(job.imperfection.unwrap_or(1.0))))
+                            Some((
+                                system,
+                                structure,
+                                imp.scaled(job.imperfection.unwrap_or(1.0)),
+                            ))
                         }
                     };
                     let input = imperfect.as_ref().map(|(system, structure, imperfection)| {
@@ -891,8 +895,15 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                 // 11 modes and 40 elements (load 8), the solves about m^3.
                 None if study.nonlinear.hopf => {
                     let modes = nonlinear_basis_size(&study.nonlinear)
-                        + study.nonlinear.double_modes.unwrap_or(study.nonlinear.axial_modes);
-                    let imperfect = if study.imperfection.is_some() { 3.0 } else { 1.0 };
+                        + study
+                            .nonlinear
+                            .double_modes
+                            .unwrap_or(study.nonlinear.axial_modes);
+                    let imperfect = if study.imperfection.is_some() {
+                        3.0
+                    } else {
+                        1.0
+                    };
                     3.0 * solve + 0.25 * imperfect * (modes as f64 / 11.0).powi(3)
                 }
                 None if study.nonlinear.lco => {

@@ -609,8 +609,16 @@ fn hopf_points(
 ) {
     let mut lines = lines.to_vec();
     lines.sort_by(|a, b| case_cmp(a, b).then(opt_cmp(a.imperfection, b.imperfection)));
-    let point = |l: &ResultLine, i: usize| l.imperfect_hopf_p_inf.as_ref().and_then(|v| v.get(i).copied());
-    let freq = |l: &ResultLine, i: usize| l.imperfect_hopf_freq_hz.as_ref().and_then(|v| v.get(i).copied());
+    let point = |l: &ResultLine, i: usize| {
+        l.imperfect_hopf_p_inf
+            .as_ref()
+            .and_then(|v| v.get(i).copied())
+    };
+    let freq = |l: &ResultLine, i: usize| {
+        l.imperfect_hopf_freq_hz
+            .as_ref()
+            .and_then(|v| v.get(i).copied())
+    };
     let split = |l: &ResultLine| match (point(l, 0), point(l, 1), l.hopf_p_inf) {
         (Some(a), Some(b), Some(c)) => Some((b - a) / c),
         _ => None,
@@ -656,7 +664,9 @@ fn hopf_points(
                 head("p_1", p),
                 head("p_2", p)
             );
-            out.push_str("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---|\n");
+            out.push_str(
+                "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---|\n",
+            );
             let o = |x: Option<f64>| x.map_or("-".to_string(), sig);
             for l in &lines {
                 let _ = writeln!(

@@ -328,11 +328,7 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
                 },
             ),
         ]),
-        Kind::Hopf => v.push((
-            "grid",
-            "imperfection",
-            set("[0.0, 0.02, 0.04]".to_string()),
-        )),
+        Kind::Hopf => v.push(("grid", "imperfection", set("[0.0, 0.02, 0.04]".to_string()))),
         _ => {}
     }
     match kind {

@@ -1000,7 +1000,11 @@ impl Validator<'_> {
             {
                 errors.push(self.invalid(
                     &format!("imperfection.shapes[{i}]"),
-                    format!("k = {k}, trig = {:?}, m = {}", s.trig.as_deref().unwrap_or("cos"), s.m),
+                    format!(
+                        "k = {k}, trig = {:?}, m = {}",
+                        s.trig.as_deref().unwrap_or("cos"),
+                        s.m
+                    ),
                     format!("the mode of imperfection.shapes[{j}] again: give it one amplitude"),
                 ));
                 continue;
