@@ -264,6 +264,8 @@ impl<'a> Plan<'a> {
 
     /// The id a job of this plan with these parameters has; the keys the
     /// plan's grid does not have are left out, as [`Plan::job`] leaves them.
+    // One argument per grid key.
+    #[allow(clippy::too_many_arguments)]
     pub fn job_id_for(
         &self,
         n: usize,
@@ -294,6 +296,8 @@ impl<'a> Plan<'a> {
     /// them. Keys the grid does not have are ignored, as by [`Plan::job_id_for`].
     /// Decides membership without expanding the plan: a range's position is
     /// found by division and checked by [`Axis::get`].
+    // One argument per grid key.
+    #[allow(clippy::too_many_arguments)]
     pub fn index_of(
         &self,
         n: usize,
