@@ -4,7 +4,7 @@
 
 use shellflutter::reference::donnell_backbone::{DonnellBasis, DonnellShell};
 use shellflutter::reference::donnell_inplane::InplaneSeries;
-use shellflutter::reference::donnell_lco::{LcoModel, LcoOptions, PistonFlow};
+use shellflutter::reference::donnell_lco::{InitialStress, LcoModel, LcoOptions, PistonFlow};
 use std::time::Instant;
 
 /// 4 axial modes of cos nθ, 2 of cos 2nθ, `k` axisymmetric sin kξ (k = 1..).
@@ -430,12 +430,13 @@ fn inplane_end_conditions_move_the_fold_little() {
     assert!((a_sf - a_d).abs() < 1e-2, "A/h {a_sf} vs {a_d}");
 }
 
-/// The engine on the comparison basis (seed shell, wave number n, pm = 0, 160
-/// elements, 4 axial modes of cos nθ, 2 of cos 2nθ, 12 axisymmetric Ritz
-/// modes, Donnell strains, Legendre in-plane fields of degree 16), with or
-/// without `StructureOptions::static_inplane_modes`.
+/// The engine on the comparison basis (seed shell, wave number n, internal
+/// pressure pm, 160 elements, 4 axial modes of cos nθ, 2 of cos 2nθ, 12
+/// axisymmetric Ritz modes, Donnell strains, Legendre in-plane fields of
+/// degree 16), with or without `StructureOptions::static_inplane_modes`.
 fn engine_comparison_system(
     n: usize,
+    pm: f64,
     static_inplane_modes: bool,
 ) -> (
     shellflutter::nonlinear::NonlinearModalSystem,
@@ -468,7 +469,7 @@ fn engine_comparison_system(
     };
     let m = NonlinearModalSystem::new(
         &sys,
-        Prestress::default(),
+        Prestress::new(pm, 0.0),
         &shellflutter::samples::seed_flow(),
         NonlinearModel::Coupled,
         &opts,
@@ -533,7 +534,7 @@ fn static_inplane_modes_give_the_reference_lead_row() {
     .unwrap();
     let nr = reference.equations.len();
     for static_inplane_modes in [false, true] {
-        let (eng, sys, structure) = engine_comparison_system(24, static_inplane_modes);
+        let (eng, sys, structure) = engine_comparison_system(24, 0.0, static_inplane_modes);
         let (_, inplane) = structure_fields(
             &sys,
             Prestress::default(),
@@ -614,6 +615,126 @@ fn static_inplane_modes_give_the_reference_lead_row() {
     }
 }
 
+/// One model's standing-wave branch on the comparison basis: its linear
+/// onset p_c (psi), the fold (p/p_c, A/h) and A/h at the given p/p_c on the
+/// stable branch past the fold.
+#[derive(Debug, Clone)]
+struct BranchNumbers {
+    p_c: f64,
+    fold: f64,
+    fold_amplitude: f64,
+    past: Vec<f64>,
+}
+
+/// The engine's branch (`engine_comparison_system`, quasi-static axisymmetric
+/// family, continuation step 0.05, `orbits` orbits): fold by `fold_point`,
+/// A/h at each ratio by cubic Lagrange interpolation in p/p_c through the 4
+/// orbits around it, which must be stable.
+fn engine_branch(
+    n: usize,
+    pm: f64,
+    static_inplane_modes: bool,
+    orbits: usize,
+    ratios: &[f64],
+) -> BranchNumbers {
+    use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+    use shellflutter::nonlinear::orbits::continuation::{
+        ContinuationOptions, continue_branch, fold_point, hopf_point,
+    };
+    let (m, _, _) = engine_comparison_system(n, pm, static_inplane_modes);
+    let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+    let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
+    let copts = ContinuationOptions {
+        orbits,
+        step: 0.05,
+        ..Default::default()
+    };
+    let b = continue_branch(&c, pc, w, &copts).unwrap();
+    let k = (1..b.len() - 1)
+        .find(|&k| b[k].p_inf < b[k - 1].p_inf && b[k].p_inf <= b[k + 1].p_inf)
+        .expect("a fold on the engine's branch");
+    let f = fold_point(&c, &b, k, pc, w, &copts).unwrap();
+    let p: Vec<f64> = b.iter().map(|o| o.p_inf / pc).collect();
+    let past: Vec<f64> = ratios
+        .iter()
+        .map(|&r| {
+            let j = (k..b.len() - 1)
+                .find(|&j| (p[j] - r) * (p[j + 1] - r) <= 0.0)
+                .expect("the branch passes r");
+            assert!(
+                b[j].stable && b[j + 1].stable,
+                "n {n}, pm {pm}: unstable at {r} p_c"
+            );
+            let lo = j.saturating_sub(1).max(k).min(b.len() - 4);
+            (0..4)
+                .map(|i| {
+                    b[lo + i].amplitude
+                        * (0..4)
+                            .filter(|&q| q != i)
+                            .map(|q| (r - p[lo + q]) / (p[lo + i] - p[lo + q]))
+                            .product::<f64>()
+                })
+                .sum::<f64>()
+        })
+        .collect();
+    let out = BranchNumbers {
+        p_c: pc,
+        fold: f.p_inf / pc,
+        fold_amplitude: f.amplitude,
+        past,
+    };
+    println!(
+        "n {n}, pm {pm}, engine, static_inplane_modes {static_inplane_modes}: p_c {:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {:.4?}",
+        out.p_c, out.fold, out.fold_amplitude, out.past
+    );
+    out
+}
+
+/// The reference's branch on the comparison basis (displacement in-plane
+/// model, J = 48, Sanders linear theory, internal pressure pm), followed to
+/// A/h = `a_max`; A/h at each ratio past the fold by `orbit_at`, stable by
+/// its Floquet multipliers.
+fn reference_branch(n: u32, pm: f64, a_max: f64, ratios: &[f64]) -> BranchNumbers {
+    let model = LcoModel::new(
+        &DonnellShell::OLSON_FUNG,
+        &comparison_basis(n, 4, 2, 12),
+        PistonFlow::SEED,
+        LcoOptions {
+            sanders_linear: true,
+            inplane: Some(InplaneSeries { terms: 48 }),
+            initial_stress: InitialStress { pm, px: 0.0 },
+            ..LcoOptions::default()
+        },
+    )
+    .unwrap();
+    let br = model.branch(4.0, 0.1, a_max).unwrap();
+    let pc = br.hopf.p_inf;
+    let fold = model.fold(&br).unwrap();
+    let past: Vec<f64> = ratios
+        .iter()
+        .map(|&r| {
+            let o = model.orbit_at(&br, fold.a0, r * pc).unwrap();
+            let fm = model.floquet_max(&o, 400).unwrap();
+            assert!(
+                fm < 1.0,
+                "n {n}, pm {pm}: reference unstable at {r} p_c ({fm})"
+            );
+            o.amplitude
+        })
+        .collect();
+    let out = BranchNumbers {
+        p_c: pc,
+        fold: fold.p_inf / pc,
+        fold_amplitude: fold.amplitude,
+        past,
+    };
+    println!(
+        "n {n}, pm {pm}, reference: p_c {:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {:.4?}",
+        out.p_c, out.fold, out.fold_amplitude, out.past
+    );
+    out
+}
+
 /// The engine's standing-wave branch with `static_inplane_modes` against the
 /// reference's (displacement in-plane model, J = 48, Sanders linear; the
 /// same v = 0, N_x = 0 ends as the engine) on the comparison basis, n = 24
@@ -626,89 +747,202 @@ fn static_inplane_modes_give_the_reference_lead_row() {
 #[test]
 #[ignore]
 fn static_inplane_modes_close_the_fold_gap() {
-    use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
-    use shellflutter::nonlinear::orbits::continuation::{
-        ContinuationOptions, continue_branch, fold_point, hopf_point,
-    };
     let ratios = [0.85, 0.90, 0.95];
     // (n, engine orbits, reference's largest A/h): enough to pass 0.95 p_c.
     for (n, orbits, a_max) in [(24, 90, 3.6), (21, 140, 5.0)] {
-        let engine = |static_inplane_modes| {
-            let (m, _, _) = engine_comparison_system(n, static_inplane_modes);
-            let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
-            let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
-            let copts = ContinuationOptions {
-                orbits,
-                step: 0.05,
-                ..Default::default()
-            };
-            let b = continue_branch(&c, pc, w, &copts).unwrap();
-            let k = (1..b.len() - 1)
-                .find(|&k| b[k].p_inf < b[k - 1].p_inf && b[k].p_inf <= b[k + 1].p_inf)
-                .expect("a fold on the engine's branch");
-            let f = fold_point(&c, &b, k, pc, w, &copts).unwrap();
-            let p: Vec<f64> = b.iter().map(|o| o.p_inf / pc).collect();
-            // A/h at p/p_c = r on the stable branch past the fold: cubic
-            // Lagrange interpolation in p/p_c through the 4 orbits around r.
-            let past: Vec<f64> = ratios
-                .iter()
-                .map(|&r| {
-                    let j = (k..b.len() - 1)
-                        .find(|&j| (p[j] - r) * (p[j + 1] - r) <= 0.0)
-                        .expect("the branch passes r");
-                    assert!(b[j].stable && b[j + 1].stable);
-                    let lo = j.saturating_sub(1).max(k).min(b.len() - 4);
-                    (0..4)
-                        .map(|i| {
-                            b[lo + i].amplitude
-                                * (0..4)
-                                    .filter(|&q| q != i)
-                                    .map(|q| (r - p[lo + q]) / (p[lo + i] - p[lo + q]))
-                                    .product::<f64>()
-                        })
-                        .sum::<f64>()
-                })
-                .collect();
-            println!(
-                "n {n}, engine, static_inplane_modes {static_inplane_modes}: p_c {pc:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {past:.4?}",
-                f.p_inf / pc,
-                f.amplitude
-            );
-            (f.p_inf / pc, past)
-        };
-        let (fold_shipped, _) = engine(false);
-        let (fold_e, past_e) = engine(true);
-        let model = LcoModel::new(
+        let shipped = engine_branch(n, 0.0, false, orbits, &ratios);
+        let e = engine_branch(n, 0.0, true, orbits, &ratios);
+        let r = reference_branch(n as u32, 0.0, a_max, &ratios);
+        println!(
+            "n {n}, fold: engine − reference {:+.2e} (shipped treatment {:+.2e})",
+            e.fold - r.fold,
+            shipped.fold - r.fold
+        );
+        assert!((e.fold - r.fold).abs() < 1e-3, "n {n}");
+        for (a, b) in e.past.iter().zip(&r.past) {
+            assert!((a - b).abs() < 1e-2, "n {n}: {:?} vs {:?}", e.past, r.past);
+        }
+    }
+}
+
+/// The reference on the comparison basis at n = 26 with internal pressure
+/// (Donnell linear theory unless `sanders_linear`).
+fn pressurised_reference(pm: f64, sanders_linear: bool) -> LcoModel {
+    LcoModel::new(
+        &DonnellShell::OLSON_FUNG,
+        &comparison_basis(26, 4, 2, 12),
+        PistonFlow::SEED,
+        LcoOptions {
+            sanders_linear,
+            initial_stress: InitialStress { pm, px: 0.0 },
+            ..LcoOptions::default()
+        },
+    )
+    .unwrap()
+}
+
+/// The geometric stiffness of the prestress in the reference (pm = 0.5 psi,
+/// px = 20 lbf, n = 26, the 4 + 2 + 12 comparison basis) against the
+/// integrals of the slopes, `∫∫ [N̄x φ_i,x φ_j,x + N̄θ φ_i,θ φ_j,θ / R²] dA`
+/// by products of sines and cosines, every (i, j): the change of K equals
+/// them within 1e-12 of the largest (closed form, round-off only; the
+/// off-diagonal ones vanish). Then the lead mode sin ξ cos 26θ with Donnell
+/// linear theory against Sanders' closed form with prestress
+/// (ss_closed_form, seed Eq. 9–11): Donnell's frequency lies 2.2e-3 above
+/// Sanders' at pm = 0 (the shallow shell and the in-plane inertia it drops,
+/// O(1/n²)), asserted < 3e-3 at pm = 0.5; the prestress must not widen the
+/// gap (< 1e-4; measured 2.225e-3 and 2.226e-3). The ω² it adds differs by
+/// 4.5e-3 (Donnell above): Sanders loads the rotation (v − w,θ)/R, whose v
+/// (B = −0.0385 of w) lowers it by 2B/n = 3.0e-3, and its in-plane inertia
+/// (1 + A² + B²) by 1.5e-3; asserted < 6e-3.
+#[test]
+fn initial_stress_against_slopes_and_sanders_n26() {
+    use shellflutter::reference::donnell_backbone::Wave;
+    use shellflutter::reference::donnell_lco::trig_product_integral;
+    use shellflutter::reference::{RefShell, ss_frequencies_hz};
+    use std::f64::consts::PI;
+    let stress = InitialStress { pm: 0.5, px: 20.0 };
+    let build = |initial_stress| {
+        LcoModel::new(
             &DonnellShell::OLSON_FUNG,
-            &comparison_basis(n as u32, 4, 2, 12),
+            &comparison_basis(26, 4, 2, 12),
             PistonFlow::SEED,
             LcoOptions {
-                sanders_linear: true,
-                inplane: Some(InplaneSeries { terms: 48 }),
+                initial_stress,
                 ..LcoOptions::default()
             },
         )
-        .unwrap();
-        let br = model.branch(4.0, 0.1, a_max).unwrap();
-        let pc = br.hopf.p_inf;
-        let fold = model.fold(&br).unwrap();
-        let past_r: Vec<f64> = ratios
-            .iter()
-            .map(|&r| model.orbit_at(&br, fold.a0, r * pc).unwrap().amplitude)
-            .collect();
-        println!(
-            "n {n}, reference: p_c {pc:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {past_r:.4?}",
-            fold.p_inf / pc,
-            fold.amplitude
-        );
-        println!(
-            "n {n}, fold: engine − reference {:+.2e} (shipped treatment {:+.2e})",
-            fold_e - fold.p_inf / pc,
-            fold_shipped - fold.p_inf / pc
-        );
-        assert!((fold_e - fold.p_inf / pc).abs() < 1e-3, "n {n}");
-        for (e, r) in past_e.iter().zip(&past_r) {
-            assert!((e - r).abs() < 1e-2, "n {n}: {past_e:?} vs {past_r:?}");
+        .unwrap()
+    };
+    let (plain, loaded) = (build(InitialStress::default()), build(stress));
+    let s = DonnellShell::OLSON_FUNG;
+    let (nx, nt) = (-stress.px / (2.0 * PI * s.r), stress.pm * s.r);
+    let modes = &plain.equations.modes;
+    let nm = modes.len();
+    let kappa = PI / s.l;
+    // ∫∫ f g dA = (L/π) R ∫₀^π dξ ∫₀^{2π} dθ.
+    let area = |x: [(u32, Wave); 2], t: [(u32, Wave); 2]| {
+        s.l / PI * s.r * trig_product_integral(&x, true) * trig_product_integral(&t, false)
+    };
+    let dtheta = |w: Wave| match w {
+        Wave::Cos => Wave::Sin,
+        Wave::Sin => Wave::Cos,
+    };
+    let mut expected = vec![0.0; nm * nm];
+    for i in 0..nm {
+        for j in 0..nm {
+            let (a, b) = (modes[i], modes[j]);
+            let slope_x = area(
+                [(a.m, Wave::Cos), (b.m, Wave::Cos)],
+                [(a.p, a.theta), (b.p, b.theta)],
+            ) * (a.m as f64 * kappa)
+                * (b.m as f64 * kappa);
+            // φ,θ of cos pθ is −p sin pθ, of sin pθ p cos pθ: the signs of a pair
+            // from the same family multiply to +1, and different families vanish.
+            let sign = if a.theta == b.theta { 1.0 } else { -1.0 };
+            let slope_t =
+                sign * area(
+                    [(a.m, Wave::Sin), (b.m, Wave::Sin)],
+                    [(a.p, dtheta(a.theta)), (b.p, dtheta(b.theta))],
+                ) * (a.p as f64)
+                    * (b.p as f64)
+                    / (s.r * s.r);
+            expected[i * nm + j] = nx * slope_x + nt * slope_t;
         }
+    }
+    let big = expected.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 0..nm * nm {
+        let added = loaded.equations.stiffness[k] - plain.equations.stiffness[k];
+        assert!(
+            (added - expected[k]).abs() < 1e-12 * big,
+            "K_G({}, {}): {added} vs {}",
+            k / nm,
+            k % nm,
+            expected[k]
+        );
+    }
+    let hz = |m: &LcoModel| m.equations.linear_omegas()[0] / (2.0 * PI);
+    let gap = |pm: f64| {
+        let d = hz(&pressurised_reference(pm, false));
+        let sd = ss_frequencies_hz(&RefShell::OLSON_FUNG, 26, 1, pm, 0.0)[0];
+        println!(
+            "pm {pm}: sin ξ cos 26θ Donnell {d:.4} Hz, Sanders {sd:.4} Hz: {:+.3e}",
+            d / sd - 1.0
+        );
+        (d, sd)
+    };
+    let ((d0, s0), (d1, s1)) = (gap(0.0), gap(0.5));
+    let (g0, g1) = (d0 / s0 - 1.0, d1 / s1 - 1.0);
+    let inc = (d1 * d1 - d0 * d0) / (s1 * s1 - s0 * s0) - 1.0;
+    println!("prestress share of ω²: Donnell / Sanders − 1 = {inc:+.3e}");
+    assert!(g1.abs() < 3e-3, "{g1:e}");
+    assert!((g1 - g0).abs() < 1e-4, "{g0:e} → {g1:e}");
+    assert!(inc.abs() < 6e-3, "{inc:e}");
+}
+
+/// The linear flutter onset at n = 26, pm = 0.5 psi: the engine (comparison
+/// basis, static in-plane modes, its FE modes prestressed by seed Eq. 9–11)
+/// against the reference with Sanders' prestressed linear theory, within 1e-4
+/// (the same physics; measured 2e-5 at n = 24, pm = 0); the reference with
+/// Donnell's linear theory is printed with its gap, asserted below 1e-2 (its
+/// modal ω² lie ~4e-3 above Sanders', see the test above). About 5 s.
+#[test]
+fn initial_stress_hopf_against_engine_n26() {
+    use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
+    use shellflutter::nonlinear::orbits::continuation::hopf_point;
+    let (m, _, _) = engine_comparison_system(26, 0.5, true);
+    let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
+    let (pc_e, w_e) = hopf_point(&c, 4.0, 1e-10).unwrap();
+    let sanders = pressurised_reference(0.5, true).hopf(4.0).unwrap();
+    let donnell = pressurised_reference(0.5, false).hopf(4.0).unwrap();
+    let two_pi = 2.0 * std::f64::consts::PI;
+    println!(
+        "p_c: engine {pc_e:.6} psi ({:.3} Hz), reference Sanders linear {:.6} ({:.3} Hz, {:+.2e}), Donnell linear {:.6} ({:.3} Hz, {:+.2e})",
+        w_e / two_pi,
+        sanders.p_inf,
+        sanders.omega / two_pi,
+        sanders.p_inf / pc_e - 1.0,
+        donnell.p_inf,
+        donnell.omega / two_pi,
+        donnell.p_inf / pc_e - 1.0
+    );
+    assert!((sanders.p_inf / pc_e - 1.0).abs() < 1e-4);
+    assert!((donnell.p_inf / pc_e - 1.0).abs() < 1e-2);
+}
+
+/// The comparison of `static_inplane_modes_close_the_fold_gap` with internal
+/// pressure: n = 26, pm = 0.5 psi, the engine's structure (FE modes, Ritz
+/// axisymmetric modes and in-plane fields) built with the prestress, the
+/// reference given its Donnell geometric stiffness and Sanders' prestressed
+/// linear theory. The linear onsets within 1e-4, the fold within 1e-3 in
+/// p/p_c and A/h at three pressures on the stable branch past it within
+/// 1e-2.
+#[test]
+#[ignore]
+fn static_inplane_modes_close_the_fold_gap_pressurised() {
+    let ratios: Vec<f64> = std::env::var("LCO_RATIOS").map_or(vec![0.90, 0.95, 1.00], |s| {
+        s.split(',')
+            .filter(|t| !t.is_empty())
+            .map(|t| t.parse().unwrap())
+            .collect()
+    });
+    let t0 = Instant::now();
+    let e = engine_branch(26, 0.5, true, 90, &ratios);
+    let r = reference_branch(26, 0.5, 2.6, &ratios);
+    println!(
+        "n 26, pm 0.5: p_c engine − reference {:+.2e} (relative), fold {:+.2e}, A/h {:+.4?}; {:.0} s",
+        e.p_c / r.p_c - 1.0,
+        e.fold - r.fold,
+        e.past
+            .iter()
+            .zip(&r.past)
+            .map(|(a, b)| a - b)
+            .collect::<Vec<_>>(),
+        t0.elapsed().as_secs_f64()
+    );
+    assert!((e.p_c / r.p_c - 1.0).abs() < 1e-4);
+    assert!((e.fold - r.fold).abs() < 1e-3);
+    for (a, b) in e.past.iter().zip(&r.past) {
+        assert!((a - b).abs() < 1e-2, "{:?} vs {:?}", e.past, r.past);
     }
 }

@@ -14,6 +14,24 @@
 //! M_i q̈_i + K_ij q_j + Q_ijk q_j q_k + C_ijkl q_j q_k q_l = F_i
 //! ```
 //!
+//! **Initial stress** of internal pressure pm and axial compressive force px
+//! (the seed's membrane prestress, Eq. 10: `N̄θ = pm R`, `N̄x = −px/(2πR)`;
+//! pm alone causes no axial stress), in Donnell's shallow-shell theory the
+//! potential of the prestress on the slopes of w, a linear geometric
+//! stiffness added to K in closed form (the trigonometric modes are
+//! orthogonal in both slopes, so it is diagonal):
+//!
+//! ```text
+//! U_G = ½ ∫∫ [ N̄x w,x² + N̄θ (w,θ/R)² ] dA
+//! K_G,ij = ∫∫ [ N̄x φ_i,x φ_j,x + N̄θ φ_i,θ φ_j,θ / R² ] dA = δ_ij [ N̄x (mπ/L)² + N̄θ (p/R)² ] ∫∫ φ_i² dA
+//! ```
+//!
+//! (the transverse equation's `−N̄x w,xx − N̄θ w,yy` projected on φ_i;
+//! axisymmetric modes, p = 0, keep only the N̄x term). It changes no
+//! nonlinear coefficient: ε_N is quadratic in w, so N̄ · ε_N is quadratic.
+//! With [`LcoOptions::sanders_linear`] the non-axisymmetric diagonal is
+//! replaced by Sanders' prestressed one of [`super::ss_closed_form`] instead.
+//!
 //! **Piston theory** (seed Eq. 16, w positive outward, flow in +x, load on the
 //! outer wall) projected on each mode, in closed form:
 //!
@@ -68,7 +86,8 @@
 //! Fung, AIAA J. 4 (1966) 858–864 (the shell); the seed (Eq. 16).
 
 use super::donnell_backbone::{
-    DonnellBasis, DonnellError, DonnellShell, Equations, ModeKind, Wave, modal_equations, rk4_step,
+    DonnellBasis, DonnellError, DonnellShell, Equations, ModeKind, ModeShape, Wave,
+    modal_equations, rk4_step,
 };
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -109,13 +128,58 @@ pub struct LcoOptions {
     /// w = sin mξ cos pθ) instead of Donnell's shallow shell with the in-plane
     /// inertia neglected: `M_i ← M_i (1 + A² + B²)`, `K_ii ← M_i ω²_Sanders`.
     /// The nonlinear terms stay Donnell's. (The FE modes of a hybrid Sanders
-    /// element are these exact shear-diaphragm modes.)
+    /// element are these exact shear-diaphragm modes.) The 3×3 problem carries
+    /// `initial_stress` in Sanders' form (seed Eq. 9–11), which also loads the
+    /// rotation `(v − w,θ)/R` and the in-plane rotation of the mode.
     pub sanders_linear: bool,
     /// The in-plane field: `None`, the Airy stress function of
     /// [`super::donnell_backbone`] (the end conditions in the mean); `Some`,
     /// the displacement model of [`super::donnell_inplane`] in that series
     /// (v = 0 and N_x = 0 at the ends pointwise: the shear diaphragm).
     pub inplane: Option<super::donnell_inplane::InplaneSeries>,
+    /// The membrane prestress of the unperturbed shell (module documentation).
+    pub initial_stress: InitialStress,
+}
+
+/// Internal pressure pm and total axial compressive force px (positive in
+/// compression) of the unperturbed shell, the seed's convention (Eq. 10).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InitialStress {
+    pub pm: f64,
+    pub px: f64,
+}
+
+impl InitialStress {
+    /// `(N̄x, N̄θ) = (−px/(2πR), pm R)` (seed Eq. 10).
+    pub fn resultants(&self, r: f64) -> (f64, f64) {
+        (-self.px / (2.0 * PI * r), self.pm * r)
+    }
+}
+
+/// The diagonal of the geometric stiffness of the prestress on the
+/// trigonometric modes `sin mξ Θ(pθ)` (module documentation):
+///
+/// ```text
+/// K_G,ii = [ N̄x (mπ/L)² + N̄θ (p/R)² ] ∫∫ φ_i² dA
+/// ```
+pub fn initial_stress_stiffness(
+    shell: &DonnellShell,
+    modes: &[ModeShape],
+    stress: InitialStress,
+) -> Vec<f64> {
+    let (nx, nt) = stress.resultants(shell.r);
+    modes
+        .iter()
+        .map(|md| {
+            let phi = Monomial {
+                c: 1.0,
+                x: (md.m, Wave::Sin),
+                t: (md.p, md.theta),
+            };
+            let (a, b) = (md.m as f64 * PI / shell.l, md.p as f64 / shell.r);
+            (nx * a * a + nt * b * b) * monomial_integral(&[phi, phi], shell.l, shell.r)
+        })
+        .collect()
 }
 
 impl Default for LcoOptions {
@@ -125,6 +189,7 @@ impl Default for LcoOptions {
             harmonics: 15,
             sanders_linear: false,
             inplane: None,
+            initial_stress: InitialStress::default(),
         }
     }
 }
@@ -259,7 +324,12 @@ impl LcoModel {
             equations = super::donnell_inplane::displacement_equations(&equations, series)?;
         }
         let nm = equations.len();
+        let kg = initial_stress_stiffness(shell, &equations.modes, options.initial_stress);
+        for (i, k) in kg.iter().enumerate() {
+            equations.stiffness[i * nm + i] += k;
+        }
         if options.sanders_linear {
+            let InitialStress { pm, px } = options.initial_stress;
             let rs = super::ss_closed_form::RefShell {
                 e: shell.e,
                 nu: shell.nu,
@@ -273,7 +343,7 @@ impl LcoModel {
                 if md.kind == ModeKind::Axisymmetric {
                     continue;
                 }
-                let k3 = super::ss_closed_form::ss_stiffness_3x3(&rs, md.p, md.m, 0.0, 0.0);
+                let k3 = super::ss_closed_form::ss_stiffness_3x3(&rs, md.p, md.m, pm, px);
                 let evd = Mat::<f64>::from_fn(3, 3, |r, c| k3[r][c])
                     .self_adjoint_eigen(faer::Side::Lower)
                     .expect("3x3 symmetric eigen decomposition");
