@@ -433,18 +433,21 @@ fn inplane_end_conditions_move_the_fold_little() {
 /// The engine on the comparison basis (seed shell, wave number n, internal
 /// pressure pm, 160 elements, 4 axial modes of cos nθ, 2 of cos 2nθ, 12
 /// axisymmetric Ritz modes, Donnell strains, Legendre in-plane fields of
-/// degree 16), with or without `StructureOptions::static_inplane_modes`.
+/// `inplane_degree`, 16 by default), with or without
+/// `StructureOptions::static_inplane_modes`.
 fn engine_comparison_system(
     n: usize,
     pm: f64,
     static_inplane_modes: bool,
+    inplane_degree: usize,
 ) -> (
     shellflutter::nonlinear::NonlinearModalSystem,
     shellflutter::shell::StructuralSystem,
     shellflutter::nonlinear::StructureOptions,
 ) {
     use shellflutter::nonlinear::{
-        BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
+        BasisSpec, InplaneBasis, NonlinearModalSystem, NonlinearModel, NonlinearOptions,
+        StructureOptions,
     };
     use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
     let shell = shellflutter::samples::seed_shell();
@@ -453,6 +456,9 @@ fn engine_comparison_system(
     let sys = StructuralSystem::new(&shell, ends, &mesh, n).unwrap();
     let structure = StructureOptions {
         static_inplane_modes,
+        inplane: InplaneBasis::Legendre {
+            degree: inplane_degree,
+        },
         ..StructureOptions::donnell()
     };
     let opts = NonlinearOptions {
@@ -534,7 +540,7 @@ fn static_inplane_modes_give_the_reference_lead_row() {
     .unwrap();
     let nr = reference.equations.len();
     for static_inplane_modes in [false, true] {
-        let (eng, sys, structure) = engine_comparison_system(24, 0.0, static_inplane_modes);
+        let (eng, sys, structure) = engine_comparison_system(24, 0.0, static_inplane_modes, 16);
         let (_, inplane) = structure_fields(
             &sys,
             Prestress::default(),
@@ -616,24 +622,28 @@ fn static_inplane_modes_give_the_reference_lead_row() {
 }
 
 /// One model's standing-wave branch on the comparison basis: its linear
-/// onset p_c (psi), the fold (p/p_c, A/h) and A/h at the given p/p_c on the
-/// stable branch past the fold.
+/// onset p_c (psi), the fold (p/p_c, A/h), and at each given p/p_c on the
+/// branch past the fold the orbit's A/h, its largest non-trivial Floquet
+/// multiplier |μ| and whether it is stable.
 #[derive(Debug, Clone)]
 struct BranchNumbers {
     p_c: f64,
     fold: f64,
     fold_amplitude: f64,
     past: Vec<f64>,
+    floquet: Vec<f64>,
+    stable: Vec<bool>,
 }
 
 /// The engine's branch (`engine_comparison_system`, quasi-static axisymmetric
 /// family, continuation step 0.05, `orbits` orbits): fold by `fold_point`,
-/// A/h at each ratio by cubic Lagrange interpolation in p/p_c through the 4
-/// orbits around it, which must be stable.
+/// A/h and |μ| at each ratio by cubic Lagrange interpolation in p/p_c
+/// through the 4 orbits around it, stable if the two orbits that bracket it are.
 fn engine_branch(
     n: usize,
     pm: f64,
     static_inplane_modes: bool,
+    inplane_degree: usize,
     orbits: usize,
     ratios: &[f64],
 ) -> BranchNumbers {
@@ -641,7 +651,7 @@ fn engine_branch(
     use shellflutter::nonlinear::orbits::continuation::{
         ContinuationOptions, continue_branch, fold_point, hopf_point,
     };
-    let (m, _, _) = engine_comparison_system(n, pm, static_inplane_modes);
+    let (m, _, _) = engine_comparison_system(n, pm, static_inplane_modes, inplane_degree);
     let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let (pc, w) = hopf_point(&c, 4.0, 1e-10).unwrap();
     let copts = ContinuationOptions {
@@ -655,45 +665,45 @@ fn engine_branch(
         .expect("a fold on the engine's branch");
     let f = fold_point(&c, &b, k, pc, w, &copts).unwrap();
     let p: Vec<f64> = b.iter().map(|o| o.p_inf / pc).collect();
-    let past: Vec<f64> = ratios
-        .iter()
-        .map(|&r| {
-            let j = (k..b.len() - 1)
-                .find(|&j| (p[j] - r) * (p[j + 1] - r) <= 0.0)
-                .expect("the branch passes r");
-            assert!(
-                b[j].stable && b[j + 1].stable,
-                "n {n}, pm {pm}: unstable at {r} p_c"
-            );
-            let lo = j.saturating_sub(1).max(k).min(b.len() - 4);
+    let mut out = BranchNumbers {
+        p_c: pc,
+        fold: f.p_inf / pc,
+        fold_amplitude: f.amplitude,
+        past: Vec::new(),
+        floquet: Vec::new(),
+        stable: Vec::new(),
+    };
+    for &r in ratios {
+        let j = (k..b.len() - 1)
+            .find(|&j| (p[j] - r) * (p[j + 1] - r) <= 0.0)
+            .expect("the branch passes r");
+        let lo = j.saturating_sub(1).max(k).min(b.len() - 4);
+        let at = |value: &dyn Fn(usize) -> f64| -> f64 {
             (0..4)
                 .map(|i| {
-                    b[lo + i].amplitude
+                    value(lo + i)
                         * (0..4)
                             .filter(|&q| q != i)
                             .map(|q| (r - p[lo + q]) / (p[lo + i] - p[lo + q]))
                             .product::<f64>()
                 })
-                .sum::<f64>()
-        })
-        .collect();
-    let out = BranchNumbers {
-        p_c: pc,
-        fold: f.p_inf / pc,
-        fold_amplitude: f.amplitude,
-        past,
-    };
+                .sum()
+        };
+        out.past.push(at(&|i| b[i].amplitude));
+        out.floquet.push(at(&|i| b[i].floquet_max));
+        out.stable.push(b[j].stable && b[j + 1].stable);
+    }
     println!(
-        "n {n}, pm {pm}, engine, static_inplane_modes {static_inplane_modes}: p_c {:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {:.4?}",
-        out.p_c, out.fold, out.fold_amplitude, out.past
+        "n {n}, pm {pm}, engine, static_inplane_modes {static_inplane_modes}, in-plane degree {inplane_degree}: p_c {:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {:.4?}, |μ| {:.6?}, stable {:?}",
+        out.p_c, out.fold, out.fold_amplitude, out.past, out.floquet, out.stable
     );
     out
 }
 
 /// The reference's branch on the comparison basis (displacement in-plane
 /// model, J = 48, Sanders linear theory, internal pressure pm), followed to
-/// A/h = `a_max`; A/h at each ratio past the fold by `orbit_at`, stable by
-/// its Floquet multipliers.
+/// A/h = `a_max`; A/h at each ratio past the fold by `orbit_at`, |μ| by
+/// its Floquet multipliers (stable below 1).
 fn reference_branch(n: u32, pm: f64, a_max: f64, ratios: &[f64]) -> BranchNumbers {
     let model = LcoModel::new(
         &DonnellShell::OLSON_FUNG,
@@ -710,27 +720,24 @@ fn reference_branch(n: u32, pm: f64, a_max: f64, ratios: &[f64]) -> BranchNumber
     let br = model.branch(4.0, 0.1, a_max).unwrap();
     let pc = br.hopf.p_inf;
     let fold = model.fold(&br).unwrap();
-    let past: Vec<f64> = ratios
-        .iter()
-        .map(|&r| {
-            let o = model.orbit_at(&br, fold.a0, r * pc).unwrap();
-            let fm = model.floquet_max(&o, 400).unwrap();
-            assert!(
-                fm < 1.0,
-                "n {n}, pm {pm}: reference unstable at {r} p_c ({fm})"
-            );
-            o.amplitude
-        })
-        .collect();
-    let out = BranchNumbers {
+    let mut out = BranchNumbers {
         p_c: pc,
         fold: fold.p_inf / pc,
         fold_amplitude: fold.amplitude,
-        past,
+        past: Vec::new(),
+        floquet: Vec::new(),
+        stable: Vec::new(),
     };
+    for &r in ratios {
+        let o = model.orbit_at(&br, fold.a0, r * pc).unwrap();
+        let fm = model.floquet_max(&o, 400).unwrap();
+        out.past.push(o.amplitude);
+        out.floquet.push(fm);
+        out.stable.push(fm < 1.0);
+    }
     println!(
-        "n {n}, pm {pm}, reference: p_c {:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {:.4?}",
-        out.p_c, out.fold, out.fold_amplitude, out.past
+        "n {n}, pm {pm}, reference: p_c {:.6}, fold p/p_c {:.6} (A/h {:.4}), A/h past it {:.4?}, |μ| {:.6?}",
+        out.p_c, out.fold, out.fold_amplitude, out.past, out.floquet
     );
     out
 }
@@ -739,7 +746,7 @@ fn reference_branch(n: u32, pm: f64, a_max: f64, ratios: &[f64]) -> BranchNumber
 /// reference's (displacement in-plane model, J = 48, Sanders linear; the
 /// same v = 0, N_x = 0 ends as the engine) on the comparison basis, n = 24
 /// and 21: the fold within 1e-3 in p/p_c and A/h at 0.85, 0.90, 0.95 p_c
-/// within 1e-2. Measured, engine against reference: n = 24 fold 0.807802 and
+/// within 1e-2, both branches stable there. Measured, engine against reference: n = 24 fold 0.807802 and
 /// 0.807535, A/h 2.7420/2.9920/3.1715 and 2.7448/2.9943/3.1737; n = 21 fold
 /// 0.724644 and 0.724304, A/h 4.3634/4.5631/4.7184 and 4.3670/4.5666/4.7217.
 /// Without the option the engine's folds are 0.788227 and 0.690769
@@ -750,8 +757,8 @@ fn static_inplane_modes_close_the_fold_gap() {
     let ratios = [0.85, 0.90, 0.95];
     // (n, engine orbits, reference's largest A/h): enough to pass 0.95 p_c.
     for (n, orbits, a_max) in [(24, 90, 3.6), (21, 140, 5.0)] {
-        let shipped = engine_branch(n, 0.0, false, orbits, &ratios);
-        let e = engine_branch(n, 0.0, true, orbits, &ratios);
+        let shipped = engine_branch(n, 0.0, false, 16, orbits, &ratios);
+        let e = engine_branch(n, 0.0, true, 16, orbits, &ratios);
         let r = reference_branch(n as u32, 0.0, a_max, &ratios);
         println!(
             "n {n}, fold: engine − reference {:+.2e} (shipped treatment {:+.2e})",
@@ -759,6 +766,9 @@ fn static_inplane_modes_close_the_fold_gap() {
             shipped.fold - r.fold
         );
         assert!((e.fold - r.fold).abs() < 1e-3, "n {n}");
+        for x in [&shipped, &e, &r] {
+            assert!(x.stable.iter().all(|&s| s), "n {n}: unstable {x:?}");
+        }
         for (a, b) in e.past.iter().zip(&r.past) {
             assert!((a - b).abs() < 1e-2, "n {n}: {:?} vs {:?}", e.past, r.past);
         }
@@ -883,14 +893,16 @@ fn initial_stress_against_slopes_and_sanders_n26() {
 /// The linear flutter onset at n = 26, pm = 0.5 psi: the engine (comparison
 /// basis, static in-plane modes, its FE modes prestressed by seed Eq. 9–11)
 /// against the reference with Sanders' prestressed linear theory, within 1e-4
-/// (the same physics; measured 2e-5 at n = 24, pm = 0); the reference with
-/// Donnell's linear theory is printed with its gap, asserted below 1e-2 (its
-/// modal ω² lie ~4e-3 above Sanders', see the test above). About 5 s.
+/// (the same physics; measured 2e-5 at n = 24, pm = 0; here 0.980477 and
+/// 0.980443 psi, −3.5e-5, 651.32 Hz both); the reference with Donnell's
+/// linear theory is printed with its gap, asserted below 1e-2 (its modal ω²
+/// lie ~4e-3 above Sanders', see the test above; measured 0.981747 psi,
+/// +1.30e-3). About 5 s.
 #[test]
 fn initial_stress_hopf_against_engine_n26() {
     use shellflutter::nonlinear::model::condensed::QuasiStaticAxisymmetric;
     use shellflutter::nonlinear::orbits::continuation::hopf_point;
-    let (m, _, _) = engine_comparison_system(26, 0.5, true);
+    let (m, _, _) = engine_comparison_system(26, 0.5, true, 16);
     let c = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let (pc_e, w_e) = hopf_point(&c, 4.0, 1e-10).unwrap();
     let sanders = pressurised_reference(0.5, true).hopf(4.0).unwrap();
@@ -915,34 +927,53 @@ fn initial_stress_hopf_against_engine_n26() {
 /// axisymmetric modes and in-plane fields) built with the prestress, the
 /// reference given its Donnell geometric stiffness and Sanders' prestressed
 /// linear theory. The linear onsets within 1e-4, the fold within 1e-3 in
-/// p/p_c and A/h at three pressures on the stable branch past it within
-/// 1e-2.
+/// p/p_c, and at 0.85, 0.90, 0.95 p_c on the upper branch past it A/h within
+/// 1e-2 and |μ| within 1e-3, the engine's in-plane fields of Legendre
+/// degree 32. Measured, engine against reference: p_c 0.980477 and 0.980443
+/// psi (+3.5e-5), fold 0.821367 (A/h 0.6883) and 0.821289 (0.6890), +7.8e-5;
+/// A/h 1.0646/1.3455/1.5854 and 1.0657/1.3462/1.5859 (≤ 1.1e-3); |μ|
+/// 1.022748/1.020040/1.013114 and 1.022744/1.020032/1.013104 (≤ 1e-5).
+///
+/// On this basis (no damping) the upper branch is not stable anywhere: a
+/// multiplier stays outside the unit circle from the fold to A/h 2.6 in
+/// both models (|μ| 1.001–1.023, asserted > 1 at the three pressures), so
+/// the comparison is of the unstable orbits there.
+///
+/// At the default degree 16 the engine's fold lies +2.3e-2 above the
+/// reference's (printed, not asserted): this Hopf point is strongly
+/// subcritical ((p/p_c − 1)/(A/h)² = −2.3 at small A against −0.069 at
+/// pm = 0), its fold at A/h ≈ 0.69 hangs on the top axisymmetric modes
+/// (10 → 12 of them move the reference's fold from 0.964 to 0.821), and
+/// the in-plane fields of their products with the lead (up to sin 13ξ) need
+/// more than degree 16. Degree 16 / 24 / 32 / 40: fold 0.844381 / 0.821420
+/// / 0.821367 / 0.821367. About 3 min.
 #[test]
 #[ignore]
 fn static_inplane_modes_close_the_fold_gap_pressurised() {
-    let ratios: Vec<f64> = std::env::var("LCO_RATIOS").map_or(vec![0.90, 0.95, 1.00], |s| {
-        s.split(',')
-            .filter(|t| !t.is_empty())
-            .map(|t| t.parse().unwrap())
-            .collect()
-    });
+    let ratios = [0.85, 0.90, 0.95];
     let t0 = Instant::now();
-    let e = engine_branch(26, 0.5, true, 90, &ratios);
+    let shipped = engine_branch(26, 0.5, true, 16, 90, &[]);
+    let e = engine_branch(26, 0.5, true, 32, 90, &ratios);
     let r = reference_branch(26, 0.5, 2.6, &ratios);
+    let gap = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<_>>();
     println!(
-        "n 26, pm 0.5: p_c engine − reference {:+.2e} (relative), fold {:+.2e}, A/h {:+.4?}; {:.0} s",
+        "n 26, pm 0.5, engine − reference: p_c {:+.2e} (relative); in-plane degree 32: fold {:+.2e}, A/h {:+.4?}, |μ| {:+.6?}; degree 16: fold {:+.2e}; {:.0} s",
         e.p_c / r.p_c - 1.0,
         e.fold - r.fold,
-        e.past
-            .iter()
-            .zip(&r.past)
-            .map(|(a, b)| a - b)
-            .collect::<Vec<_>>(),
+        gap(&e.past, &r.past),
+        gap(&e.floquet, &r.floquet),
+        shipped.fold - r.fold,
         t0.elapsed().as_secs_f64()
     );
     assert!((e.p_c / r.p_c - 1.0).abs() < 1e-4);
-    assert!((e.fold - r.fold).abs() < 1e-3);
-    for (a, b) in e.past.iter().zip(&r.past) {
-        assert!((a - b).abs() < 1e-2, "{:?} vs {:?}", e.past, r.past);
+    assert!((e.fold - r.fold).abs() < 1e-3, "{} vs {}", e.fold, r.fold);
+    for g in gap(&e.past, &r.past) {
+        assert!(g.abs() < 1e-2, "{:?} vs {:?}", e.past, r.past);
+    }
+    for g in gap(&e.floquet, &r.floquet) {
+        assert!(g.abs() < 1e-3, "{:?} vs {:?}", e.floquet, r.floquet);
+    }
+    for x in [&e, &r] {
+        assert!(x.floquet.iter().all(|&m| m > 1.0) && x.stable.iter().all(|&s| !s));
     }
 }
