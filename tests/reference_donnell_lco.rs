@@ -946,7 +946,7 @@ fn initial_stress_hopf_against_engine_n26() {
 /// (10 → 12 of them move the reference's fold from 0.964 to 0.821), and
 /// the in-plane fields of their products with the lead (up to sin 13ξ) need
 /// more than degree 16. Degree 16 / 24 / 32 / 40: fold 0.844381 / 0.821420
-/// / 0.821367 / 0.821367. About 3 min.
+/// / 0.821367 / 0.821367. About 1.5 min at load 11 on 2 cores.
 #[test]
 #[ignore]
 fn static_inplane_modes_close_the_fold_gap_pressurised() {
