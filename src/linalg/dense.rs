@@ -126,6 +126,71 @@ pub(crate) fn lowest_eigenvalue(k: &Mat<f64>, m: &Mat<f64>) -> Result<f64> {
     Ok(values[0])
 }
 
+/// Eigen decomposition of a symmetric positive semi-definite `K` in its
+/// Jacobi-scaled form, for its pseudo-inverse:
+///
+/// ```text
+/// D = diag(√|K_ii|),   D⁻¹ (K + Kᵀ)/2 D⁻¹ = X Λ Xᵀ,   K⁺ = Σ_{λ_c > 1e-12 λ_max} D⁻¹ x_c x_cᵀ D⁻¹ / λ_c
+/// ```
+///
+/// The scaling makes the cut relative to each field's own stiffness (fields
+/// of mixed units: u, v and w of in-plane and radial shapes); the dropped
+/// directions are K's null space (the axial translation of free u ends).
+pub struct ScaledSymmetricEigen {
+    d: Vec<f64>,
+    lam: Vec<f64>,
+    x: Mat<f64>,
+    lmax: f64,
+}
+
+impl ScaledSymmetricEigen {
+    pub fn new(k: MatRef<'_, f64>) -> Result<Self> {
+        let m = k.nrows();
+        let d: Vec<f64> = (0..m)
+            .map(|a| k[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
+            .collect();
+        let scaled = Mat::<f64>::from_fn(m, m, |a, b| 0.5 * (k[(a, b)] + k[(b, a)]) / (d[a] * d[b]));
+        let evd = scaled
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| Error::Eigen(format!("{e:?}")))?;
+        let lam: Vec<f64> = evd.S().column_vector().iter().copied().collect();
+        let x = evd.U().to_owned();
+        let lmax = lam.iter().copied().fold(0.0, f64::max);
+        Ok(Self { d, lam, x, lmax })
+    }
+
+    /// `(c, λ_c)` of the kept eigenpairs, λ_c > 1e-12 λ_max, in ascending order.
+    pub fn kept(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let lmax = self.lmax;
+        self.lam
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(move |&(_, l)| l > 1e-12 * lmax)
+    }
+
+    /// Component `a` of the scaled eigenvector `c` (`x_c` above).
+    pub fn x(&self, a: usize, c: usize) -> f64 {
+        self.x[(a, c)]
+    }
+
+    /// The scale `D_aa`.
+    pub fn d(&self, a: usize) -> f64 {
+        self.d[a]
+    }
+
+    /// `out −= K⁺ b`.
+    pub fn subtract_pseudo_solve(&self, b: &[f64], out: &mut [f64]) {
+        let m = self.d.len();
+        for (c, l) in self.kept() {
+            let proj: f64 = (0..m).map(|j| self.x[(j, c)] / self.d[j] * b[j]).sum();
+            for (j, o) in out.iter_mut().enumerate().take(m) {
+                *o -= self.x[(j, c)] / self.d[j] * proj / l;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -155,5 +220,46 @@ mod tests {
         }
         let g = x.transpose() * &m * &x;
         assert!((g - Mat::<f64>::identity(n, n)).norm_max() < 1e-10);
+    }
+
+    #[test]
+    fn scaled_pseudo_inverse_solves_in_the_range_and_drops_the_null_space() {
+        // K = S A Aᵀ S with A of rank n − 1 (a null vector) and S of mixed
+        // scales (1e-3 … 1e3): for b = K y, K (K⁺ b) = b to round-off, and K⁺ b
+        // has no part along the null vector S⁻¹ z of K.
+        let n = 12;
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let a = Mat::<f64>::from_fn(n, n - 1, |_, _| rnd());
+        let s: Vec<f64> = (0..n).map(|i| 10f64.powf(-3.0 + 6.0 * i as f64 / (n - 1) as f64)).collect();
+        let aat = &a * a.transpose();
+        let k = Mat::<f64>::from_fn(n, n, |i, j| s[i] * aat[(i, j)] * s[j]);
+        let y: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        let b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| k[(i, j)] * y[j]).sum()).collect();
+        let e = ScaledSymmetricEigen::new(k.as_ref()).unwrap();
+        assert_eq!(e.kept().count(), n - 1);
+        let mut z = vec![0.0; n];
+        e.subtract_pseudo_solve(&b, &mut z);
+        let kz: Vec<f64> = (0..n).map(|i| -(0..n).map(|j| k[(i, j)] * z[j]).sum::<f64>()).collect();
+        let bmax = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = kz.iter().zip(&b).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(err < 1e-9 * bmax, "K K⁺ b − b: {err:e} of {bmax:e}");
+        // The null vector of K: S⁻¹ times the null vector of A Aᵀ.
+        let null = aat.self_adjoint_eigen(Side::Lower).unwrap();
+        let v: Vec<f64> = (0..n).map(|i| null.U()[(i, 0)] / s[i]).collect();
+        let kv = (0..n).fold(0.0f64, |m, i| m.max((0..n).map(|j| k[(i, j)] * v[j]).sum::<f64>().abs()));
+        assert!(kv < 1e-12 * k.norm_max() * v.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+        // K⁺ b lies in D⁻¹ span(kept x_c): in the scaled coordinates D z it is
+        // orthogonal to the dropped direction D v.
+        let dz: Vec<f64> = (0..n).map(|i| e.d(i) * z[i]).collect();
+        let dv: Vec<f64> = (0..n).map(|i| e.d(i) * v[i]).collect();
+        let norm = |u: &[f64]| u.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let along = dz.iter().zip(&dv).map(|(p, q)| p * q).sum::<f64>() / (norm(&dz) * norm(&dv));
+        assert!(along.abs() < 1e-9, "K⁺ b along the null direction: {along:e}");
     }
 }

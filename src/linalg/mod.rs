@@ -11,5 +11,5 @@ pub mod simd_state;
 pub mod small_eigen;
 
 pub use banded::{BandCholesky, BandLdlt, Banded};
-pub use dense::{SymmetricEigen, symmetric_generalized_eigen};
+pub use dense::{ScaledSymmetricEigen, SymmetricEigen, symmetric_generalized_eigen};
 pub use lanczos::lowest_eigenpairs;

@@ -206,29 +206,15 @@ pub fn ritz_axisymmetric_modes(
     let kww = Mat::<f64>::from_fn(nw, nw, |a, b| ws[a].stiffness_with(&ws[b], &form, rule, r));
     let mww = Mat::<f64>::from_fn(nw, nw, |a, b| ws[a].stiffness_with(&ws[b], &mform, rule, r));
     // K_uu⁺ by its eigen decomposition (the axial translation of free u ends is singular).
-    let d: Vec<f64> = (0..nu_)
-        .map(|a| kuu[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
-        .collect();
-    let scaled = Mat::<f64>::from_fn(nu_, nu_, |a, b| {
-        0.5 * (kuu[(a, b)] + kuu[(b, a)]) / (d[a] * d[b])
-    });
-    let evd = scaled
-        .self_adjoint_eigen(faer::Side::Lower)
-        .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
-    let lam: Vec<f64> = evd.S().column_vector().iter().copied().collect();
-    let x = evd.U();
-    let lmax = lam.iter().copied().fold(0.0, f64::max);
+    let kuu_eigen = crate::linalg::ScaledSymmetricEigen::new(kuu.as_ref())?;
     // slave = −K_uu⁺ K_uw (nu × nw)
     let mut slave = Mat::<f64>::zeros(nu_, nw);
-    for (c, &l) in lam.iter().enumerate() {
-        if !(l > 1e-12 * lmax) {
-            continue;
-        }
-        for b in 0..nw {
-            let proj: f64 = (0..nu_).map(|a| x[(a, c)] / d[a] * kuw[(a, b)]).sum();
-            for a in 0..nu_ {
-                slave[(a, b)] -= x[(a, c)] / d[a] * proj / l;
-            }
+    for b in 0..nw {
+        let column: Vec<f64> = (0..nu_).map(|a| kuw[(a, b)]).collect();
+        let mut s = vec![0.0; nu_];
+        kuu_eigen.subtract_pseudo_solve(&column, &mut s);
+        for (a, v) in s.into_iter().enumerate() {
+            slave[(a, b)] = v;
         }
     }
     let keff = Mat::<f64>::from_fn(nw, nw, |a, b| {

@@ -1031,18 +1031,7 @@ fn complete_inplane_statically(
     let m = psi.len();
     let kpp =
         faer::Mat::<f64>::from_fn(m, m, |a, b| psi[a].stiffness_with(&psi[b], &form, rule, r));
-    let d: Vec<f64> = (0..m)
-        .map(|a| kpp[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
-        .collect();
-    let scaled = faer::Mat::<f64>::from_fn(m, m, |a, b| {
-        0.5 * (kpp[(a, b)] + kpp[(b, a)]) / (d[a] * d[b])
-    });
-    let evd = scaled
-        .self_adjoint_eigen(faer::Side::Lower)
-        .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
-    let lam: Vec<f64> = evd.S().column_vector().iter().copied().collect();
-    let x = evd.U();
-    let lmax = lam.iter().copied().fold(0.0, f64::max);
+    let kpp_eigen = crate::linalg::ScaledSymmetricEigen::new(kpp.as_ref())?;
     let idx: Vec<usize> = (0..basis.len())
         .filter(|&i| basis[i].n == k && basis[i].trig == t)
         .collect();
@@ -1054,15 +1043,7 @@ fn complete_inplane_statically(
             .map(|p| p.stiffness_with(phi, &form, rule, r))
             .collect();
         let mut a = vec![0.0; m];
-        for (c, &l) in lam.iter().enumerate() {
-            if !(l > 1e-12 * lmax) {
-                continue;
-            }
-            let proj: f64 = (0..m).map(|j| x[(j, c)] / d[j] * b[j]).sum();
-            for j in 0..m {
-                a[j] -= x[(j, c)] / d[j] * proj / l;
-            }
-        }
+        kpp_eigen.subtract_pseudo_solve(&b, &mut a);
         let mut parts = vec![(phi, 1.0)];
         parts.extend(psi.iter().zip(&a).map(|(p, c)| (p, *c)));
         dynamic[i] = ModeFields::combination(&parts, r, model);
@@ -1121,25 +1102,11 @@ fn legendre_inplane(
     let m = psi.len();
     let kpp =
         faer::Mat::<f64>::from_fn(m, m, |a, b| psi[a].stiffness_with(&psi[b], &form, rule, r));
-    let d: Vec<f64> = (0..m)
-        .map(|a| kpp[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
-        .collect();
-    let scaled = faer::Mat::<f64>::from_fn(m, m, |a, b| {
-        0.5 * (kpp[(a, b)] + kpp[(b, a)]) / (d[a] * d[b])
-    });
-    let evd = scaled
-        .self_adjoint_eigen(faer::Side::Lower)
-        .map_err(|e| crate::error::Error::Eigen(format!("{e:?}")))?;
-    let lam: Vec<f64> = evd.S().column_vector().iter().copied().collect();
-    let x = evd.U();
-    let lmax = lam.iter().copied().fold(0.0, f64::max);
+    let kpp_eigen = crate::linalg::ScaledSymmetricEigen::new(kpp.as_ref())?;
     let mut out = Vec::new();
-    for (c, &l) in lam.iter().enumerate() {
-        if !(l > 1e-12 * lmax) {
-            continue;
-        }
+    for (c, l) in kpp_eigen.kept() {
         let parts: Vec<(&ModeFields, f64)> = (0..m)
-            .map(|a| (&psi[a], x[(a, c)] / (d[a] * l.sqrt())))
+            .map(|a| (&psi[a], kpp_eigen.x(a, c) / (kpp_eigen.d(a) * l.sqrt())))
             .collect();
         out.push((ModeFields::combination(&parts, r, model), 1.0));
     }
