@@ -149,7 +149,8 @@ impl ScaledSymmetricEigen {
         let d: Vec<f64> = (0..m)
             .map(|a| k[(a, a)].abs().sqrt().max(f64::MIN_POSITIVE))
             .collect();
-        let scaled = Mat::<f64>::from_fn(m, m, |a, b| 0.5 * (k[(a, b)] + k[(b, a)]) / (d[a] * d[b]));
+        let scaled =
+            Mat::<f64>::from_fn(m, m, |a, b| 0.5 * (k[(a, b)] + k[(b, a)]) / (d[a] * d[b]));
         let evd = scaled
             .self_adjoint_eigen(Side::Lower)
             .map_err(|e| Error::Eigen(format!("{e:?}")))?;
@@ -236,23 +237,34 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let a = Mat::<f64>::from_fn(n, n - 1, |_, _| rnd());
-        let s: Vec<f64> = (0..n).map(|i| 10f64.powf(-3.0 + 6.0 * i as f64 / (n - 1) as f64)).collect();
+        let s: Vec<f64> = (0..n)
+            .map(|i| 10f64.powf(-3.0 + 6.0 * i as f64 / (n - 1) as f64))
+            .collect();
         let aat = &a * a.transpose();
         let k = Mat::<f64>::from_fn(n, n, |i, j| s[i] * aat[(i, j)] * s[j]);
         let y: Vec<f64> = (0..n).map(|_| rnd()).collect();
-        let b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| k[(i, j)] * y[j]).sum()).collect();
+        let b: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| k[(i, j)] * y[j]).sum())
+            .collect();
         let e = ScaledSymmetricEigen::new(k.as_ref()).unwrap();
         assert_eq!(e.kept().count(), n - 1);
         let mut z = vec![0.0; n];
         e.subtract_pseudo_solve(&b, &mut z);
-        let kz: Vec<f64> = (0..n).map(|i| -(0..n).map(|j| k[(i, j)] * z[j]).sum::<f64>()).collect();
+        let kz: Vec<f64> = (0..n)
+            .map(|i| -(0..n).map(|j| k[(i, j)] * z[j]).sum::<f64>())
+            .collect();
         let bmax = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let err = kz.iter().zip(&b).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        let err = kz
+            .iter()
+            .zip(&b)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
         assert!(err < 1e-9 * bmax, "K K⁺ b − b: {err:e} of {bmax:e}");
         // The null vector of K: S⁻¹ times the null vector of A Aᵀ.
         let null = aat.self_adjoint_eigen(Side::Lower).unwrap();
         let v: Vec<f64> = (0..n).map(|i| null.U()[(i, 0)] / s[i]).collect();
-        let kv = (0..n).fold(0.0f64, |m, i| m.max((0..n).map(|j| k[(i, j)] * v[j]).sum::<f64>().abs()));
+        let kv = (0..n).fold(0.0f64, |m, i| {
+            m.max((0..n).map(|j| k[(i, j)] * v[j]).sum::<f64>().abs())
+        });
         assert!(kv < 1e-12 * k.norm_max() * v.iter().fold(0.0f64, |m, x| m.max(x.abs())));
         // K⁺ b lies in D⁻¹ span(kept x_c): in the scaled coordinates D z it is
         // orthogonal to the dropped direction D v.
@@ -260,6 +272,9 @@ mod tests {
         let dv: Vec<f64> = (0..n).map(|i| e.d(i) * v[i]).collect();
         let norm = |u: &[f64]| u.iter().map(|x| x * x).sum::<f64>().sqrt();
         let along = dz.iter().zip(&dv).map(|(p, q)| p * q).sum::<f64>() / (norm(&dz) * norm(&dv));
-        assert!(along.abs() < 1e-9, "K⁺ b along the null direction: {along:e}");
+        assert!(
+            along.abs() < 1e-9,
+            "K⁺ b along the null direction: {along:e}"
+        );
     }
 }
