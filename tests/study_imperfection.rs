@@ -178,6 +178,10 @@ fn each_mistake_of_the_section_is_refused_with_its_key() {
             hopf_study("t", "p_inf = [1.0]", HOPF, SHAPE),
             "grid.p_inf = [1]: lco = \"hopf\" finds each job's Hopf points",
         ),
+        (
+            hopf_study("t", "amplitude = [0.5]", "lco = \"continuation\"", ""),
+            "grid.amplitude = [0.5]: lco = \"continuation\" continues each branch from its Hopf point",
+        ),
     ];
     for (text, want) in &cases {
         let e = err(text);

@@ -135,33 +135,25 @@ impl Validator<'_> {
         else {
             return Err(StudyError::gather(self.file, errors).expect("a section failed"));
         };
-        if nonlinear.continuation.is_some() && analysis == Analysis::Nonlinear {
-            // A branch starts at its own Hopf point and sets its own amplitudes.
-            for (key, axis) in [
-                ("grid.p_inf", &grid.p_inf),
-                ("grid.amplitude", &grid.amplitude),
-            ] {
-                if let Some(a) = axis {
-                    errors.push(self.invalid(
-                        key,
-                        a.describe(),
-                        "lco = \"continuation\" continues each branch from its Hopf point: remove this key",
-                    ));
-                }
+        // A branch starts at its own Hopf point and sets its own amplitudes; a
+        // Hopf job's Hopf points are its result: neither has a p∞ or an
+        // amplitude of its own.
+        let own_start = match (analysis, nonlinear.continuation.is_some(), nonlinear.hopf) {
+            (Analysis::Nonlinear, true, _) => Some(
+                "lco = \"continuation\" continues each branch from its Hopf point: remove this key",
+            ),
+            (Analysis::Nonlinear, _, true) => {
+                Some("lco = \"hopf\" finds each job's Hopf points: remove this key")
             }
-        }
-        if nonlinear.hopf && analysis == Analysis::Nonlinear {
-            // A job's Hopf points are its result: no p∞ or amplitude of its own.
+            _ => None,
+        };
+        if let Some(reason) = own_start {
             for (key, axis) in [
                 ("grid.p_inf", &grid.p_inf),
                 ("grid.amplitude", &grid.amplitude),
             ] {
                 if let Some(a) = axis {
-                    errors.push(self.invalid(
-                        key,
-                        a.describe(),
-                        "lco = \"hopf\" finds each job's Hopf points: remove this key",
-                    ));
+                    errors.push(self.invalid(key, a.describe(), reason));
                 }
             }
         }
