@@ -209,7 +209,7 @@ fn relaxed_terms_equal_the_condensed_strain_energy() {
     let sys = system(&shell, 10);
     let h = shell.h;
     let mut opts = options(true);
-    opts.gauss_points = 8;
+    opts.gauss_points = Some(8);
     opts.structure.inplane = shellflutter::nonlinear::InplaneBasis::Legendre { degree: 4 };
     let shapes = vec![
         shape(N, Trig::Cos, 0.7),

@@ -272,7 +272,7 @@ fn axial_quadrature_convergence() {
             let sys = system(ends, 20, n);
             for g in [4usize, 8, 16, 32] {
                 let opts = NonlinearOptions {
-                    gauss_points: g,
+                    gauss_points: Some(g),
                     ..Default::default()
                 };
                 let m =

@@ -172,6 +172,7 @@ pub fn canonical_study(study: &Study) -> Value {
             structure,
             axisymmetric_modes,
             double_modes,
+            inplane_degree: _,
             start,
             continuation,
             hopf,
@@ -189,6 +190,11 @@ pub fn canonical_study(study: &Study) -> Value {
         // Only when given: the provenance of existing studies stays.
         if let Some(d) = double_modes {
             doc["nonlinear"]["double_modes"] = json!(d);
+        }
+        // Always with a nonlinear structure: the degree was 16 in every
+        // study before it was sized to the basis.
+        if structure != crate::nonlinear::StructureModel::Linear {
+            doc["nonlinear"]["inplane_degree"] = json!(nonlinear.inplane_degree());
         }
         // Only when set: the plan hashes of other studies stay.
         if hopf {

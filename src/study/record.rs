@@ -251,6 +251,10 @@ impl Serialize for Record {
                             if let (Some(c), Some(o)) = (&w.check, v.as_object_mut()) {
                                 o.insert("check_basis".into(), serde_json::json!(c.basis));
                                 o.insert(
+                                    "check_inplane_degree".into(),
+                                    serde_json::json!(c.inplane_degree),
+                                );
+                                o.insert(
                                     "check_p_inf".into(),
                                     serde_json::json!(c.lowest.map(|l| l.p_inf)),
                                 );

@@ -416,7 +416,7 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
                 "20".to_string(),
                 "condensed (continuation_axisymmetric), they add no dynamic states; the \
                  fold of n = 26, pm = 0.5 lies at p/p_c 0.939, 0.8823, 0.8716, 0.8703 with \
-                 10, 16, 20, 24 of them: fewer move it.",
+                 10, 16, 20, 24 of them (in-plane degree 16): fewer move it.",
             ),
             costly(
                 "2".to_string(),
@@ -436,6 +436,24 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
         ("nonlinear", "axisymmetric_modes", axisymmetric),
         ("nonlinear", "double_modes", double),
     ]);
+    if structure != crate::nonlinear::StructureModel::Linear {
+        let (axial_n, axisymmetric_n) = if kind == Kind::Continuation {
+            (12, 20)
+        } else {
+            (nonlinear.axial_modes, nonlinear.axial_modes)
+        };
+        v.push((
+            "nonlinear",
+            "inplane_degree",
+            Unset {
+                example: crate::nonlinear::InplaneBasis::degree_for(axial_n, axisymmetric_n)
+                    .to_string(),
+                default: "axial_modes + axisymmetric_modes, within 16..=60 (the Legendre \
+                          degree of the in-plane fields Donnell's strains condense)"
+                    .to_string(),
+            },
+        ));
+    }
     match kind {
         Kind::Nonlinear => v.push((
             "nonlinear",

@@ -60,6 +60,37 @@ pub struct AxialRule {
 }
 
 impl AxialRule {
+    /// Gauss–Legendre points per element for the modal integrals of a basis
+    /// of `axial` modes of n (the most of its cos nθ and cos 2nθ families)
+    /// and `axisymmetric` modes of n = 0 on `sys`'s mesh: the fewest that
+    /// integrate the fastest product the quartic tensors hold to ~1e-14.
+    ///
+    /// ```text
+    /// M = 2 (axial + axisymmetric)     half-waves of a product of four modes (two pairs)
+    /// β = (3(1 − ν²))^¼ / √(R h)       decay rate of the thin-shell bending boundary layer
+    /// θ = max((π/2) M, β L) h_max / L  the phase (or decay) of the fastest product across the
+    ///                                  widest element, halved (a product of two layers: 2β)
+    /// g = ⌈4.5 + 1.9 θ⌉ in 6..=16      the points whose error on cos(θ s), s ∈ [−1, 1], is
+    ///                                  < 1e-14 (θ ≤ 0.63: 6 points, 3e-15; 1.0: 7; 1.5: 8;
+    ///                                  2: 9; 3: 11)
+    /// ```
+    ///
+    /// Seed shell, 160 elements, 12/2/20 modes (6 points): the continuation
+    /// study's fold at n = 24, pm = 0 is that of 16 points (the rule before
+    /// this one) in p/p_c to 1e-12 and in A/h to 7e-10, and the job takes
+    /// 19 s instead of 47 s; 4 points move them by 9e-9 and 3e-8.
+    pub fn points_for(sys: &StructuralSystem, axial: usize, axisymmetric: usize) -> usize {
+        let shell = &sys.shell;
+        let half_waves = 2 * (axial + axisymmetric);
+        let nodes = sys.mesh.nodes();
+        let widest = nodes.windows(2).map(|e| e[1] - e[0]).fold(0.0, f64::max);
+        let length = nodes[nodes.len() - 1] - nodes[0];
+        let beta = (3.0 * (1.0 - shell.nu * shell.nu)).powf(0.25) / (shell.radius * shell.h).sqrt();
+        let theta =
+            (0.5 * std::f64::consts::PI * half_waves as f64).max(beta * length) * widest / length;
+        ((4.5 + 1.9 * theta).ceil() as usize).clamp(6, 16)
+    }
+
     pub fn new(sys: &StructuralSystem, points_per_element: usize) -> Self {
         let unit = gauss_legendre_unit(points_per_element);
         let nodes = sys.mesh.nodes();

@@ -169,6 +169,33 @@ pub enum InplaneBasis {
     FeModes { count: Option<usize> },
 }
 
+impl InplaneBasis {
+    /// The Legendre degree sized to a basis of `axial` modes of n and
+    /// `axisymmetric` modes of n = 0: `axial + axisymmetric`
+    /// (the highest axial order of the products that load the in-plane
+    /// fields, a mode of n with an axisymmetric one), within
+    /// [`Self::MIN_DEGREE`]..=[`Self::MAX_DEGREE`].
+    ///
+    /// ```text
+    /// seed shell, 12/2/20 modes, fold p/p_c at degree 16 / 24 / 32 / 40 (tests/nonlinear_inplane_degree.rs)
+    ///   n = 24, pm = 0    0.835933 / 0.768530 / 0.766230 / 0.766121
+    ///   n = 26, pm = 0.5  0.874200 / 0.870887 / 0.870699 / 0.870699
+    /// ```
+    ///
+    /// Degree 16, the fixed degree before this rule, cannot hold the
+    /// products of the lead (sin ξ) with the axisymmetric modes up to
+    /// sin 20ξ; 32 (this rule's for 12/2/20) is within 1.1e-4 of 40.
+    pub fn degree_for(axial: usize, axisymmetric: usize) -> usize {
+        (axial + axisymmetric).clamp(Self::MIN_DEGREE, Self::MAX_DEGREE)
+    }
+
+    /// The least degree [`Self::degree_for`] gives (the fixed degree of the
+    /// studies before it).
+    pub const MIN_DEGREE: usize = 16;
+    /// The largest degree a study may ask (`nonlinear.inplane_degree`).
+    pub const MAX_DEGREE: usize = 60;
+}
+
 impl Default for StructureOptions {
     fn default() -> Self {
         Self {

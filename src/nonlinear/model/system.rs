@@ -76,8 +76,9 @@ pub struct NonlinearOptions {
     pub steps_per_period: Option<usize>,
     /// Periods of the lead coordinate over which ω is measured (2·periods + 1 crossings).
     pub periods: usize,
-    /// Gauss–Legendre points per element for the axial integrals.
-    pub gauss_points: usize,
+    /// Gauss–Legendre points per element for the axial integrals (`None`:
+    /// sized to the basis and the mesh, [`AxialRule::points_for`]).
+    pub gauss_points: Option<usize>,
     /// Linear onset search, used when a job has no p∞ of its own.
     pub flutter: FlutterOptions,
     /// Geometric nonlinearity of the shell (coupled model only; the kernel's
@@ -181,7 +182,7 @@ impl Default for NonlinearOptions {
             lead_mode: 0,
             steps_per_period: None,
             periods: 3,
-            gauss_points: 16,
+            gauss_points: None,
             flutter: FlutterOptions::default(),
             structure: StructureOptions::default(),
             start: None,
@@ -219,12 +220,8 @@ impl NonlinearOptions {
                 "need at least 1",
             ));
         }
-        if !(2..=64).contains(&self.gauss_points) {
-            return Err(invalid(
-                "nonlinear.gauss_points",
-                self.gauss_points,
-                "must lie in 2..=64",
-            ));
+        if let Some(g) = self.gauss_points.filter(|g| !(2..=64).contains(g)) {
+            return Err(invalid("nonlinear.gauss_points", g, "must lie in 2..=64"));
         }
         if self.basis.axial_modes <= self.lead_mode {
             return Err(invalid(
@@ -234,11 +231,11 @@ impl NonlinearOptions {
             ));
         }
         if let structure::InplaneBasis::Legendre { degree } = self.structure.inplane {
-            if !(1..=60).contains(&degree) {
+            if !(1..=structure::InplaneBasis::MAX_DEGREE).contains(&degree) {
                 return Err(invalid(
                     "nonlinear.inplane_degree",
                     degree,
-                    "must lie in 1..=60",
+                    &format!("must lie in 1..={}", structure::InplaneBasis::MAX_DEGREE),
                 ));
             }
         }
@@ -304,7 +301,17 @@ impl NonlinearModalSystem {
                 "a nonlinear structure needs model = \"coupled\"",
             ));
         }
-        let rule = AxialRule::new(sys, opts.gauss_points);
+        let rule = AxialRule::new(
+            sys,
+            opts.gauss_points.unwrap_or_else(|| {
+                let b = &opts.basis;
+                AxialRule::points_for(
+                    sys,
+                    b.axial_modes.max(b.double_modes.unwrap_or(0)),
+                    b.axisymmetric_modes.unwrap_or(b.axial_modes),
+                )
+            }),
+        );
         let (basis, lead) = match model {
             NonlinearModel::Uncoupled => {
                 let mut m = super::modes::radial_modes(

@@ -4,7 +4,9 @@
 //! truncated directions, started from the job's own orbits.
 //!
 //! ```text
-//! basis       N_x axial, N_2 cos 2nθ, N_0 axisymmetric modes  →  N_x + 4, N_2 + 1, N_0 + 10
+//! basis       N_x axial, N_2 cos 2nθ, N_0 axisymmetric modes  →  N_x + 4, N_2 + 1, N_0 + 10;
+//!             the in-plane fields' Legendre degree D → D + 14 (the rule
+//!             N_x + N_0 of `InplaneBasis::degree_for`, at most 60)
 //! standing    the job's standing orbits from two before the lowest stable point to one past
 //!             the end of its stable stretch (at most 12), each padded into the larger basis
 //!             (the new modes at zero) and solved there at its own q_lead(0)/h, p∞ free
@@ -64,6 +66,11 @@ pub fn enlarged(nl: &NonlinearOptions) -> NonlinearOptions {
         axial_modes: ax + ENLARGED_BY[0],
         double_modes: Some(dbl + ENLARGED_BY[1]),
         axisymmetric_modes: Some(axi + ENLARGED_BY[2]),
+        // The in-plane fields grow with the products they hold (an explicit
+        // degree by as much as the rule's would).
+        inplane_degree: nl.inplane_degree.map(|d| {
+            (d + ENLARGED_BY[0] + ENLARGED_BY[2]).min(crate::nonlinear::InplaneBasis::MAX_DEGREE)
+        }),
         ..*nl
     }
 }
@@ -104,7 +111,7 @@ pub fn checked(
     };
     let result = check(
         prepare(&big),
-        basis_of(&big.nonlinear),
+        (basis_of(&big.nonlinear), big.nonlinear.inplane_degree()),
         opts,
         &branch.result,
         &prepared.system,
@@ -122,7 +129,7 @@ pub fn checked(
 /// reason.
 pub fn check(
     big: std::result::Result<PreparedNonlinear, AnalysisError>,
-    basis: [usize; 3],
+    (basis, inplane_degree): ([usize; 3], usize),
     opts: &BranchOptions,
     small: &ContinuedBranch,
     small_system: &NonlinearModalSystem,
@@ -184,6 +191,7 @@ pub fn check(
     }
     Some(BasisCheck {
         basis,
+        inplane_degree,
         lowest: point,
         basis_change: changes[0],
         amplitude_change: changes[1],

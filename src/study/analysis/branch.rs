@@ -99,6 +99,8 @@ pub struct Waves {
 pub struct BasisCheck {
     /// The larger basis: axial, cos 2nθ and axisymmetric modes.
     pub basis: [usize; 3],
+    /// The Legendre degree of its in-plane fields.
+    pub inplane_degree: usize,
     /// Its lowest stable limit cycle near the job's (`None`: none found).
     pub lowest: Option<StablePoint>,
     /// |p' − p| / p, |A' − A| / A, |f' − f| / f (with `lowest`).

@@ -92,6 +92,9 @@ impl NonlinearSettings {
             steps_per_period: Some(nl.steps_per_period),
             structure: crate::nonlinear::StructureOptions {
                 model: nl.structure,
+                inplane: crate::nonlinear::InplaneBasis::Legendre {
+                    degree: nl.inplane_degree(),
+                },
                 ..Default::default()
             },
             start: Some(nl.start),

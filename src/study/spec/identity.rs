@@ -61,7 +61,13 @@ impl Study {
             ));
             // Only non-default values: the ids of existing studies stay.
             if nl.structure != crate::nonlinear::StructureModel::Linear {
-                k.push_str(&format!(";structure={}", nl.structure.as_str()));
+                // The degree was 16 in every study before it was sized to
+                // the basis: a job of another degree is another job.
+                k.push_str(&format!(
+                    ";structure={};inplane_degree={}",
+                    nl.structure.as_str(),
+                    nl.inplane_degree()
+                ));
             }
             if let Some(a) = nl.axisymmetric_modes {
                 k.push_str(&format!(";axisymmetric_modes={a}"));

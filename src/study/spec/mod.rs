@@ -237,6 +237,10 @@ pub struct NonlinearOptions {
     pub axisymmetric_modes: Option<usize>,
     /// Modes of the cos 2nθ family of the coupled basis when not `axial_modes`.
     pub double_modes: Option<usize>,
+    /// Legendre degree of the in-plane fields a nonlinear structure condenses
+    /// (`inplane_degree`; `None`: sized to the basis,
+    /// [`crate::nonlinear::InplaneBasis::degree_for`]).
+    pub inplane_degree: Option<usize>,
     /// Start of the frequency runs: lead only or quasi-static (default
     /// `nonlinear::default_start` of the structure: quasi-static with a
     /// nonlinear structure; lead-only for limit cycles, which start from the
@@ -336,6 +340,19 @@ impl Default for ContinuationSpec {
     }
 }
 
+impl NonlinearOptions {
+    /// The Legendre degree of the in-plane fields: `inplane_degree`, or the
+    /// degree sized to the basis ([`crate::nonlinear::InplaneBasis::degree_for`]).
+    pub fn inplane_degree(&self) -> usize {
+        self.inplane_degree.unwrap_or_else(|| {
+            crate::nonlinear::InplaneBasis::degree_for(
+                self.axial_modes,
+                self.axisymmetric_modes.unwrap_or(self.axial_modes),
+            )
+        })
+    }
+}
+
 impl Default for NonlinearOptions {
     fn default() -> Self {
         let k = crate::nonlinear::NonlinearOptions::default();
@@ -347,6 +364,7 @@ impl Default for NonlinearOptions {
             structure: crate::nonlinear::StructureModel::Linear,
             axisymmetric_modes: None,
             double_modes: None,
+            inplane_degree: None,
             start: crate::nonlinear::Start::LeadOnly,
             continuation: None,
             hopf: false,

@@ -99,6 +99,7 @@ pub(super) struct NonlinearSection {
     pub(super) structure: Option<String>,
     pub(super) axisymmetric_modes: Option<i64>,
     pub(super) double_modes: Option<i64>,
+    pub(super) inplane_degree: Option<i64>,
     pub(super) start: Option<String>,
 }
 

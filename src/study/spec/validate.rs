@@ -800,6 +800,27 @@ impl Validator<'_> {
         };
         let axisymmetric_modes = family("nonlinear.axisymmetric_modes", n.axisymmetric_modes);
         let double_modes = family("nonlinear.double_modes", n.double_modes);
+        let max_degree = crate::nonlinear::InplaneBasis::MAX_DEGREE as i64;
+        let inplane_degree = match n.inplane_degree {
+            None => None,
+            Some(_) if structure == crate::nonlinear::StructureModel::Linear => {
+                errors.push(self.invalid(
+                    "nonlinear.inplane_degree",
+                    n.inplane_degree.unwrap_or_default(),
+                    "is the in-plane fields' of a nonlinear structure: only with structure = \"donnell\" or \"sanders-koiter\"",
+                ));
+                None
+            }
+            Some(d) if (1..=max_degree).contains(&d) => Some(d as usize),
+            Some(d) => {
+                errors.push(self.invalid(
+                    "nonlinear.inplane_degree",
+                    d,
+                    format!("must lie in 1..={max_degree}"),
+                ));
+                None
+            }
+        };
         // Frequency–amplitude points start quasi-statically with a nonlinear
         // structure; limit cycles start from the lead mode (a disturbance, or
         // the Hopf eigenvector) whatever `start` says.
@@ -839,6 +860,7 @@ impl Validator<'_> {
             structure,
             axisymmetric_modes,
             double_modes,
+            inplane_degree,
             start,
             continuation,
             hopf,
