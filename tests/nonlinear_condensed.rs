@@ -306,7 +306,10 @@ fn shipped_basis_fold_in_the_axisymmetric_modes() {
     println!("fold p/p_c: {folds:?}");
     // The shipped study's 20 modes against the whole Ritz space (24): within
     // 3e-3 of p_c (the branches' lowest orbits, 0.8716 and 0.8703, differ by
-    // 1.3e-3); the fold falls as modes are added (16: 0.8823).
+    // 1.3e-3); the fold falls as modes are added (16: 0.8823). Those numbers
+    // were measured at the fixed in-plane degree 16; the default now sizes
+    // it to the basis (28, 32, 36 here), which lowers every fold (n = 26,
+    // pm = 0.5, 20 modes: 0.8742 -> 0.8707 in the study).
     assert!(folds[0] > folds[1] && folds[1] > folds[2], "{folds:?}");
     assert!(folds[1] - folds[2] < 3e-3, "{folds:?}");
 }

@@ -161,6 +161,10 @@ pub enum InplaneBasis {
     /// polynomials, `b` vanishing at ends that fix the component (the default:
     /// smooth fields, spectral convergence in the degree).
     Legendre { degree: usize },
+    /// [`Self::Legendre`] at the degree sized to the basis,
+    /// [`Self::degree_for`] of its most modes of one family of n and its
+    /// axisymmetric modes (the default).
+    LegendreForBasis,
     /// The in-plane (radial energy fraction < ½) modes of the hybrid FE system
     /// of each harmonic, lowest first (`None`: all). Their displacement functions
     /// are exponentials of rate ~k/R, which represent the smooth relaxation
@@ -189,6 +193,24 @@ impl InplaneBasis {
         (axial + axisymmetric).clamp(Self::MIN_DEGREE, Self::MAX_DEGREE)
     }
 
+    /// [`Self::LegendreForBasis`] resolved for `basis`; any other as it is.
+    pub fn for_basis(self, basis: &[BasisMode]) -> Self {
+        if self != Self::LegendreForBasis {
+            return self;
+        }
+        let family = |a: &BasisMode| {
+            basis
+                .iter()
+                .filter(|b| b.n == a.n && b.trig == a.trig)
+                .count()
+        };
+        let axial = basis.iter().filter(|m| m.n > 0).map(family).max();
+        let axisymmetric = basis.iter().filter(|m| m.n == 0).count();
+        Self::Legendre {
+            degree: Self::degree_for(axial.unwrap_or(0), axisymmetric),
+        }
+    }
+
     /// The least degree [`Self::degree_for`] gives (the fixed degree of the
     /// studies before it).
     pub const MIN_DEGREE: usize = 16;
@@ -201,7 +223,7 @@ impl Default for StructureOptions {
         Self {
             model: StructureModel::Linear,
             inplane_harmonics: [true; 5],
-            inplane: InplaneBasis::Legendre { degree: 16 },
+            inplane: InplaneBasis::LegendreForBasis,
             condense_axisymmetric_w: false,
             static_inplane_modes: true,
         }
@@ -961,7 +983,8 @@ pub fn structure_fields(
         } else {
             &[Trig::Cos, Trig::Sin]
         };
-        match opts.inplane {
+        match opts.inplane.for_basis(basis) {
+            InplaneBasis::LegendreForBasis => unreachable!("resolved by for_basis"),
             InplaneBasis::FeModes { count } => {
                 let s = system(k)?;
                 let modes = s.modes(prestress)?;

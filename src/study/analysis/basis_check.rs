@@ -360,7 +360,15 @@ fn recompute(
     let points: Vec<super::branch::OrbitPoint> = branch.iter().map(Into::into).collect();
     let mut bifurcations: Vec<Bifurcation> = Vec::new();
     let mut why = Vec::new();
-    // Folds next to a stable orbit, refined.
+    let mut notes = Vec::new();
+    // Folds next to a stable orbit, refined. One that cannot be refined
+    // (p∞ flat to the correctors' tolerance across its three orbits, the
+    // parabola through them noise) stands by its sampled orbits when their
+    // p∞ agree within a tenth of the tolerance: the lowest stable orbit is
+    // then within that of the fold.
+    let tolerance = c
+        .basis_check
+        .unwrap_or(crate::study::spec::NONLINEAR_BASIS_TOLERANCE);
     for k in ContinuedBranch::find_folds(&points) {
         if !(stability[k - 1].stable || stability[k + 1].stable) {
             continue;
@@ -374,7 +382,20 @@ fn recompute(
                 freq_hz: o.freq_hz(),
                 multiplier: num_complex::Complex64::new(1.0, 0.0),
             }),
-            Err(e) => why.push(format!("the fold near orbit {k} of the stretch: {e}")),
+            Err(e) => {
+                let p = [k - 1, k, k + 1].map(|i| points[i].p_inf);
+                let low = p.iter().copied().fold(f64::INFINITY, f64::min);
+                let spread = (p.iter().copied().fold(0.0, f64::max) - low) / low;
+                let msg = format!(
+                    "the fold near orbit {k} of the stretch not refined ({e}); the p_inf of its \
+                     three orbits lie within {spread:.1e} of each other"
+                );
+                if spread <= 0.1 * tolerance {
+                    notes.push(format!("{msg}: the sampled orbits stand for it"));
+                } else {
+                    why.push(msg);
+                }
+            }
         }
     }
     // The change of stability that bounds the lowest stable orbit from below.
@@ -453,7 +474,6 @@ fn recompute(
     }
     // An orbit left out below the lowest stable point found could hide a
     // lower one; above it, it is a note.
-    let mut notes = Vec::new();
     for (k, e) in skipped {
         let msg = format!("orbit {k} of the stretch not recomputed: {e}");
         match found {
