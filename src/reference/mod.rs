@@ -21,8 +21,13 @@
 //! - [`donnell_inplane`]: the in-plane field of a displacement model (v = 0 and
 //!   N_x = 0 at the ends pointwise) for those equations, in place of the stress
 //!   function, condensed exactly in trigonometric series.
+//! - [`donnell_imperfect`]: linear vibration of the shell with a stress-free
+//!   radial imperfection w₀ in Donnell's strains, the in-plane field condensed
+//!   exactly in trigonometric series (Donnell or Sanders curvatures): the split
+//!   of the double pair and the frequency shifts.
 
 pub mod donnell_backbone;
+pub mod donnell_imperfect;
 pub mod donnell_inplane;
 pub mod donnell_lco;
 mod donnell_trig;
