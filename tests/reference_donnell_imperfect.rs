@@ -140,6 +140,12 @@ fn first_order_terms_match_the_donnell_closed_forms() {
         kc - ks,
         (kc - ks) / split
     );
+    let (dynamic, w) = split_with_inplane_inertia(&shell, a);
+    println!(
+        "A0/h = {a}, Sanders curvatures and the mode's in-plane inertia (ω = {w:.6e}): \
+         K_cc − K_ss = {dynamic:.10e} ({:.5} of the Donnell)",
+        dynamic / split
+    );
     // Axisymmetric: the first-order shift.
     let k0 = |amp: f64| {
         let lin = model(
@@ -156,4 +162,318 @@ fn first_order_terms_match_the_donnell_closed_forms() {
     let closed = axisymmetric_first_order_closed_form(&shell, N, a * shell.h);
     println!("axisymmetric, A0/h = {a}: first-order K_cc {first:.10e}, closed form ±{closed:.10e}");
     assert!((first.abs() / closed - 1.0).abs() < 1e-7);
+}
+
+mod kernel {
+    use shellflutter::nonlinear::model::imperfection::{
+        ImperfectShell, Imperfection, ImperfectionShape,
+    };
+    use shellflutter::nonlinear::{
+        BasisSpec, InplaneBasis, NonlinearOptions, StructureOptions, Trig,
+    };
+    use shellflutter::samples::{seed_flow, seed_shell};
+    use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
+
+    pub const N: usize = super::N as usize;
+
+    /// The kernel's default model (in-plane fields relaxed, modes completed
+    /// statically) in the basis of `super::basis`, the seed shell on `elements`.
+    pub fn shell(elements: usize, degree: usize, k0: usize, a_over_h: f64) -> ImperfectShell {
+        shell_with(elements, degree, true, k0, a_over_h)
+    }
+
+    /// The same, in-plane fields relaxed or (`relaxed = false`) locked.
+    pub fn shell_with(
+        elements: usize,
+        degree: usize,
+        relaxed: bool,
+        k0: usize,
+        a_over_h: f64,
+    ) -> ImperfectShell {
+        let shell = seed_shell();
+        let mesh = Mesh::uniform(shell.length, elements).unwrap();
+        let sys =
+            StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, N)
+                .unwrap();
+        let opts = NonlinearOptions {
+            basis: BasisSpec {
+                axial_modes: 2,
+                companion: true,
+                double_companion: true,
+                axisymmetric_modes: Some(3),
+                ..Default::default()
+            },
+            structure: StructureOptions {
+                inplane_harmonics: [relaxed; 5],
+                inplane: InplaneBasis::Legendre { degree },
+                ..StructureOptions::donnell()
+            },
+            ..Default::default()
+        };
+        let shapes = vec![ImperfectionShape {
+            n: k0,
+            trig: Trig::Cos,
+            axial: 0,
+            amplitude: a_over_h,
+        }];
+        ImperfectShell::new(
+            &sys,
+            Prestress::default(),
+            &seed_flow(),
+            &opts,
+            &Imperfection { shapes },
+        )
+        .unwrap()
+    }
+
+    /// `(index of (1, n) cos, of (1, n) sin)` in the kernel's basis.
+    pub fn pair(im: &ImperfectShell) -> (usize, usize) {
+        let b = &im.system.basis;
+        let at = |t: Trig| {
+            b.iter()
+                .position(|m| m.n == N && m.trig == t && m.axial == 0)
+                .unwrap()
+        };
+        (at(Trig::Cos), at(Trig::Sin))
+    }
+}
+
+/// `(ΔK_cc, ΔK_ss, ω_c/ω₀ − 1, ω_s/ω₀ − 1)` of the reference's (1, n) pair.
+fn reference_pair(shell: &DonnellShell, shape: RadialMode, a: f64, bending: Bending) -> [f64; 4] {
+    let (lin0, lin) = (
+        model(shell, shape, 0.0, bending),
+        model(shell, shape, a, bending),
+    );
+    let (c, s) = cos_sin(&lin);
+    // The pair is decoupled from the rest of the basis (θ selection rule and
+    // the midspan symmetry of w₀ = A sin ξ T): its frequencies are √(K_ii/M_ii).
+    let off: f64 = (0..lin.modes.len())
+        .filter(|&j| j != c && j != s)
+        .map(|j| lin.k(c, j).abs().max(lin.k(s, j).abs()))
+        .fold(lin.k(c, s).abs(), f64::max);
+    assert!(off < 1e-12 * lin.k(c, c), "pair coupled: {off}");
+    let w0 = (lin0.k(c, c) / lin0.mass[c]).sqrt();
+    let w = |i: usize| (lin.k(i, i) / lin.mass[i]).sqrt() / w0 - 1.0;
+    [
+        lin.k(c, c) - lin0.k(c, c),
+        lin.k(s, s) - lin0.k(s, s),
+        w(c),
+        w(s),
+    ]
+}
+
+/// The kernel's default imperfect shell (in-plane fields relaxed, the modes'
+/// in-plane parts completed statically in the finite element's Sanders
+/// stiffness) against the reference with Sanders' curvatures in the
+/// relaxation, the same physics, and beside the Donnell-consistent
+/// reference (the closed form's), for a cos 2nθ shape (split and shifts) and
+/// an axisymmetric one (shift), A₀/h = 0.05, 0.1, 0.5, 1, seed shell, n = 23,
+/// 640 elements (the second-order part needs them: `second_order_against_the_inplane_degree`).
+///
+/// Measures: the stiffness changes ΔK of the pair (the kernel's K₀, the
+/// reference's K(A) − K(0), the same modal normalisation max |w| = 1) relative
+/// to the reference's; and the frequencies relative to each model's own
+/// perfect ω₀ (the kernel keeps the finite element's ω² and modal mass, with
+/// in-plane inertia; the reference has none), split `(ω_c − ω_s)/ω₀` and
+/// shifts `ω/ω₀ − 1`. Tolerance 1e-3 of the split and of each shift (the
+/// target for an independent reference); the kernel's normalisation
+/// `m ω²` differs from the reference's by the in-plane inertia and the
+/// Sanders–Donnell difference of the perfect mode, O(1/n²) ≈ 2e-3, which
+/// enters the frequencies (not ΔK) in proportion to the shift itself.
+#[test]
+#[ignore]
+fn kernel_pair_against_the_reference() {
+    let shell = DonnellShell::OLSON_FUNG;
+    let elements = 640;
+    println!(
+        "| shape | A0/h | ΔK_cc kernel | ΔK_cc ref (Sanders) | ΔK_cc ref (Donnell) | ΔK_ss kernel | \
+         ΔK_ss ref (Sanders) | ΔK_ss ref (Donnell) | split kernel | split ref (S) | split ref (D) | \
+         shift_c kernel | shift_c ref (S) | shift_s kernel | shift_s ref (S) |"
+    );
+    let mut worst_k = 0.0f64;
+    let mut worst_w = 0.0f64;
+    for (k0, shape) in [
+        (2 * kernel::N, RadialMode::new(1, 2 * N, Wave::Cos)),
+        (0, RadialMode::new(1, 0, Wave::Cos)),
+    ] {
+        for a in [0.05, 0.1, 0.5, 1.0] {
+            let im = kernel::shell(elements, 16, k0, a);
+            let (c, s) = kernel::pair(&im);
+            let t = im.terms.as_ref().unwrap();
+            let b = &im.system.basis;
+            let kw =
+                |i: usize| (1.0 + t.stiffness[(i, i)] / (b[i].omega2 * b[i].mass)).sqrt() - 1.0;
+            let eng = [t.stiffness[(c, c)], t.stiffness[(s, s)], kw(c), kw(s)];
+            // The kernel's vacuum frequencies hold the diagonal estimate (the pair decoupled).
+            let freqs = im.vacuum_frequencies().unwrap();
+            for i in [c, s] {
+                let w = b[i].omega2.sqrt() * (1.0 + eng[if i == c { 2 } else { 3 }]);
+                let near = freqs
+                    .iter()
+                    .map(|f| (f / w - 1.0).abs())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(near < 1e-9, "kernel pair coupled: {near}");
+            }
+            let rs = reference_pair(&shell, shape, a, Bending::Sanders);
+            let rd = reference_pair(&shell, shape, a, Bending::Donnell);
+            println!(
+                "| k0 = {k0} | {a} | {:.6e} | {:.6e} | {:.6e} | {:.6e} | {:.6e} | {:.6e} | {:.6e} | \
+                 {:.6e} | {:.6e} | {:.6e} | {:.6e} | {:.6e} | {:.6e} |",
+                eng[0],
+                rs[0],
+                rd[0],
+                eng[1],
+                rs[1],
+                rd[1],
+                eng[2] - eng[3],
+                rs[2] - rs[3],
+                rd[2] - rd[3],
+                eng[2],
+                rs[2],
+                eng[3],
+                rs[3]
+            );
+            let dk = |i: usize| ((eng[i] - rs[i]) / rs[i]).abs();
+            let split_rel = if k0 > 0 {
+                ((eng[0] - eng[1]) - (rs[0] - rs[1])).abs() / (rs[0] - rs[1]).abs()
+            } else {
+                0.0
+            };
+            worst_k = worst_k.max(dk(0)).max(dk(1)).max(split_rel);
+            let dw = |i: usize| ((eng[i] - rs[i]) / rs[i]).abs();
+            let wsplit = if k0 > 0 {
+                ((eng[2] - eng[3]) - (rs[2] - rs[3])).abs() / (rs[2] - rs[3]).abs()
+            } else {
+                0.0
+            };
+            worst_w = worst_w.max(dw(2)).max(dw(3)).max(wsplit);
+            println!(
+                "    relative to the Sanders reference: ΔK_cc {:.2e}, ΔK_ss {:.2e}, ΔK split {split_rel:.2e}; \
+                 shift_c {:.2e}, shift_s {:.2e}, frequency split {wsplit:.2e}",
+                dk(0),
+                dk(1),
+                dw(2),
+                dw(3)
+            );
+        }
+    }
+    println!("worst: stiffness {worst_k:.2e}, frequency {worst_w:.2e}");
+    assert!(worst_k < 1e-3, "stiffness changes: {worst_k:.3e}");
+    assert!(worst_w < 1e-3, "frequency split and shifts: {worst_w:.3e}");
+}
+
+/// The even (second-order) part of the cos 2nθ shape's stiffness changes,
+/// `(ΔK_cc + ΔK_ss)/2` at A₀/h = 1, against the kernel's mesh (40, 160, 640
+/// elements) and in-plane degree (Legendre 16, the default, 24, 32 at 160)
+/// and the reference's series length J (24, 48, 96), Sanders curvatures in
+/// both. The reference converges algebraically in J (the end values of the
+/// sources' higher derivatives are not carried by the polynomials), so
+/// asserted: J = 48 against 96 within 1e-4 relative, a tenth of the
+/// comparison's 1e-3; the kernel at 640 elements within 1e-3 of the
+/// reference (J = 96), even and odd parts.
+#[test]
+#[ignore]
+fn second_order_against_the_inplane_degree() {
+    let shell = DonnellShell::OLSON_FUNG;
+    let a = 1.0;
+    let shape = RadialMode::new(1, 2 * N, Wave::Cos);
+    let mut refs = Vec::new();
+    for terms in [24, 48, 96] {
+        let shapes = [ImperfectionShape {
+            mode: shape,
+            amplitude: a * shell.h,
+        }];
+        let opts = ImperfectOptions {
+            terms,
+            bending: Bending::Sanders,
+            inplane_inertia: None,
+        };
+        let lin = imperfect_linear(&shell, &basis(), &shapes, opts).unwrap();
+        let lin0 = imperfect_linear(&shell, &basis(), &[], opts).unwrap();
+        let (c, s) = cos_sin(&lin);
+        let even = 0.5 * (lin.k(c, c) - lin0.k(c, c) + lin.k(s, s) - lin0.k(s, s));
+        let odd = 0.5 * (lin.k(c, c) - lin0.k(c, c) - lin.k(s, s) + lin0.k(s, s));
+        println!("reference J = {terms}: even part {even:.8e}, odd part {odd:.8e}");
+        refs.push((even, odd));
+    }
+    let mut fine = None;
+    for (elements, degree) in [(40, 16), (160, 16), (160, 24), (160, 32), (640, 16)] {
+        let im = kernel::shell(elements, degree, 2 * kernel::N, a);
+        let (c, s) = kernel::pair(&im);
+        let t = im.terms.as_ref().unwrap();
+        let even = 0.5 * (t.stiffness[(c, c)] + t.stiffness[(s, s)]);
+        let odd = 0.5 * (t.stiffness[(c, c)] - t.stiffness[(s, s)]);
+        println!(
+            "kernel, {elements} elements, Legendre degree {degree}: even part {even:.8e} ({:+.3e} of the reference's), odd part {odd:.8e}",
+            even / refs[2].0 - 1.0
+        );
+        if elements == 640 {
+            fine = Some((even, odd));
+        }
+    }
+    let (even, odd) = fine.unwrap();
+    assert!((refs[1].0 / refs[2].0 - 1.0).abs() < 1e-4);
+    assert!((even / refs[2].0 - 1.0).abs() < 1e-3, "even part {even}");
+    assert!((odd / refs[2].1 - 1.0).abs() < 1e-3, "odd part {odd}");
+}
+
+/// The first-order split with the (1, n) mode's in-plane part that of its
+/// Sanders eigenvector: condensed at its own ω² (`inplane_inertia`, iterated
+/// to a fixed point ω² = K_cc(ω²)/M_cc, 1e-14 relative), A₀/h = 0.05.
+fn split_with_inplane_inertia(shell: &DonnellShell, a_over_h: f64) -> (f64, f64) {
+    let shape = [ImperfectionShape {
+        mode: RadialMode::new(1, 2 * N, Wave::Cos),
+        amplitude: a_over_h * shell.h,
+    }];
+    let mut w2 = 0.0;
+    for _ in 0..50 {
+        let opts = ImperfectOptions {
+            bending: Bending::Sanders,
+            inplane_inertia: Some(w2),
+            ..Default::default()
+        };
+        let lin = imperfect_linear(shell, &basis(), &[], opts).unwrap();
+        let (c, _) = cos_sin(&lin);
+        let next = lin.k(c, c) / lin.mass[c];
+        let done = (next / w2 - 1.0).abs() < 1e-14;
+        w2 = next;
+        if done {
+            break;
+        }
+    }
+    let opts = ImperfectOptions {
+        bending: Bending::Sanders,
+        inplane_inertia: Some(w2),
+        ..Default::default()
+    };
+    let lin = imperfect_linear(shell, &basis(), &shape, opts).unwrap();
+    let (c, s) = cos_sin(&lin);
+    (lin.k(c, c) - lin.k(s, s), w2.sqrt())
+}
+
+/// The kernel's locked model (in-plane fields not relaxed: K₀ = A_qq, the FE
+/// modes' own in-plane parts, which carry their in-plane inertia) against the
+/// reference whose mode has the in-plane part of its Sanders eigenvector
+/// (`split_with_inplane_inertia`): first-order split at A₀/h = 0.05, kernel
+/// on 1280 elements. Tolerance 1e-2: the locked split converges slowly in the
+/// mesh (tests/nonlinear_imperfection.rs: 0.10560 at 640, 0.10579 at 1280
+/// elements, 1.8e-3 apart), and the reference's ω is Sanders' without the
+/// finite element's discretisation.
+#[test]
+#[ignore]
+fn locked_split_is_the_sanders_eigenvector_split() {
+    let shell = DonnellShell::OLSON_FUNG;
+    let a = 0.05;
+    let (reference, w) = split_with_inplane_inertia(&shell, a);
+    let im = kernel::shell_with(1280, 16, false, 2 * kernel::N, a);
+    let (c, s) = kernel::pair(&im);
+    let t = im.terms.as_ref().unwrap();
+    let split = t.stiffness[(c, c)] - t.stiffness[(s, s)];
+    let omega = im.system.basis[c].omega2.sqrt();
+    println!(
+        "locked, 1280 elements: K0_cc − K0_ss = {split:.6e} (ω {omega:.6e} rad/s); reference, \
+         Sanders eigenvector's in-plane part: {reference:.6e} (ω {w:.6e}), ratio {:.5}",
+        split / reference
+    );
+    assert!((split / reference - 1.0).abs() < 1e-2);
 }

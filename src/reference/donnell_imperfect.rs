@@ -36,6 +36,8 @@
 //! K = K_qq − K_qa K_aa⁻¹ K_aq,   M_ij = ρ h ∫∫ w_i w_j dA,   ω² = eig(K, M)
 //! ```
 //!
+//! (`ImperfectOptions::inplane_inertia` condenses at a given ω² instead,
+//! `K_aa − ω² M_aa`: the in-plane part of a mode's eigenvector.)
 //! w₀ enters only the strains of w, so K_aa does not depend on it and K is
 //! exactly a quadratic polynomial in the amplitudes. The strains are split
 //! into θ harmonics by the product-to-sum formulas; the x integrals are
@@ -103,6 +105,11 @@ pub struct ImperfectOptions {
     /// J of the in-plane series.
     pub terms: usize,
     pub bending: Bending,
+    /// ω² at which the in-plane field is condensed dynamically,
+    /// `K_aa − ω² M_aa` (`M_aa = ρh ∫∫ (u_a u_b + v_a v_b) dA`): the in-plane
+    /// part of the eigenvector of a mode of frequency ω, as the kernel's finite
+    /// element modes carry it. `None`: quasi-static (no in-plane inertia).
+    pub inplane_inertia: Option<f64>,
 }
 
 impl Default for ImperfectOptions {
@@ -110,6 +117,7 @@ impl Default for ImperfectOptions {
         Self {
             terms: 48,
             bending: Bending::Donnell,
+            inplane_inertia: None,
         }
     }
 }
@@ -125,8 +133,8 @@ enum Parity {
 /// sin parity of p ≥ 1 rotated by π/(2p)), except p = 0 sin (torsion, γ ∝ 1).
 type Block = (u32, Parity);
 
-/// `(ε_x, ε_θ, γ, κ_x, κ_θ, 2κ_xθ)` at the x nodes.
-type Comps = [Vec<f64>; 6];
+/// `(ε_x, ε_θ, γ, κ_x, κ_θ, 2κ_xθ, u, v)` at the x nodes.
+type Comps = [Vec<f64>; 8];
 
 /// A field: its components per θ block.
 type Field = BTreeMap<Block, Comps>;
@@ -268,6 +276,7 @@ fn landing(t: Theta, even: bool) -> (Block, f64) {
 }
 
 struct Quadrature {
+    rho_h: f64,
     c: f64,
     d: f64,
     nu: f64,
@@ -321,6 +330,18 @@ impl Quadrature {
                     + wo * 0.5 * (1.0 - nu) * a[5][q] * b[5][q]);
         }
         self.r * (self.c * mem + self.d * ben)
+    }
+
+    /// `ρh ∫∫ (u_a u_b + v_a v_b)` over one block (in-plane functions only).
+    fn block_mass(&self, block: Block, a: &Comps, b: &Comps) -> f64 {
+        let (we, wo) = Self::weights(block);
+        let m: f64 = self
+            .weights
+            .iter()
+            .enumerate()
+            .map(|(q, w)| w * (we * a[6][q] * b[6][q] + wo * a[7][q] * b[7][q]))
+            .sum();
+        self.rho_h * self.r * m
     }
 
     fn product(&self, a: &Field, b: &Field) -> f64 {
@@ -415,6 +436,7 @@ impl Quadrature {
             let mut c = self.zeros();
             c[0] = self.xi.iter().map(|&t| lam * df(t)).collect();
             c[2] = self.xi.iter().map(|&t| -pr * f(t)).collect();
+            c[6] = self.xi.iter().map(|&t| f(t)).collect();
             if sanders {
                 c[5] = self.xi.iter().map(|&t| pr * f(t) / (2.0 * r)).collect();
             }
@@ -424,6 +446,7 @@ impl Quadrature {
             let mut c = self.zeros();
             c[1] = self.xi.iter().map(|&t| pr * f(t)).collect();
             c[2] = self.xi.iter().map(|&t| lam * df(t)).collect();
+            c[7] = self.xi.iter().map(|&t| f(t)).collect();
             if sanders {
                 c[4] = self.xi.iter().map(|&t| pr * f(t) / r).collect();
                 c[5] = self.xi.iter().map(|&t| 1.5 * lam * df(t) / r).collect();
@@ -485,6 +508,7 @@ pub fn imperfect_linear(
     let (xq, wq) = gauss_legendre(nq, 0.0, shell.l);
     let lam = PI / shell.l;
     let quad = Quadrature {
+        rho_h: shell.rho * shell.h,
         c: shell.e * shell.h / (1.0 - shell.nu * shell.nu),
         d: shell.bending_stiffness(),
         nu: shell.nu,
@@ -525,8 +549,10 @@ pub fn imperfect_linear(
     for block in blocks {
         let basis = quad.series(block, opts.terms, opts.bending);
         let nb = basis.len();
+        let w2 = opts.inplane_inertia.unwrap_or(0.0);
         let kaa = Mat::<f64>::from_fn(nb, nb, |a, b| {
             quad.block_product(block, &basis[a], &basis[b])
+                - w2 * quad.block_mass(block, &basis[a], &basis[b])
         });
         let rhs = Mat::<f64>::from_fn(nb, n, |a, i| {
             fields[i]
