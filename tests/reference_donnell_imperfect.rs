@@ -477,3 +477,53 @@ fn locked_split_is_the_sanders_eigenvector_split() {
     );
     assert!((split / reference - 1.0).abs() < 1e-2);
 }
+
+/// Every mode of the basis, cos 2nθ shape at A₀/h = 0.5, kernel default on
+/// 640 elements against the reference with Sanders curvatures: the diagonal
+/// stiffness change ΔK_ii (independent of the modes' signs), the kernel's
+/// mode (n, trig, axial order a) mapped to sin (a + 1)ξ. Printed; asserted:
+/// 1e-3 of each ΔK_ii that exceeds 1e-9 of the mode's stiffness (the others are
+/// zero by the θ selection rule and the midspan symmetry in both).
+#[test]
+#[ignore]
+fn every_mode_of_the_basis_against_the_reference() {
+    use shellflutter::nonlinear::Trig;
+    let shell = DonnellShell::OLSON_FUNG;
+    let a = 0.5;
+    let shape = RadialMode::new(1, 2 * N, Wave::Cos);
+    let (lin0, lin) = (
+        model(&shell, shape, 0.0, Bending::Sanders),
+        model(&shell, shape, a, Bending::Sanders),
+    );
+    let im = kernel::shell(640, 16, 2 * kernel::N, a);
+    let t = im.terms.as_ref().unwrap();
+    let mut worst = 0.0f64;
+    for (i, b) in im.system.basis.iter().enumerate() {
+        let wave = if b.trig == Trig::Sin {
+            Wave::Sin
+        } else {
+            Wave::Cos
+        };
+        let r = lin
+            .index(RadialMode::new(b.axial as u32 + 1, b.n as u32, wave))
+            .unwrap();
+        let dk_ref = lin.k(r, r) - lin0.k(r, r);
+        let dk = t.stiffness[(i, i)];
+        let rel = if dk_ref.abs() > 1e-9 * lin0.k(r, r) {
+            (dk / dk_ref - 1.0).abs()
+        } else {
+            0.0
+        };
+        println!(
+            "(n {}, {:?}, m {}): ΔK kernel {dk:.6e}, reference {dk_ref:.6e} (relative {rel:.2e}; \
+             K of the mode {:.4e})",
+            b.n,
+            b.trig,
+            b.axial + 1,
+            lin0.k(r, r)
+        );
+        worst = worst.max(rel);
+    }
+    println!("worst {worst:.2e}");
+    assert!(worst < 1e-3);
+}
