@@ -697,12 +697,13 @@ fn rotations_that_keep_the_imperfection_keep_the_energy() {
 /// (seed shell, A₀/h = 0.05, in-plane locked: 24.1 at 20 elements, 10.1 at
 /// 40, 1.02 at 80, 0.029 at 160, 0.1013 at 320, 0.1056 at 640, 0.1058 at
 /// 1280). Asserted: converged, 640 against 1280 elements within 1 %. Not
-/// asserted, an open finding: the converged 0.106 is a third of the Donnell
-/// closed form 0.327 (whose hoop term N_θ B_θ, 4/3 of its 2, rests on
-/// Donnell's residual N_θ = F,xx; with that term reversed it would read
-/// 0.109). The FE modes are Sanders shells; an independent Galerkin
-/// reference of the imperfect shell would settle which. Run with
-/// `cargo test --release --test nonlinear_imperfection -- --ignored --nocapture`.
+/// asserted here: the converged 0.106 is a third of the Donnell closed form
+/// 0.327 because the locked modes keep the in-plane part of their Sanders
+/// eigenvector (Sanders curvatures and in-plane inertia), on which the hoop
+/// term N_θ B_θ (4/3 of the closed form's 2) rests at order one; the
+/// independent reference with that in-plane part gives 0.1057785
+/// (tests/reference_donnell_imperfect.rs, `locked_split_is_the_sanders_eigenvector_split`).
+/// Run with `cargo test --release --test nonlinear_imperfection -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn first_order_split_against_the_mesh() {
@@ -753,7 +754,7 @@ fn first_order_split_against_the_mesh() {
 /// modes (with in-plane inertia) against Donnell's shallow-shell stress
 /// function, relative O(1/n²) ≈ 2e-3 (measured 0.3 %). The hoop term N_θ B_θ,
 /// which this case does not have, is where `first_order_split_against_the_mesh`
-/// disagrees with the closed form.
+/// disagrees with the closed form (the theory of the modes' in-plane part).
 #[test]
 #[ignore]
 fn axisymmetric_first_order_term_matches_the_donnell_closed_form() {
@@ -793,7 +794,10 @@ fn axisymmetric_first_order_term_matches_the_donnell_closed_form() {
 /// FE modes' membrane strain, the residual the locked split needs 640
 /// elements for. Asserted: the default treatment converged, 160 against 640
 /// elements within 1 %. Printed beside the Donnell closed form of the locked
-/// test (its stress function is the relaxed membrane state).
+/// test (its stress function relaxes the membrane energy alone; the static
+/// completion relaxes the finite element's Sanders stiffness, whence 0.217,
+/// the independent reference's 0.2169542 with Sanders curvatures:
+/// tests/reference_donnell_imperfect.rs).
 #[test]
 #[ignore]
 fn relaxed_first_order_split_against_the_mesh() {
