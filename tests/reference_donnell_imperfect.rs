@@ -527,3 +527,57 @@ fn every_mode_of_the_basis_against_the_reference() {
     println!("worst {worst:.2e}");
     assert!(worst < 1e-3);
 }
+
+/// The first-order split term by term (N_x B_x, N_θ B_θ, N_xθ B_xθ), A₀/h =
+/// 0.05. Source: the Donnell closed form of the module docs, whose terms are
+/// 1/3, 4/3 and 1/3 of its 2 per mode, opposite for cos and sin; the same
+/// round-off floor as the whole split (1e-7 relative). With Sanders
+/// curvatures, and with the in-plane inertia of the eigenvector, printed:
+/// where the difference sits. The sum of the terms is the split of
+/// `imperfect_linear` (1e-7 relative: the same condensation done once).
+#[test]
+fn first_order_split_term_by_term() {
+    use shellflutter::reference::donnell_imperfect::first_order_terms;
+    let shell = DonnellShell::OLSON_FUNG;
+    let a = 0.05;
+    let shape = ImperfectionShape {
+        mode: RadialMode::new(1, 2 * N, Wave::Cos),
+        amplitude: a * shell.h,
+    };
+    let closed = first_order_split_closed_form(&shell, N, a * shell.h);
+    let (_, w) = split_with_inplane_inertia(&shell, a);
+    for (name, bending, inertia) in [
+        ("Donnell", Bending::Donnell, None),
+        ("Sanders static", Bending::Sanders, None),
+        ("Sanders eigenvector", Bending::Sanders, Some(w * w)),
+    ] {
+        let opts = ImperfectOptions {
+            bending,
+            inplane_inertia: inertia,
+            ..Default::default()
+        };
+        let tc = first_order_terms(&shell, RadialMode::new(1, N, Wave::Cos), shape, opts).unwrap();
+        let ts = first_order_terms(&shell, RadialMode::new(1, N, Wave::Sin), shape, opts).unwrap();
+        let split: [f64; 3] = std::array::from_fn(|i| tc[i] - ts[i]);
+        let total: f64 = split.iter().sum();
+        println!(
+            "{name}: split terms N_x B_x {:.6e}, N_θ B_θ {:.6e}, N_xθ B_xθ {:.6e} (sum {total:.7e}); \
+             in units of the closed form / 2: {:.4}, {:.4}, {:.4}",
+            split[0],
+            split[1],
+            split[2],
+            2.0 * split[0].abs() / closed,
+            2.0 * split[1] * split[0].signum() / closed,
+            2.0 * split[2] * split[0].signum() / closed
+        );
+        let lin = imperfect_linear(&shell, &basis(), &[shape], opts).unwrap();
+        let (c, s) = cos_sin(&lin);
+        let whole = lin.k(c, c) - lin.k(s, s);
+        assert!((total / whole - 1.0).abs() < 1e-7, "{total} vs {whole}");
+        if bending == Bending::Donnell {
+            for (t, share) in split.iter().zip([1.0 / 3.0, 4.0 / 3.0, 1.0 / 3.0]) {
+                assert!((2.0 * t.abs() / closed - share).abs() < 1e-7 * 2.0);
+            }
+        }
+    }
+}

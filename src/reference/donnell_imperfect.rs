@@ -600,3 +600,65 @@ pub fn first_order_split_closed_form(shell: &DonnellShell, n: u32, a: f64) -> f6
 pub fn axisymmetric_first_order_closed_form(shell: &DonnellShell, n: u32, a: f64) -> f64 {
     first_order_split_closed_form(shell, n, a) / 3.0
 }
+
+/// The first-order stiffness change of `mode` under `shape`, `2 ∫∫ N(φ*)·b`
+/// (φ* the mode with its in-plane field condensed as `opts` says, b its
+/// imperfection strain), split into its N_x B_x, N_θ B_θ and N_xθ B_xθ terms:
+///
+/// ```text
+/// N_x = C (ε_x + ν ε_θ),   N_θ = C (ε_θ + ν ε_x),   N_xθ = C (1 − ν)/2 γ
+/// ```
+pub fn first_order_terms(
+    shell: &DonnellShell,
+    mode: RadialMode,
+    shape: ImperfectionShape,
+    opts: ImperfectOptions,
+) -> Result<[f64; 3], DonnellError> {
+    let top = mode.m.max(shape.mode.m) as usize;
+    let nq = 2 * opts.terms + 4 * top + 60;
+    let (xq, wq) = gauss_legendre(nq, 0.0, shell.l);
+    let lam = PI / shell.l;
+    let quad = Quadrature {
+        rho_h: shell.rho * shell.h,
+        c: shell.e * shell.h / (1.0 - shell.nu * shell.nu),
+        d: shell.bending_stiffness(),
+        nu: shell.nu,
+        r: shell.r,
+        lam,
+        xi: xq.iter().map(|x| lam * x).collect(),
+        weights: wq,
+    };
+    let field = quad.radial_field(mode);
+    let (&block, comps) = field.iter().next().expect("one block");
+    let basis = quad.series(block, opts.terms, opts.bending);
+    let nb = basis.len();
+    let w2 = opts.inplane_inertia.unwrap_or(0.0);
+    let kaa = Mat::<f64>::from_fn(nb, nb, |a, b| {
+        quad.block_product(block, &basis[a], &basis[b])
+            - w2 * quad.block_mass(block, &basis[a], &basis[b])
+    });
+    let rhs = Mat::<f64>::from_fn(nb, 1, |a, _| quad.block_product(block, &basis[a], comps));
+    let y = kaa.partial_piv_lu().solve(&rhs);
+    let mut relaxed = comps.clone();
+    for (a, f) in basis.iter().enumerate() {
+        for c in 0..3 {
+            for (x, v) in relaxed[c].iter_mut().zip(&f[c]) {
+                *x -= y[(a, 0)] * v;
+            }
+        }
+    }
+    let b = quad.imperfection_field(mode, &[shape]);
+    let Some(bb) = b.get(&block) else {
+        return Ok([0.0; 3]);
+    };
+    let (we, wo) = Quadrature::weights(block);
+    let (nu, cr) = (quad.nu, quad.c * quad.r);
+    let mut t = [0.0; 3];
+    for (q, &w) in quad.weights.iter().enumerate() {
+        let (ex, et, g) = (relaxed[0][q], relaxed[1][q], relaxed[2][q]);
+        t[0] += w * we * (ex + nu * et) * bb[0][q];
+        t[1] += w * we * (et + nu * ex) * bb[1][q];
+        t[2] += w * wo * 0.5 * (1.0 - nu) * g * bb[2][q];
+    }
+    Ok(t.map(|v| 2.0 * cr * v))
+}
