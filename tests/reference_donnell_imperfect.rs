@@ -254,6 +254,16 @@ fn reference_pair(shell: &DonnellShell, shape: RadialMode, a: f64, bending: Bend
     assert!(off < 1e-12 * lin.k(c, c), "pair coupled: {off}");
     let w0 = (lin0.k(c, c) / lin0.mass[c]).sqrt();
     let w = |i: usize| (lin.k(i, i) / lin.mass[i]).sqrt() / w0 - 1.0;
+    // The eigenfrequencies of the whole basis hold them.
+    let freqs = lin.frequencies().unwrap();
+    for i in [c, s] {
+        let wi = (lin.k(i, i) / lin.mass[i]).sqrt();
+        let near = freqs
+            .iter()
+            .map(|f| (f / wi - 1.0).abs())
+            .fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-12, "reference pair not an eigenfrequency: {near}");
+    }
     [
         lin.k(c, c) - lin0.k(c, c),
         lin.k(s, s) - lin0.k(s, s),
@@ -578,6 +588,26 @@ fn first_order_split_term_by_term() {
             for (t, share) in split.iter().zip([1.0 / 3.0, 4.0 / 3.0, 1.0 / 3.0]) {
                 assert!((2.0 * t.abs() / closed - share).abs() < 1e-7 * 2.0);
             }
+        }
+    }
+}
+
+/// The reference's pair is decoupled from the rest of the basis (θ selection
+/// rule, midspan symmetry: off-diagonal entries below 1e-12 of K_cc) and its
+/// √(K_ii/M_ii) are eigenfrequencies of the whole basis (1e-12 relative,
+/// round-off of the eigen solver), A₀/h = 0.05 and 1, both bendings; the
+/// cos mode above the sin one (the closed form's sign: with w outward the
+/// Airy state of sin ξ cos nθ is F = −Φ sin ξ cos nθ, and its terms against a
+/// positive cos 2nθ shape stiffen the cos mode).
+#[test]
+fn the_pair_frequencies_are_eigenfrequencies_of_the_basis() {
+    let shell = DonnellShell::OLSON_FUNG;
+    for bending in [Bending::Donnell, Bending::Sanders] {
+        for a in [0.05, 1.0] {
+            let [_, _, c, s] =
+                reference_pair(&shell, RadialMode::new(1, 2 * N, Wave::Cos), a, bending);
+            println!("{bending:?}, A0/h = {a}: ω_c/ω₀ − 1 = {c:.6e}, ω_s/ω₀ − 1 = {s:.6e}");
+            assert!(c > s);
         }
     }
 }

@@ -177,27 +177,6 @@ impl ImperfectLinear {
             .map(|&l| l.max(0.0).sqrt())
             .collect())
     }
-
-    /// The eigenpairs as (ω, vector in q).
-    pub fn modes_of_vibration(&self) -> Result<Vec<(f64, Vec<f64>)>, DonnellError> {
-        let n = self.modes.len();
-        let s = Mat::<f64>::from_fn(n, n, |i, j| {
-            0.5 * (self.k(i, j) + self.k(j, i)) / (self.mass[i] * self.mass[j]).sqrt()
-        });
-        let evd =
-            s.self_adjoint_eigen(faer::Side::Lower)
-                .map_err(|e| DonnellError::InvalidBasis {
-                    reason: format!("eigen decomposition failed: {e:?}"),
-                })?;
-        let u = evd.U();
-        Ok((0..n)
-            .map(|c| {
-                let l = evd.S().column_vector()[c];
-                let v = (0..n).map(|i| u[(i, c)] / self.mass[i].sqrt()).collect();
-                (l.max(0.0).sqrt(), v)
-            })
-            .collect())
-    }
 }
 
 /// A θ function `c · T(kθ)` with a signed k.
