@@ -825,13 +825,16 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                 // shells cost 3-4x more (lower flutter frequency, more steps
                 // per period of the orbit); the estimate does not know that.
                 // Harmonic balance: ~4H + 1 force and Jacobian evaluations per
-                // Newton iteration, no time steps: 0.5 s of CPU an orbit on
+                // Newton iteration, no time steps: 0.2 s of CPU an orbit on
                 // average over the shipped continuation basis' branches (34
-                // modes; H grows from 7 at the Hopf point to 15 at A/h ~ 2),
-                // plus about twenty orbits' worth for the fold's refinement
-                // and halved steps; the modal tensors of such a basis, ~2.6 s
-                // at 34 modes and 160 elements, about m^4 and linear in the
-                // elements. The shipped study: 25 s of CPU a job, measured.
+                // modes; H grows from 7 at the Hopf point to 15 at A/h ~ 2;
+                // 6 Gauss points an element, `AxialRule::points_for`), plus
+                // about twenty orbits' worth for the fold's refinement and
+                // halved steps; the modal tensors of such a basis, ~4 s at 34
+                // modes, 160 elements and in-plane degree 32, about m^4 and
+                // linear in the elements. The shipped study: 12 s of CPU a
+                // job, measured (25 s with the 16 Gauss points and degree 16
+                // of earlier versions).
                 Some(c) => {
                     let nl = &study.nonlinear;
                     let modes = nl.axial_modes
@@ -839,7 +842,7 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         + nl.axisymmetric_modes.unwrap_or(nl.axial_modes);
                     let m = modes as f64 / 7.0;
                     let shooting_orbit = 0.17 * m.powf(3.5) * (nl.steps_per_period as f64 / 100.0);
-                    let tensors = 2.6
+                    let tensors = 4.0
                         * (modes as f64 / 34.0).powi(4)
                         * (study.elements.typical() as f64 / 160.0);
                     if c.shooting {
@@ -869,7 +872,10 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                         // long before the default budget of 200 orbits: 41 a
                         // wave on average over the shipped boundary (standing
                         // 31, travelling 52; 2638 s of CPU for its 22 jobs
-                        // with the check, 2 threads).
+                        // with the check, 2 threads, with the 16 Gauss
+                        // points and in-plane degree 16 of earlier versions;
+                        // 1245-1442 s with those sized to the basis, 6 points and
+                        // degree 32, the check's 46).
                         let orbits = (c.orbits as f64).min(45.0);
                         let d = 2 * (nl.axial_modes + nl.double_modes.unwrap_or(nl.axial_modes));
                         let check = if c.basis_check.is_some() { 1.5 } else { 1.0 };
@@ -880,7 +886,7 @@ pub fn estimate(plan: &Plan, shard: Shard) -> WorkEstimate {
                                         * (d as f64 / 28.0).powf(2.5)
                                         * (nl.steps_per_period as f64 / 100.0))
                     } else {
-                        let orbit = 0.5 * (modes as f64 / 34.0).powf(3.5);
+                        let orbit = 0.2 * (modes as f64 / 34.0).powf(3.5);
                         3.0 * solve + tensors + (c.orbits as f64 + 20.0) * orbit
                     }
                 }
@@ -992,21 +998,23 @@ mod tests {
 
     /// The estimates of the shipped nonlinear studies against their CPU
     /// time measured on one core of this kind of machine (`/usr/bin/time`
-    /// on `shellflutter run`, whole process, 2 threads at load 8-10):
-    /// within the factor 2 that `plan` promises.
+    /// on `shellflutter run`, whole process, 2 threads at load 2-5, the
+    /// regeneration of results/reference with the in-plane degree and the
+    /// axial quadrature sized to the basis): within the factor 2 that `plan`
+    /// promises.
     #[test]
     fn nonlinear_estimates_are_within_twice_the_measured_time() {
         let measured = [
-            ("olson-fung-nonlinear-fig3", 4.85),
-            ("olson-fung-nonlinear-fig4", 3.27),
-            ("olson-fung-nonlinear-lco", 9.11),
-            ("olson-fung-donnell-backbone", 2.45),
-            ("olson-fung-fig3-geometric", 107.6),
-            ("olson-fung-fig4-geometric", 64.0),
-            ("olson-fung-lco-continuation", 101.2),
+            ("olson-fung-nonlinear-fig3", 5.34),
+            ("olson-fung-nonlinear-fig4", 3.19),
+            ("olson-fung-nonlinear-lco", 8.22),
+            ("olson-fung-donnell-backbone", 1.93),
+            ("olson-fung-fig3-geometric", 66.8),
+            ("olson-fung-fig4-geometric", 48.0),
+            ("olson-fung-lco-continuation", 48.8),
             // The whole study with its stop rules and basis check, 2
             // threads at load ~2 (docs/nonlinear-waves.md).
-            ("olson-fung-flutter-boundary", 2638.0),
+            ("olson-fung-flutter-boundary", 1245.0),
         ];
         for (name, cpu) in measured {
             let path = format!("{}/studies/{name}.toml", env!("CARGO_MANIFEST_DIR"));
