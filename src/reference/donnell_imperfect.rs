@@ -266,6 +266,24 @@ struct Quadrature {
 }
 
 impl Quadrature {
+    /// The x-rule of a basis whose highest axial order is `top`, with the
+    /// in-plane series of `terms` terms (Gauss-Legendre, 2 terms + 4 top + 60 points).
+    fn new(shell: &DonnellShell, top: usize, terms: usize) -> Self {
+        let nq = 2 * terms + 4 * top + 60;
+        let (xq, wq) = gauss_legendre(nq, 0.0, shell.l);
+        let lam = PI / shell.l;
+        Self {
+            rho_h: shell.rho * shell.h,
+            c: shell.e * shell.h / (1.0 - shell.nu * shell.nu),
+            d: shell.bending_stiffness(),
+            nu: shell.nu,
+            r: shell.r,
+            lam,
+            xi: xq.iter().map(|x| lam * x).collect(),
+            weights: wq,
+        }
+    }
+
     fn zeros(&self) -> Comps {
         std::array::from_fn(|_| vec![0.0; self.xi.len()])
     }
@@ -483,19 +501,7 @@ pub fn imperfect_linear(
         .map(|m| m.m as usize)
         .max()
         .unwrap_or(1);
-    let nq = 2 * opts.terms + 4 * top + 60;
-    let (xq, wq) = gauss_legendre(nq, 0.0, shell.l);
-    let lam = PI / shell.l;
-    let quad = Quadrature {
-        rho_h: shell.rho * shell.h,
-        c: shell.e * shell.h / (1.0 - shell.nu * shell.nu),
-        d: shell.bending_stiffness(),
-        nu: shell.nu,
-        r: shell.r,
-        lam,
-        xi: xq.iter().map(|x| lam * x).collect(),
-        weights: wq,
-    };
+    let quad = Quadrature::new(shell, top, opts.terms);
     let n = modes.len();
     // f_i = linear strains of w_i + its imperfection strain.
     let fields: Vec<Field> = modes
@@ -594,19 +600,7 @@ pub fn first_order_terms(
     opts: ImperfectOptions,
 ) -> Result<[f64; 3], DonnellError> {
     let top = mode.m.max(shape.mode.m) as usize;
-    let nq = 2 * opts.terms + 4 * top + 60;
-    let (xq, wq) = gauss_legendre(nq, 0.0, shell.l);
-    let lam = PI / shell.l;
-    let quad = Quadrature {
-        rho_h: shell.rho * shell.h,
-        c: shell.e * shell.h / (1.0 - shell.nu * shell.nu),
-        d: shell.bending_stiffness(),
-        nu: shell.nu,
-        r: shell.r,
-        lam,
-        xi: xq.iter().map(|x| lam * x).collect(),
-        weights: wq,
-    };
+    let quad = Quadrature::new(shell, top, opts.terms);
     let field = quad.radial_field(mode);
     let (&block, comps) = field.iter().next().expect("one block");
     let basis = quad.series(block, opts.terms, opts.bending);
