@@ -82,7 +82,7 @@ fn plan_id(n: usize, pm: f64) -> String {
     let text = small_modes("hostile", GRID_N, GRID_PM);
     let study = shellflutter::study::Study::from_toml(&text, "s.toml").unwrap();
     let plan = shellflutter::study::Plan::new(&study, "s.toml").unwrap();
-    plan.job_id_for(n, pm, 0.0, None, None, None, None)
+    plan.job_id_for(&shellflutter::study::GridPoint::new(n, pm, 0.0))
         .to_string()
 }
 

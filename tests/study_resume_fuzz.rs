@@ -132,7 +132,7 @@ fn a_thousand_damaged_files_each_resume_to_the_uninterrupted_run() {
                         let (n, pm) = if off_n { (7, 0.0) } else { (n, 0.25) };
                         m.insert("n".into(), n.into());
                         m.insert("pm".into(), pm.into());
-                        let id = plan.job_id_for(n, pm, 0.0, None, None, None, None);
+                        let id = plan.job_id_for(&shellflutter::study::GridPoint::new(n, pm, 0.0));
                         m.insert("id".into(), id.to_string().into());
                     });
                     bytes.splice(from..to, forged);

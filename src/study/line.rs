@@ -210,16 +210,14 @@ impl JobFields {
                 plan: analysis,
             });
         }
-        let amplitude = self.disturbance.or(self.amplitude);
-        let expected = plan.job_id_for(
-            self.n,
-            self.pm,
-            self.px,
-            self.mach,
-            self.p_inf,
-            amplitude,
-            self.imperfection,
-        );
+        let point = crate::study::GridPoint {
+            mach: self.mach,
+            p_inf: self.p_inf,
+            amplitude: self.disturbance.or(self.amplitude),
+            imperfection: self.imperfection,
+            ..crate::study::GridPoint::new(self.n, self.pm, self.px)
+        };
+        let expected = plan.job_id_for(&point);
         let id = match self.job_id() {
             Some(id) if id == expected => id,
             _ => {
@@ -229,15 +227,7 @@ impl JobFields {
                 });
             }
         };
-        match plan.index_of(
-            self.n,
-            self.pm,
-            self.px,
-            self.mach,
-            self.p_inf,
-            amplitude,
-            self.imperfection,
-        ) {
+        match plan.index_of(&point) {
             Some(index) => Ok((id, index)),
             None => Err(LineFault::NotInPlan(self.describe(plan))),
         }

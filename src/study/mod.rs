@@ -24,7 +24,7 @@ pub mod table;
 pub mod template;
 
 pub use error::StudyError;
-pub use plan::{Job, Plan, Shard};
+pub use plan::{GridPoint, Job, Plan, Shard};
 pub use record::{Outcome, Record};
 pub use runner::{RunOptions, RunSummary, run};
 pub use spec::{Analysis, Study};

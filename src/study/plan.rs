@@ -29,6 +29,21 @@ pub struct Job {
     pub imperfection: Option<f64>,
 }
 
+impl Job {
+    /// Its parameters.
+    pub fn point(&self) -> GridPoint {
+        GridPoint {
+            n: self.n,
+            pm: self.pm,
+            px: self.px,
+            mach: self.mach,
+            p_inf: self.p_inf,
+            amplitude: self.amplitude,
+            imperfection: self.imperfection,
+        }
+    }
+}
+
 /// A job id: 64-bit FNV-1a of a canonical text, shown as 16 hex digits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct JobId(pub u64);
@@ -135,6 +150,35 @@ impl FromStr for Shard {
             return Err(bad("K must lie in 1..=N"));
         }
         Ok(Shard { k, n })
+    }
+}
+
+/// The parameters of one point of a grid, every key a grid may have (the
+/// keys after `px` absent unless the grid has them): what
+/// [`Plan::job_id_for`] and [`Plan::index_of`] look up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridPoint {
+    pub n: usize,
+    pub pm: f64,
+    pub px: f64,
+    pub mach: Option<f64>,
+    pub p_inf: Option<f64>,
+    pub amplitude: Option<f64>,
+    pub imperfection: Option<f64>,
+}
+
+impl GridPoint {
+    /// (n, pm, px), no other key.
+    pub fn new(n: usize, pm: f64, px: f64) -> Self {
+        Self {
+            n,
+            pm,
+            px,
+            mach: None,
+            p_inf: None,
+            amplitude: None,
+            imperfection: None,
+        }
     }
 }
 
@@ -262,62 +306,41 @@ impl<'a> Plan<'a> {
         JobId(h)
     }
 
-    /// The id a job of this plan with these parameters has; the keys the
-    /// plan's grid does not have are left out, as [`Plan::job`] leaves them.
-    // One argument per grid key.
-    #[allow(clippy::too_many_arguments)]
-    pub fn job_id_for(
-        &self,
-        n: usize,
-        pm: f64,
-        px: f64,
-        mach: Option<f64>,
-        p_inf: Option<f64>,
-        amplitude: Option<f64>,
-        imperfection: Option<f64>,
-    ) -> JobId {
+    /// The id a job of this plan at `point` has; the keys the plan's grid
+    /// does not have are left out, as [`Plan::job`] leaves them.
+    pub fn job_id_for(&self, point: &GridPoint) -> JobId {
         let grid = &self.study.grid;
         self.job_id(&Job {
             index: 0,
             id: JobId(0),
-            n,
-            pm,
-            px,
-            mach: mach.filter(|_| grid.mach.is_some()),
-            p_inf: p_inf.filter(|_| grid.p_inf.is_some()),
-            amplitude: amplitude.filter(|_| grid.amplitude.is_some()),
-            imperfection: imperfection.filter(|_| grid.imperfection.is_some()),
+            n: point.n,
+            pm: point.pm,
+            px: point.px,
+            mach: point.mach.filter(|_| grid.mach.is_some()),
+            p_inf: point.p_inf.filter(|_| grid.p_inf.is_some()),
+            amplitude: point.amplitude.filter(|_| grid.amplitude.is_some()),
+            imperfection: point.imperfection.filter(|_| grid.imperfection.is_some()),
         })
     }
 
-    /// The plan index of the job with these parameters, or `None` when they
-    /// are no job of this plan: a value not on its axis (compared bit for
-    /// bit, −0 as +0, as in the ids), or a key the grid has missing from
-    /// them. Keys the grid does not have are ignored, as by [`Plan::job_id_for`].
-    /// Decides membership without expanding the plan: a range's position is
-    /// found by division and checked by [`Axis::get`].
-    // One argument per grid key.
-    #[allow(clippy::too_many_arguments)]
-    pub fn index_of(
-        &self,
-        n: usize,
-        pm: f64,
-        px: f64,
-        mach: Option<f64>,
-        p_inf: Option<f64>,
-        amplitude: Option<f64>,
-        imperfection: Option<f64>,
-    ) -> Option<u64> {
+    /// The plan index of the job at `point`, or `None` when it is no job of
+    /// this plan: a value not on its axis (compared bit for bit, −0 as +0,
+    /// as in the ids), or a key the grid has missing from it. Keys the grid
+    /// does not have are ignored, as by [`Plan::job_id_for`]. Decides
+    /// membership without expanding the plan: a range's position is found
+    /// by division and checked by [`Axis::get`].
+    pub fn index_of(&self, point: &GridPoint) -> Option<u64> {
+        let n = point.n;
         let mut index = 0u64;
         for &(key, axis) in &self.axes {
             let value = match key {
                 GridKey::N => Some(n as f64),
-                GridKey::Pm => Some(pm),
-                GridKey::Px => Some(px),
-                GridKey::Mach => mach,
-                GridKey::PInf => p_inf,
-                GridKey::Amplitude => amplitude,
-                GridKey::Imperfection => imperfection,
+                GridKey::Pm => Some(point.pm),
+                GridKey::Px => Some(point.px),
+                GridKey::Mach => point.mach,
+                GridKey::PInf => point.p_inf,
+                GridKey::Amplitude => point.amplitude,
+                GridKey::Imperfection => point.imperfection,
             }?;
             if key == GridKey::N && (n as f64) as usize != n {
                 return None;
@@ -507,19 +530,17 @@ a_inf = 8400.0
         );
         let p = Plan::new(&s, "t").unwrap();
         for job in p.jobs(Shard::ALL) {
-            let found = p.index_of(
-                job.n,
-                job.pm,
-                job.px,
-                job.mach,
-                job.p_inf,
-                job.amplitude,
-                job.imperfection,
-            );
+            let found = p.index_of(&job.point());
             assert_eq!(found, Some(job.index), "{job:?}");
         }
         let j = p.job(5);
-        let at = |n, pm, mach, amplitude| p.index_of(n, pm, j.px, mach, None, amplitude, None);
+        let at = |n, pm, mach, amplitude| {
+            p.index_of(&GridPoint {
+                mach,
+                amplitude,
+                ..GridPoint::new(n, pm, j.px)
+            })
+        };
         assert_eq!(
             at(j.n, -0.0, j.mach, j.amplitude).map(|i| p.job(i).pm),
             Some(0.0)
@@ -544,7 +565,10 @@ a_inf = 8400.0
         assert_eq!(at(j.n, j.pm, Some(f64::NAN), j.amplitude), None);
         // A key the grid does not have is ignored.
         assert_eq!(
-            p.index_of(j.n, j.pm, j.px, j.mach, Some(7.0), j.amplitude, None),
+            p.index_of(&GridPoint {
+                p_inf: Some(7.0),
+                ..j.point()
+            }),
             Some(5)
         );
     }
