@@ -128,6 +128,12 @@ pub struct StructureOptions {
     /// then `K(φ', ψ) = 0`, the K-orthogonalisation of `legendre_inplane`
     /// leaves ψ as it is, and the condensed fields stay purely in-plane
     /// (w = 0), as in Donnell's stress-function and displacement models.
+    /// The completion minimises the FE element's stiffness form, which has
+    /// Sanders' curvatures (u and v in the changes of curvature), not
+    /// Donnell's: the first-order split of the double pair under w₀ = A sin ξ cos 2nθ is
+    /// then 0.2170 where Donnell's membrane relaxation gives 0.3271 (seed
+    /// shell, n = 23, A0/h = 0.05; the independent reference
+    /// `reference::donnell_imperfect` gives both, docs/imperfections.md).
     ///
     /// On by default, because it is the consistent reduction under flow: with
     /// it q_j is exactly the amplitude of w_j, every radial displacement
