@@ -253,6 +253,7 @@ def frequency_point(
     structure: Literal["linear", "donnell", "sanders-koiter"] | None = None,
     axisymmetric_modes: int | None = None,
     double_modes: int | None = None,
+    inplane_degree: int | None = None,
     start: Literal["lead-only", "quasi-static"] | None = None,
     steps_per_period: int | None = None,
     flutter_modes: int = 10,
@@ -275,6 +276,7 @@ def limit_cycle(
     structure: Literal["linear", "donnell", "sanders-koiter"] | None = None,
     axisymmetric_modes: int | None = None,
     double_modes: int | None = None,
+    inplane_degree: int | None = None,
     steps_per_period: int | None = None,
     p_inf_max: Number = 20.0,
 ) -> LimitCycle:
@@ -294,6 +296,7 @@ def lco_branch(
     structure: Literal["linear", "donnell", "sanders-koiter"] | None = None,
     axisymmetric_modes: int | None = None,
     double_modes: int | None = None,
+    inplane_degree: int | None = None,
     steps_per_period: int | None = None,
     continuation_orbits: int = 40,
     continuation_step: float | None = None,

@@ -899,7 +899,7 @@ fn nonlinear_job<T: Send + 'static>(
 /// A frequency–amplitude point: omega_NL/omega of the lead mode at
 /// A/h = amplitude, at p_inf (default: the linear onset of the basis).
 #[pyfunction]
-#[pyo3(signature = (shell, flow, n, mach, amplitude, pm = None, px = None, p_inf = None, model = None, axial_modes = None, structure = None, axisymmetric_modes = None, double_modes = None, start = None, steps_per_period = None, flutter_modes = None, p_inf_max = None))]
+#[pyo3(signature = (shell, flow, n, mach, amplitude, pm = None, px = None, p_inf = None, model = None, axial_modes = None, structure = None, axisymmetric_modes = None, double_modes = None, inplane_degree = None, start = None, steps_per_period = None, flutter_modes = None, p_inf_max = None))]
 #[allow(clippy::too_many_arguments)]
 fn frequency_point<'py>(
     py: Python<'py>,
@@ -916,6 +916,7 @@ fn frequency_point<'py>(
     structure: Option<&Bound<'py, PyAny>>,
     axisymmetric_modes: Option<&Bound<'py, PyAny>>,
     double_modes: Option<&Bound<'py, PyAny>>,
+    inplane_degree: Option<&Bound<'py, PyAny>>,
     start: Option<&Bound<'py, PyAny>>,
     steps_per_period: Option<&Bound<'py, PyAny>>,
     flutter_modes: Option<&Bound<'py, PyAny>>,
@@ -938,6 +939,7 @@ fn frequency_point<'py>(
             ("structure", structure),
             ("axisymmetric_modes", axisymmetric_modes),
             ("double_modes", double_modes),
+            ("inplane_degree", inplane_degree),
             ("start", start),
             ("steps_per_period", steps_per_period),
         ],
@@ -964,7 +966,7 @@ fn frequency_point<'py>(
 /// until its envelope settles or diverges, at p_inf (default: the onset of
 /// the basis).
 #[pyfunction]
-#[pyo3(signature = (shell, flow, n, mach, pm = None, px = None, p_inf = None, amplitude = None, model = "coupled", axial_modes = None, structure = None, axisymmetric_modes = None, double_modes = None, steps_per_period = None, p_inf_max = None))]
+#[pyo3(signature = (shell, flow, n, mach, pm = None, px = None, p_inf = None, amplitude = None, model = "coupled", axial_modes = None, structure = None, axisymmetric_modes = None, double_modes = None, inplane_degree = None, steps_per_period = None, p_inf_max = None))]
 #[allow(clippy::too_many_arguments)]
 fn limit_cycle<'py>(
     py: Python<'py>,
@@ -981,6 +983,7 @@ fn limit_cycle<'py>(
     structure: Option<&Bound<'py, PyAny>>,
     axisymmetric_modes: Option<&Bound<'py, PyAny>>,
     double_modes: Option<&Bound<'py, PyAny>>,
+    inplane_degree: Option<&Bound<'py, PyAny>>,
     steps_per_period: Option<&Bound<'py, PyAny>>,
     p_inf_max: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<PyLimitCycle> {
@@ -1002,6 +1005,7 @@ fn limit_cycle<'py>(
             ("structure", structure),
             ("axisymmetric_modes", axisymmetric_modes),
             ("double_modes", double_modes),
+            ("inplane_degree", inplane_degree),
             ("steps_per_period", steps_per_period),
         ],
         flutter_modes: None,
@@ -1028,7 +1032,7 @@ fn limit_cycle<'py>(
 /// study default, true) both `waves` and the lowest stable limit cycle, in
 /// the record (`branches`, `lowest_stable_lco`).
 #[pyfunction]
-#[pyo3(signature = (shell, flow, n, mach, pm = None, px = None, model = "coupled", axial_modes = None, structure = None, axisymmetric_modes = None, double_modes = None, steps_per_period = None, continuation_orbits = None, continuation_step = None, continuation_axisymmetric = None, periodic_solver = None, companions = None, waves = None, p_inf_max = None))]
+#[pyo3(signature = (shell, flow, n, mach, pm = None, px = None, model = "coupled", axial_modes = None, structure = None, axisymmetric_modes = None, double_modes = None, inplane_degree = None, steps_per_period = None, continuation_orbits = None, continuation_step = None, continuation_axisymmetric = None, periodic_solver = None, companions = None, waves = None, p_inf_max = None))]
 #[allow(clippy::too_many_arguments)]
 fn lco_branch<'py>(
     py: Python<'py>,
@@ -1043,6 +1047,7 @@ fn lco_branch<'py>(
     structure: Option<&Bound<'py, PyAny>>,
     axisymmetric_modes: Option<&Bound<'py, PyAny>>,
     double_modes: Option<&Bound<'py, PyAny>>,
+    inplane_degree: Option<&Bound<'py, PyAny>>,
     steps_per_period: Option<&Bound<'py, PyAny>>,
     continuation_orbits: Option<&Bound<'py, PyAny>>,
     continuation_step: Option<&Bound<'py, PyAny>>,
@@ -1061,6 +1066,7 @@ fn lco_branch<'py>(
             ("structure", structure),
             ("axisymmetric_modes", axisymmetric_modes),
             ("double_modes", double_modes),
+            ("inplane_degree", inplane_degree),
             ("steps_per_period", steps_per_period),
             ("continuation_orbits", continuation_orbits),
             ("continuation_step", continuation_step),

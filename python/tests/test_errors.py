@@ -103,6 +103,28 @@ def test_call_errors_are_the_cli_messages(cli, tmp_path, analysis, kwargs, secti
     assert got == cli_message(cli, tmp_path, text)
 
 
+def test_inplane_degree_errors_are_the_cli_messages(cli, tmp_path):
+    """The in-plane degree of a nonlinear structure: out of range, and with the
+    linear structure (which condenses no in-plane field), as the command line says."""
+    shell = sf.Shell(**SEED)
+    flow = sf.Flow(a_inf=8400.0)
+    for structure, degree, named in [
+        ("donnell", 0, "nonlinear.inplane_degree = 0: must lie in 1..=60"),
+        ("donnell", 61, "nonlinear.inplane_degree = 61: must lie in 1..=60"),
+        ("linear", 32, "nonlinear.inplane_degree = 32: is the in-plane fields'"),
+    ]:
+        with pytest.raises(ValueError) as e:
+            sf.lco_branch(shell, flow, n=23, mach=3.0, structure=structure, inplane_degree=degree)
+        got = module_message(e, "shellflutter.lco_branch")
+        assert named in got, got
+        text = (
+            f'name = "bad"\nanalysis = "nonlinear"\n{shell_toml()}{FLOW}'
+            f"[grid]\nn = [23]\nmach = [3.0]\n[nonlinear]\nmodel = \"coupled\"\n"
+            f'lco = "continuation"\nstructure = "{structure}"\ninplane_degree = {degree}\n'
+        )
+        assert got == cli_message(cli, tmp_path, text)
+
+
 def test_flow_errors_name_key_and_value():
     with pytest.raises(ValueError, match=r"^shellflutter\.Flow: flow\.a_inf = -1: "):
         sf.Flow(a_inf=-1)
