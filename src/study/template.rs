@@ -212,40 +212,26 @@ fn values(kind: Kind, name: &str) -> Vec<(&'static str, &'static str, Value)> {
             set(r#"["simply-supported", "simply-supported"]"#.to_string()),
         ),
     ];
-    if kind == Kind::Hopf {
-        v.push((
-            "shell",
-            "elements",
-            costly(
-                "40".to_string(),
-                "the modes and their modal tensors are built on this mesh once per \
-                 (n, pm, px, mach), the imperfection's terms once per job (about a second \
-                 here); the split of the Hopf points at 0.02 h moves by 2e-3 of itself \
-                 from 40 to 640 elements (docs/imperfections.md), at 99 s of CPU a job.",
-            ),
-        ));
-        v.push((
-            "shell",
-            "mesh_tolerance",
-            Unset {
-                example: format!("{:e}", MeshChoice::DEFAULT_TOLERANCE),
-                default: format!(
-                    "{:e}, used with elements = \"auto\"",
-                    MeshChoice::DEFAULT_TOLERANCE
-                ),
-            },
-        ));
-    } else if kind == Kind::Continuation {
-        v.push((
-            "shell",
-            "elements",
-            costly(
-                "160".to_string(),
-                "the mesh of the shipped continuation studies: the modes and the \
-                 modal tensors are built on it once per job (seconds); a coarser \
-                 mesh moves the modes the basis is made of.",
-            ),
-        ));
+    // The fixed meshes of the Hopf and continuation templates, the tolerance
+    // shown as what elements = "auto" would use.
+    let fixed_mesh = match kind {
+        Kind::Hopf => Some(costly(
+            "40".to_string(),
+            "the modes and their modal tensors are built on this mesh once per \
+             (n, pm, px, mach), the imperfection's terms once per job (about a second \
+             here); the split of the Hopf points at 0.02 h moves by 2e-3 of itself \
+             from 40 to 640 elements (docs/imperfections.md), at 99 s of CPU a job.",
+        )),
+        Kind::Continuation => Some(costly(
+            "160".to_string(),
+            "the mesh of the shipped continuation studies: the modes and the \
+             modal tensors are built on it once per job (seconds); a coarser \
+             mesh moves the modes the basis is made of.",
+        )),
+        _ => None,
+    };
+    if let Some(elements) = fixed_mesh {
+        v.push(("shell", "elements", elements));
         v.push((
             "shell",
             "mesh_tolerance",
