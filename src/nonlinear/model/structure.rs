@@ -168,8 +168,8 @@ pub enum InplaneBasis {
     /// smooth fields, spectral convergence in the degree).
     Legendre { degree: usize },
     /// [`Self::Legendre`] at the degree sized to the basis,
-    /// [`Self::degree_for`] of its most modes of one family of n and its
-    /// axisymmetric modes (the default).
+    /// [`Self::degree_for`] of its modes of cos nθ and its axisymmetric
+    /// modes (the default; a study's degree for the same counts).
     LegendreForBasis,
     /// The in-plane (radial energy fraction < ½) modes of the hybrid FE system
     /// of each harmonic, lowest first (`None`: all). Their displacement functions
@@ -204,16 +204,17 @@ impl InplaneBasis {
         if self != Self::LegendreForBasis {
             return self;
         }
-        let family = |a: &BasisMode| {
+        // The modes of cos nθ (n the least nonzero wave number of the basis:
+        // not those of 2n), as a study counts its `axial_modes`.
+        let n = basis.iter().map(|m| m.n).filter(|&k| k > 0).min();
+        let count = |k: usize| {
             basis
                 .iter()
-                .filter(|b| b.n == a.n && b.trig == a.trig)
+                .filter(|m| m.n == k && m.trig == Trig::Cos)
                 .count()
         };
-        let axial = basis.iter().filter(|m| m.n > 0).map(family).max();
-        let axisymmetric = basis.iter().filter(|m| m.n == 0).count();
         Self::Legendre {
-            degree: Self::degree_for(axial.unwrap_or(0), axisymmetric),
+            degree: Self::degree_for(n.map_or(0, count), count(0)),
         }
     }
 
@@ -979,6 +980,7 @@ pub fn structure_fields(
     }
     let mut inplane = Vec::new();
     let n = sys.n.max(1);
+    let inplane_basis = opts.inplane.for_basis(basis);
     for k in product_harmonics(basis) {
         let wanted = k % n == 0 && k / n < 5 && opts.inplane_harmonics[k / n];
         if !wanted {
@@ -989,7 +991,7 @@ pub fn structure_fields(
         } else {
             &[Trig::Cos, Trig::Sin]
         };
-        match opts.inplane.for_basis(basis) {
+        match inplane_basis {
             InplaneBasis::LegendreForBasis => unreachable!("resolved by for_basis"),
             InplaneBasis::FeModes { count } => {
                 let s = system(k)?;
