@@ -42,6 +42,12 @@
 //! linearisation about `q_s(p∞)` first has a complex pair in Re s > 0. With
 //! every amplitude zero nothing here is built and the perfect shell's code
 //! runs, bit for bit.
+//!
+//! **Periodic orbits** ([`ImperfectOscillation`]): the same field in the
+//! displacement `x = y − y_s(p∞)` from the static equilibrium, a
+//! [`PeriodicSystem`] whose equilibrium is x = 0 at every p∞, so the
+//! continuation of `orbits` starts from each Hopf point about y_s and
+//! measures amplitudes about it ([`crate::nonlinear::waves::imperfect`]).
 
 use super::modes::{BasisMode, Trig};
 use super::rows::SparseRows;
@@ -53,6 +59,7 @@ use super::structure::{
 use super::system::{NonlinearModalSystem, NonlinearModel};
 use crate::error::{Error, Result};
 use crate::nonlinear::orbits::continuation::balanced;
+use crate::nonlinear::orbits::periodic::PeriodicSystem;
 use crate::shell::element::{FIELDS, W, WX};
 use crate::shell::{Prestress, StructuralSystem, invalid};
 use faer::Mat;
@@ -815,5 +822,212 @@ impl ImperfectShell {
             k_lo = unstable(a)?.0;
         }
         Ok(out)
+    }
+}
+
+/// The static equilibrium at one p∞ and its slope: `y_s = (q_s, 0)` and
+/// `dy_s/dp∞ = (−K_s⁻¹ ∂q̈/∂p∞, 0)`, `K_s = ∂q̈/∂q` at y_s (implicit
+/// function theorem on q̈(q_s(p), p) = 0).
+#[derive(Debug, Clone)]
+struct StaticState {
+    y: Vec<f64>,
+    dydp: Vec<f64>,
+}
+
+/// The imperfect shell's motion about its static equilibrium, as a
+/// [`PeriodicSystem`]: the state is the displacement `x = y − y_s(p∞)` from
+/// the static equilibrium at the same p∞,
+///
+/// ```text
+/// ẋ = f̃(x, p) = f(x + y_s(p), p)          f: ImperfectShell::vector_field
+/// ∂f̃/∂x = J(x + y_s(p), p)               (the exact Jacobian: the same monodromy)
+/// ∂f̃/∂p = ∂f/∂p + J (dy_s/dp),   dy_s/dp = (−K_s⁻¹ ∂q̈/∂p, 0)
+/// ```
+///
+/// so x = 0 is the equilibrium at every p∞ and the periodic-orbit kernel
+/// (Hopf point about x = 0, the start from its eigenvector, the amplitude
+/// closure `q_lead(0)/h`, the trivial-equilibrium guards, the normal-form
+/// scaling of a guess) applies unchanged. **Amplitude**: an orbit's
+/// `amplitude`, `q_max`, `q_min` are those of x, the oscillation about the
+/// static equilibrium at the orbit's p∞; its series' mean Q₀ is the mean's
+/// nonlinear drift beyond q_s (the mean deflection is q_s + Q₀). Chosen
+/// because the Hopf orbit is born at zero amplitude about q_s (so the
+/// amplitude tends to the perfect shell's as A₀ → 0), and because q_s has a
+/// lead component when the imperfection has the lead's shape: measured from
+/// q = 0 the static deflection would be reported as oscillation.
+///
+/// y_s(p) is solved by [`ImperfectShell::static_equilibrium`] from q = 0
+/// (a function of p alone, whatever the history of calls) and kept for the
+/// last four p∞ (the harmonic balance evaluates its samples at one p). With
+/// every amplitude zero y_s = 0 is not solved: the field is the perfect
+/// shell's, bit for bit. Where the equilibrium does not converge the field
+/// is NaN, which the solvers treat as leaving the physical range.
+pub struct ImperfectOscillation<'a> {
+    shell: &'a ImperfectShell,
+    lead: usize,
+    cache: std::sync::Mutex<Vec<(u64, std::sync::Arc<StaticState>)>>,
+}
+
+impl<'a> ImperfectOscillation<'a> {
+    /// About the static equilibrium of `shell`, measured on its lead mode.
+    pub fn new(shell: &'a ImperfectShell) -> Self {
+        Self {
+            shell,
+            lead: shell.system.lead,
+            cache: std::sync::Mutex::new(Vec::new()),
+        }
+    }
+
+    /// The same, measured on coordinate `lead` (a split pair's orbits move
+    /// either the cos or the sin mode).
+    pub fn with_lead(mut self, lead: usize) -> Self {
+        assert!(lead < self.shell.system.basis_size(), "lead {lead}");
+        self.lead = lead;
+        self
+    }
+
+    pub fn shell(&self) -> &ImperfectShell {
+        self.shell
+    }
+
+    /// `y_s(p∞) = (q_s, 0)` (an error where Newton does not converge).
+    pub fn static_state(&self, p_inf: f64) -> Result<Vec<f64>> {
+        let st = self.state(p_inf);
+        if st.y.iter().all(|v| v.is_finite()) {
+            Ok(st.y.clone())
+        } else {
+            self.shell.static_equilibrium(p_inf, None)
+        }
+    }
+
+    /// The shell's state `y = x + y_s(p∞)` of a displacement x.
+    pub fn absolute(&self, p_inf: f64, x: &[f64]) -> Vec<f64> {
+        match &self.shell.terms {
+            None => x.to_vec(),
+            Some(_) => {
+                let st = self.state(p_inf);
+                x.iter().zip(&st.y).map(|(a, b)| a + b).collect()
+            }
+        }
+    }
+
+    fn state(&self, p_inf: f64) -> std::sync::Arc<StaticState> {
+        let key = p_inf.to_bits();
+        {
+            let cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some((_, st)) = cache.iter().find(|(k, _)| *k == key) {
+                return st.clone();
+            }
+        }
+        let st = std::sync::Arc::new(self.solve(p_inf));
+        let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+        if cache.len() >= 4 {
+            cache.remove(0);
+        }
+        cache.push((key, st.clone()));
+        st
+    }
+
+    fn solve(&self, p_inf: f64) -> StaticState {
+        use faer::linalg::solvers::Solve;
+        let sh = self.shell;
+        let n = sh.system.basis_size();
+        let Ok(y) = sh.static_equilibrium(p_inf, None) else {
+            return StaticState {
+                y: vec![f64::NAN; 2 * n],
+                dydp: vec![f64::NAN; 2 * n],
+            };
+        };
+        let jac = sh.jacobian(p_inf, &y);
+        let k = Mat::<f64>::from_fn(n, n, |r, c| jac[(n + r, c)]);
+        let mut ap = vec![0.0; n];
+        sh.acceleration_parameter_derivative(&y, &mut ap);
+        let rhs = Mat::<f64>::from_fn(n, 1, |r, _| -ap[r]);
+        let dq = k.partial_piv_lu().solve(&rhs);
+        let mut dydp = vec![0.0; 2 * n];
+        for i in 0..n {
+            dydp[i] = dq[(i, 0)];
+        }
+        StaticState { y, dydp }
+    }
+
+    /// `∂f̃/∂p` from the shell's state y, its Jacobian there and y_s's slope.
+    fn dfdp(&self, y: &[f64], j: &Mat<f64>, st: Option<&StaticState>, out: &mut [f64]) {
+        let n = self.shell.system.basis_size();
+        out[..n].iter_mut().for_each(|v| *v = 0.0);
+        self.shell
+            .acceleration_parameter_derivative(y, &mut out[n..]);
+        if let Some(st) = st {
+            for (r, o) in out.iter_mut().enumerate() {
+                *o += (0..n).map(|c| j[(r, c)] * st.dydp[c]).sum::<f64>();
+            }
+        }
+    }
+}
+
+impl ImperfectShell {
+    /// `∂q̈/∂p∞` at y: the piston force is p∞ times a function of the
+    /// surface `q + q₀` and q̇ (seed Eq. 16); nothing else depends on p∞.
+    pub fn acceleration_parameter_derivative(&self, y: &[f64], out: &mut [f64]) {
+        let s = &self.system;
+        s.piston.contract(&self.total(y), true, out);
+        for (a, m) in out.iter_mut().zip(&s.inv_mass) {
+            *a *= -m;
+        }
+    }
+}
+
+impl PeriodicSystem for ImperfectOscillation<'_> {
+    fn coordinates(&self) -> usize {
+        self.shell.system.basis_size()
+    }
+    fn lead(&self) -> usize {
+        self.lead
+    }
+    fn length_scale(&self) -> f64 {
+        self.shell.system.h
+    }
+    fn time_step(&self) -> f64 {
+        self.shell.system.dt
+    }
+    fn vector_field(&self, p: f64, x: &[f64], dx: &mut [f64]) {
+        let y = self.absolute(p, x);
+        self.shell.vector_field(p, &y, dx);
+    }
+    fn vector_field_jacobian(&self, p: f64, x: &[f64]) -> Mat<f64> {
+        self.shell.jacobian(p, &self.absolute(p, x))
+    }
+    fn vector_field_and_jacobian(&self, p: f64, x: &[f64], dx: &mut [f64]) -> Mat<f64> {
+        let y = self.absolute(p, x);
+        self.shell.vector_field(p, &y, dx);
+        self.shell.jacobian(p, &y)
+    }
+    fn linearization(
+        &self,
+        p: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        dfdp: Option<&mut [f64]>,
+    ) -> Mat<f64> {
+        let y = self.absolute(p, x);
+        self.shell.vector_field(p, &y, dx);
+        let j = self.shell.jacobian(p, &y);
+        if let Some(d) = dfdp {
+            let st = self.shell.terms.as_ref().map(|_| self.state(p));
+            self.dfdp(&y, &j, st.as_deref(), d);
+        }
+        j
+    }
+    /// Exact (module docs of [`ImperfectOscillation`]).
+    fn parameter_derivative(&self, p: f64, x: &[f64], _f: &[f64], dfdp: &mut [f64]) {
+        let y = self.absolute(p, x);
+        match &self.shell.terms {
+            None => self.dfdp(&y, &Mat::zeros(0, 0), None, dfdp),
+            Some(_) => {
+                let j = self.shell.jacobian(p, &y);
+                let st = self.state(p);
+                self.dfdp(&y, &j, Some(&st), dfdp);
+            }
+        }
     }
 }

@@ -10,6 +10,8 @@
 //!               folds, tori and branch points of either wave
 //! branches      both branches from one Hopf point, the lowest stable limit cycle,
 //!               its time-simulation witness
+//! imperfect     the imperfect shell's branches from each of its Hopf points in the whole
+//!               basis (what the imperfection leaves of O(2); no relative equilibria)
 //! ```
 //!
 //! Each file imports only from those above it in this list, and from
@@ -17,5 +19,6 @@
 
 pub mod bifurcation;
 pub mod branches;
+pub mod imperfect;
 pub mod symmetry;
 pub mod travelling;
