@@ -11,11 +11,17 @@
 use shellflutter::nonlinear::model::imperfection::{
     ImperfectOscillation, ImperfectShell, Imperfection, ImperfectionShape,
 };
+use shellflutter::nonlinear::orbits::continuation::orbit_with_amplitude_near;
 use shellflutter::nonlinear::orbits::continuation::{
     ContinuationOptions, HopfType, continue_branch, hopf_point, periodic_orbit,
 };
 use shellflutter::nonlinear::orbits::fourier::FourierSeries;
-use shellflutter::nonlinear::orbits::periodic::{PeriodicSystem, floquet_multipliers};
+use shellflutter::nonlinear::orbits::harmonic_balance::{
+    self as hb, Closure, HarmonicBalanceOptions, HbGuess,
+};
+use shellflutter::nonlinear::orbits::periodic::{
+    PeriodicOrbit, PeriodicSystem, Scales, floquet_multipliers,
+};
 use shellflutter::nonlinear::waves::imperfect::{
     ImperfectBranch, imperfect_branches, lowest_stable_imperfect,
 };
@@ -373,5 +379,243 @@ fn both_split_hopf_points_have_their_branch() {
     assert_eq!(
         (lowest.branch, lowest.p_inf, lowest.amplitude),
         (0, first.p_c, 0.0)
+    );
+}
+
+/// The shell's field at p∞ as a closure.
+fn field(s: &ImperfectShell, p: f64) -> impl Fn(&[f64], &mut [f64]) + '_ {
+    move |y: &[f64], dy: &mut [f64]| s.vector_field(p, y, dy)
+}
+
+/// `|f(g y) − g f(y)|∞ / |f(y)|∞` at a random state (g on q and q̇ alike).
+fn equivariance_defect(
+    f: impl Fn(&[f64], &mut [f64]),
+    f_image: impl Fn(&[f64], &mut [f64]),
+    g: impl Fn(&[f64]) -> Vec<f64>,
+    y: &[f64],
+) -> f64 {
+    let m = y.len();
+    let (mut a, mut b) = (vec![0.0; m], vec![0.0; m]);
+    f(&g(y), &mut a);
+    f_image(y, &mut b);
+    let gb = g(&b);
+    let mut fy = vec![0.0; m];
+    f(y, &mut fy);
+    a.iter()
+        .zip(&gb)
+        .map(|(u, v)| (u - v).abs())
+        .fold(0.0, f64::max)
+        / max_abs(&fy)
+}
+
+/// Equivariance under what the imperfection leaves of O(2) (module docs of
+/// waves::imperfect; Golubitsky, Stewart & Schaeffer vol. II ch. XVII): the
+/// imperfect shell's field at a random state, with pressure and flow, to
+/// 1e-12 of ‖f‖ (the perfect shell's test's tolerance: the θ integrals and
+/// the piston quadrature in θ are exact for these trigonometric
+/// polynomials). w₀ = A cos 2nθ (with an axisymmetric shape, which keeps
+/// all of O(2)): κ (θ → −θ) and R(π/n) (2π/k) kept; R(π/2n) (π/k) maps the
+/// field of A to the field of −A, to round-off, and the field of A to
+/// another one by O(A) (measured, asserted above 1e-6). w₀ = A sin 2nθ: the
+/// reflection θ → π/2n − θ kept, κ broken. The field about the static
+/// equilibrium (the periodic system's) keeps κ too (q_s is κ-even). Since
+/// the map of a kept symmetry takes solutions to solutions, it takes
+/// periodic orbits to periodic orbits: the branches' orbits lie on the fixed
+/// subspaces (`both_split_hopf_points_have_their_branch`).
+#[test]
+fn the_field_keeps_what_the_imperfection_leaves_of_o2() {
+    let sys = structural(40);
+    let (a, p) = (0.04, 0.6);
+    let cos = shell_with(&sys, vec![(2 * N, Trig::Cos, a), (0, Trig::Cos, 0.02)]);
+    let minus = shell_with(&sys, vec![(2 * N, Trig::Cos, -a), (0, Trig::Cos, 0.02)]);
+    let sin = shell_with(&sys, vec![(2 * N, Trig::Sin, a)]);
+    let act = O2Action::of_system(&cos.system);
+    let n = cos.system.basis_size();
+    let h = cos.system.h;
+    let omega = cos.system.basis[cos.system.lead].omega2.sqrt();
+    let y = state(n, h, omega, 1.1);
+    let k = (2 * N) as f64;
+    let kappa = |z: &[f64]| act.reflect(z);
+    let act = &act;
+    let turn = |phi: f64| move |z: &[f64]| act.rotate(phi, z);
+    let mirror = |z: &[f64]| act.rotate(PI / k, &act.reflect(z));
+    let kept = [
+        (
+            "cos 2nθ, κ",
+            equivariance_defect(field(&cos, p), field(&cos, p), kappa, &y),
+        ),
+        (
+            "cos 2nθ, R(2π/k)",
+            equivariance_defect(field(&cos, p), field(&cos, p), turn(2.0 * PI / k), &y),
+        ),
+        (
+            "cos 2nθ, R(π/k) onto −A",
+            equivariance_defect(field(&cos, p), field(&minus, p), turn(PI / k), &y),
+        ),
+        (
+            "sin 2nθ, θ → π/k − θ",
+            equivariance_defect(field(&sin, p), field(&sin, p), mirror, &y),
+        ),
+    ];
+    let broken = [
+        (
+            "cos 2nθ, R(π/k)",
+            equivariance_defect(field(&cos, p), field(&cos, p), turn(PI / k), &y),
+        ),
+        (
+            "sin 2nθ, κ",
+            equivariance_defect(field(&sin, p), field(&sin, p), kappa, &y),
+        ),
+    ];
+    for (what, d) in &kept {
+        println!("kept   {what}: {d:.2e}");
+        assert!(*d < 1e-12, "{what}: {d:e}");
+    }
+    for (what, d) in &broken {
+        println!("broken {what}: {d:.2e}");
+        assert!(*d > 1e-6, "{what}: {d:e}");
+    }
+    // About the static equilibrium (q_s κ-even): the periodic system too.
+    let osc = ImperfectOscillation::new(&cos);
+    let ys = osc.static_state(p).unwrap();
+    assert_eq!(kappa(&ys), ys);
+    let of = |x: &[f64], dx: &mut [f64]| osc.vector_field(p, x, dx);
+    let d = equivariance_defect(of, of, kappa, &y);
+    println!("kept   about q_s, κ: {d:.2e}");
+    assert!(d < 1e-12);
+}
+
+fn nearest(orbits: &[PeriodicOrbit], a: f64) -> &PeriodicOrbit {
+    orbits
+        .iter()
+        .min_by(|x, y| (x.amplitude - a).abs().total_cmp(&(y.amplitude - a).abs()))
+        .unwrap()
+}
+
+/// The harmonic balance's orbit at fixed p∞ from `near` (its series).
+fn orbit_at_p<S: PeriodicSystem>(
+    s: &S,
+    near: &PeriodicOrbit,
+    p_c: f64,
+    omega: f64,
+    p: f64,
+) -> PeriodicOrbit {
+    let guess = HbGuess {
+        series: near.series.clone().unwrap(),
+        period: near.period,
+        p_inf: p,
+    };
+    let o = HarmonicBalanceOptions::default();
+    hb::solve(
+        s,
+        &Scales::of_hopf(s, p_c, omega),
+        guess,
+        Closure::FixedP(p),
+        &o,
+    )
+    .unwrap()
+    .unwrap()
+}
+
+/// Continuity at A₀ → 0 (the check): at A₀/h = 1e-3, 1e-2, 5e-2 of
+/// a cos 2nθ shape, the two Hopf points, the p∞ and frequency of each
+/// branch's orbit of amplitude a = 0.1 h and the amplitude at the perfect
+/// orbit's p∞, against the perfect shell's standing wave in the same basis
+/// (its reflection-fixed subspace, the perfect code). R(π/2n) maps the model
+/// of A to that of −A and the cos-led branch to the sin-led one (the field
+/// test), so of each quantity the difference (cos − sin) is odd in A and the
+/// mean even: the split is c₁A + c₃A³, the mean's offset c₂A² + c₄A⁴.
+/// Asserted: the split's ratios between the amplitudes 10 and 5 within 1 %
+/// and 2 % (the A³ term, relative (c₃/c₁)A²), the mean offset's 100 and 25
+/// within 3 % and 6 % (the A⁴ term; measured 10.0000, 4.9999, 99.998,
+/// 24.999 for the Hopf points), the amplitude at the perfect p∞ from 1e-3 to
+/// 1e-2 only (below), and the lowest stable cycle (the first Hopf point,
+/// supercritical) tending to the perfect p_c like A (ratios within 5 % of
+/// 10 and 20 % of 5: it is mean − |split|/2, the mean's A² included).
+#[test]
+fn orbits_tend_to_the_perfect_standing_wave_as_the_amplitude_vanishes() {
+    let sys = structural(40);
+    let zero = shell_with(&sys, vec![(2 * N, Trig::Cos, 0.0)]);
+    let perfect = &zero.system;
+    let act = O2Action::of_system(perfect);
+    let sub = FixedSubspace::reflection_fixed(perfect, &act).unwrap();
+    let (pc, w) = hopf_point(&sub, P_MAX, 1e-10).unwrap();
+    let opts = ContinuationOptions {
+        orbits: 5,
+        ..Default::default()
+    };
+    let a = 0.1;
+    let sw = continue_branch(&sub, pc, w, &opts).unwrap();
+    let sw_a = orbit_with_amplitude_near(&sub, nearest(&sw, a), a, pc, w, &opts).unwrap();
+    println!(
+        "perfect: Hopf {pc:.10}, standing wave at A/h = {a}: p {:.10} f {:.8} Hz",
+        sw_a.p_inf,
+        sw_a.freq_hz()
+    );
+    // Per amplitude: [Hopf p, orbit p at a, orbit Hz at a, A/h at the perfect p] for (cos, sin).
+    let mut rows = Vec::new();
+    for amp in [1e-3, 1e-2, 5e-2] {
+        let shell = shell_with(&sys, vec![(2 * N, Trig::Cos, amp)]);
+        let branches = imperfect_branches(&shell, P_MAX, 2, 1e-10, &opts).unwrap();
+        let mut by_trig = [[0.0; 4]; 2];
+        for b in &branches {
+            let osc = ImperfectOscillation::new(&shell).with_lead(b.lead);
+            let near = nearest(&b.orbits, a);
+            let o = orbit_with_amplitude_near(&osc, near, a, b.p_c, b.omega, &opts).unwrap();
+            let at_p = orbit_at_p(&osc, &o, b.p_c, b.omega, sw_a.p_inf);
+            let k = (shell.system.basis[b.lead].trig == Trig::Sin) as usize;
+            by_trig[k] = [
+                b.p_c / pc - 1.0,
+                o.p_inf / sw_a.p_inf - 1.0,
+                o.freq_hz() / sw_a.freq_hz() - 1.0,
+                at_p.amplitude / a - 1.0,
+            ];
+        }
+        let lowest = lowest_stable_imperfect(&branches).unwrap();
+        println!(
+            "A0/h = {amp}: relative to the perfect (cos-led, sin-led): Hopf {:+.4e} {:+.4e}; at A/h = {a}: p {:+.4e} {:+.4e}, f {:+.4e} {:+.4e}; A/h at the perfect p {:+.4e} {:+.4e}; lowest stable p {:+.4e} (branch {}, A/h {})",
+            by_trig[0][0],
+            by_trig[1][0],
+            by_trig[0][1],
+            by_trig[1][1],
+            by_trig[0][2],
+            by_trig[1][2],
+            by_trig[0][3],
+            by_trig[1][3],
+            lowest.p_inf / pc - 1.0,
+            lowest.branch,
+            lowest.amplitude
+        );
+        rows.push((amp, by_trig, lowest.p_inf / pc - 1.0));
+    }
+    let names = ["Hopf p", "p at a", "Hz at a", "A/h at p"];
+    for (q, name) in names.iter().enumerate() {
+        let split: Vec<f64> = rows.iter().map(|r| r.1[0][q] - r.1[1][q]).collect();
+        let mean: Vec<f64> = rows.iter().map(|r| 0.5 * (r.1[0][q] + r.1[1][q])).collect();
+        let (s1, s2) = (split[1] / split[0], split[2] / split[1]);
+        let (m1, m2) = (mean[1] / mean[0], mean[2] / mean[1]);
+        println!(
+            "{name}: split {:.4e} {:.4e} {:.4e} (ratios {s1:.4}, {s2:.4}); mean {:.4e} {:.4e} {:.4e} (ratios {m1:.3}, {m2:.3})",
+            split[0], split[1], split[2], mean[0], mean[1], mean[2]
+        );
+        assert!((s1 / 10.0 - 1.0).abs() < 1e-2, "{name} split");
+        assert!((m1 / 100.0 - 1.0).abs() < 3e-2, "{name} mean");
+        // A/h at a fixed p∞ is ill-conditioned there (A ∝ √(p − p_c) and the
+        // Hopf shift at 5e-2, 1.1 % of p_c, is most of p − p_c = 1.26 %):
+        // from 1e-2 to 5e-2 only the others are in their asymptotic range.
+        if q < 3 {
+            assert!((s2 / 5.0 - 1.0).abs() < 2e-2, "{name} split");
+            assert!((m2 / 25.0 - 1.0).abs() < 6e-2, "{name} mean");
+        }
+    }
+    let low: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    println!(
+        "lowest stable p/p_c − 1: {low:?}, ratios {:.4} {:.4}",
+        low[1] / low[0],
+        low[2] / low[1]
+    );
+    assert!(low.iter().all(|d| *d < 0.0));
+    assert!(
+        (low[1] / low[0] / 10.0 - 1.0).abs() < 0.05 && (low[2] / low[1] / 5.0 - 1.0).abs() < 0.2
     );
 }
