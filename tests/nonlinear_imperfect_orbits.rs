@@ -619,3 +619,208 @@ fn orbits_tend_to_the_perfect_standing_wave_as_the_amplitude_vanishes() {
         (low[1] / low[0] / 10.0 - 1.0).abs() < 0.05 && (low[2] / low[1] / 5.0 - 1.0).abs() < 0.2
     );
 }
+
+/// One imperfect orbit against shooting (continuation.rs: Newton on the RK4
+/// period map with its variational equations, an independent solver): the
+/// stable orbit of the sin-led branch at A/h ≈ 0.086 and an unstable one of
+/// the cos-led branch (A₀/h = 0.02), shot at fixed p∞ from the harmonic
+/// balance's y(0) and T with K (the branch's monodromy steps) and 2K RK4
+/// steps. Asserted: the period and amplitude converge to the harmonic
+/// balance's at RK4's fourth order (the 2K error below 1/8 of the K error,
+/// or both below 1e-12 relative), the state y(0) within 1e-7 h, and the
+/// largest multiplier within 1e-7 of the harmonic balance's (interpolated
+/// Jacobians, the same steps) with the same verdict.
+#[test]
+fn an_imperfect_orbit_against_shooting() {
+    let sys = structural(40);
+    let shell = shell_with(&sys, vec![(2 * N, Trig::Cos, 0.02)]);
+    let opts = ContinuationOptions {
+        orbits: 4,
+        ..Default::default()
+    };
+    let branches = imperfect_branches(&shell, P_MAX, 2, 1e-10, &opts).unwrap();
+    for (b, k) in [(&branches[0], 2), (&branches[1], 3)] {
+        let osc = ImperfectOscillation::new(&shell).with_lead(b.lead);
+        let o = &b.orbits[k];
+        let steps = Scales::of_hopf(&osc, b.p_c, b.omega).steps;
+        let shoot = |k: usize| periodic_orbit(&osc, o.p_inf, &o.y0, o.period, k, &opts).unwrap();
+        let (s1, s2) = (shoot(steps), shoot(2 * steps));
+        let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+        let (t1, t2) = (rel(s1.period, o.period), rel(s2.period, o.period));
+        let (a1, a2) = (
+            rel(s1.amplitude, o.amplitude),
+            rel(s2.amplitude, o.amplitude),
+        );
+        let h = osc.length_scale();
+        let dy = s2
+            .y0
+            .iter()
+            .zip(&o.y0)
+            .take(osc.coordinates())
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max)
+            / h;
+        println!(
+            "p {:.8}, A/h {:.6}: period {t1:.2e} ({steps} steps), {t2:.2e} (2×); amplitude {a1:.2e}, {a2:.2e}; \
+             y(0) {dy:.2e} h; |μ|max HB {:.9}, shooting {:.9} / {:.9}",
+            o.p_inf, o.amplitude, o.floquet_max, s1.floquet_max, s2.floquet_max
+        );
+        assert!(t2 < t1 / 8.0 || t1 < 1e-12);
+        assert!(a2 < a1 / 8.0 || a1 < 1e-12);
+        assert!(dy < 1e-7);
+        assert!((s1.floquet_max - o.floquet_max).abs() < 1e-7);
+        assert_eq!(s1.stable, o.stable);
+    }
+    assert!(branches[0].orbits[2].stable && !branches[1].orbits[3].stable);
+}
+
+/// RK4 of the shell's own field (`ImperfectShell::vector_field`, the state
+/// y = q_s + x: not the periodic system's) from `y0` at p∞ for `periods`
+/// periods of `steps` steps; at each maximum of q_lead (q̇_lead from + to −,
+/// the state linearly interpolated in the step): the distance
+/// `max_i |y_i − y_ref,i|` (q in h, q̇ in ω h) to the orbit's state there
+/// (`y_ref`: its y(0), a maximum of q_lead by the phase condition), and the
+/// distance `max_{i ∈ off} |q_i| / h` from the orbit's fixed subspace.
+#[allow(clippy::too_many_arguments)]
+fn distances_at_maxima(
+    shell: &ImperfectShell,
+    lead: usize,
+    p: f64,
+    y0: &[f64],
+    y_ref: &[f64],
+    off: &[usize],
+    period: f64,
+    steps: usize,
+    periods: usize,
+) -> Vec<(f64, f64)> {
+    let n = shell.system.basis_size();
+    let (h, w) = (shell.system.h, 2.0 * PI / period);
+    let dt = period / steps as f64;
+    let mut rk = shellflutter::nonlinear::orbits::rk4::Rk4::new(2 * n);
+    let mut f = |y: &[f64], dy: &mut [f64]| shell.vector_field(p, y, dy);
+    let mut y = y0.to_vec();
+    let mut out = Vec::new();
+    for _ in 0..periods * steps {
+        let prev = y.clone();
+        rk.step(&mut f, &mut y, dt);
+        let (v0, v1) = (prev[n + lead], y[n + lead]);
+        if v0 > 0.0 && v1 <= 0.0 {
+            let s = v0 / (v0 - v1);
+            let at: Vec<f64> = (0..2 * n).map(|i| prev[i] + s * (y[i] - prev[i])).collect();
+            let d = (0..2 * n)
+                .map(|i| (at[i] - y_ref[i]).abs() / if i < n { h } else { w * h })
+                .fold(0.0, f64::max);
+            let o = off.iter().map(|&i| at[i].abs() / h).fold(0.0, f64::max);
+            out.push((d, o));
+        }
+    }
+    out
+}
+
+/// The monodromy's block on the coordinates `off` (and their velocities):
+/// its leading multiplier and the real part of its eigenvector as a state
+/// perturbation of 2N entries, max |q_i| = `size`.
+fn leading_off_block(m: &faer::Mat<f64>, n: usize, off: &[usize], size: f64) -> (f64, Vec<f64>) {
+    let idx: Vec<usize> = off
+        .iter()
+        .copied()
+        .chain(off.iter().map(|i| n + i))
+        .collect();
+    let blk = faer::Mat::<f64>::from_fn(idx.len(), idx.len(), |r, c| m[(idx[r], idx[c])]);
+    let evd = blk.eigen().unwrap();
+    let ev = evd.S().column_vector();
+    let k = (0..idx.len())
+        .max_by(|&a, &b| ev[a].norm().total_cmp(&ev[b].norm()))
+        .unwrap();
+    let u = evd.U();
+    let mut v = vec![0.0; 2 * n];
+    for (r, &i) in idx.iter().enumerate() {
+        v[i] = u[(r, k)].re;
+    }
+    let big = off.iter().map(|&i| v[i].abs()).fold(0.0, f64::max);
+    v.iter_mut().for_each(|x| *x *= size / big);
+    (ev[k].norm(), v)
+}
+
+/// The time-simulation witness of the lowest stable cycle (the issue's
+/// check, as the perfect shell's `nonlinear_waves_witness`): A₀/h = 0.02 of
+/// cos 2nθ, where the lowest stable cycle is the sin-led branch from the
+/// first Hopf point. RK4 of the shell's own field (not the periodic system
+/// the orbits were found on) for 2000 periods at the branch's monodromy
+/// steps, from the orbit's state disturbed by 1e-3 h along the leading
+/// Floquet vector of the block off its fixed subspace (the coordinates its
+/// reflection reverses: the field keeps the subspace, so the monodromy is
+/// block diagonal and that block decides the verdict). Asserted: at the
+/// stable orbit (A/h 0.086; leading off-block |μ| 0.99992, a complex pair)
+/// the distance from the subspace at the lead's maxima shrinks (last 100
+/// maxima below the first) and the state stays within the disturbance of
+/// the orbit (measured 0.625 of the first: the pair turns the disturbance
+/// by 0.59 rad over the run, between the real and imaginary parts of its
+/// vector, so |μ|¹⁹⁹⁹ = 0.855 is not its exact ratio); at the unstable
+/// cos-led orbit of the same size (a real multiplier 1.00046 off κ's
+/// subspace) it grows as that multiplier says, μ²⁰⁰⁰ = 2.4905, within 1 %
+/// (measured 2.4898; the disturbance's own nonlinearity is 1 % of the orbit). RK4's own orbit is 1e-11 h from
+/// the harmonic balance's (the shooting test), far below the disturbance.
+/// Ignored (2 × 55 s): `cargo test --release --test nonlinear_imperfect_orbits -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn time_simulation_stays_on_the_stable_orbit_and_leaves_the_unstable_one() {
+    let sys = structural(40);
+    let shell = shell_with(&sys, vec![(2 * N, Trig::Cos, 0.02)]);
+    let opts = ContinuationOptions {
+        orbits: 4,
+        ..Default::default()
+    };
+    let branches = imperfect_branches(&shell, P_MAX, 2, 1e-10, &opts).unwrap();
+    let act = O2Action::of_system(&shell.system);
+    let n = shell.system.basis_size();
+    let h = shell.system.h;
+    let periods = 2000;
+    for (b, k, stable) in [(&branches[0], 2, true), (&branches[1], 2, false)] {
+        let osc = ImperfectOscillation::new(&shell).with_lead(b.lead);
+        let o = &b.orbits[k];
+        assert_eq!(o.stable, stable);
+        let cos_led = shell.system.basis[b.lead].trig == Trig::Cos;
+        let off: Vec<usize> = (0..n)
+            .filter(|&i| {
+                let mut e = vec![0.0; n];
+                e[i] = 1.0;
+                branch_reflection(&act, cos_led, &e)[i] < 0.0
+            })
+            .collect();
+        let (mu, v) = leading_off_block(&o.monodromy.as_ref().unwrap().1, n, &off, 1e-3 * h);
+        let y_ref = osc.absolute(o.p_inf, &o.y0);
+        let y0: Vec<f64> = y_ref.iter().zip(&v).map(|(a, b)| a + b).collect();
+        let steps = Scales::of_hopf(&osc, b.p_c, b.omega).steps;
+        let t = std::time::Instant::now();
+        let d = distances_at_maxima(
+            &shell, b.lead, o.p_inf, &y0, &y_ref, &off, o.period, steps, periods,
+        );
+        let last =
+            |f: fn(&(f64, f64)) -> f64| d[d.len() - 100..].iter().map(f).fold(0.0f64, f64::max);
+        let (to_orbit, to_sub) = (last(|x| x.0), last(|x| x.1));
+        let end = d[d.len() - 1].1 / d[0].1;
+        let predicted = mu.powi(d.len() as i32 - 1);
+        println!(
+            "p {:.6}, A/h {:.4}, |μ|max {:.6}, off-block |μ| {mu:.6}: {} maxima in {:.1} s; to the orbit {:.3e} \
+             first, {:.3e} last 100; off the subspace {:.3e} first, {:.3e} last 100, last/first {end:.4} \
+             (μ^{} = {predicted:.4})",
+            o.p_inf,
+            o.amplitude,
+            o.floquet_max,
+            d.len(),
+            t.elapsed().as_secs_f64(),
+            d[0].0,
+            to_orbit,
+            d[0].1,
+            to_sub,
+            d.len() - 1
+        );
+        assert!(d.len() + 10 >= periods);
+        if stable {
+            assert!(to_sub < d[0].1 && to_orbit < 2.0 * d[0].0);
+        } else {
+            assert!((end / predicted - 1.0).abs() < 0.01);
+        }
+    }
+}
