@@ -22,6 +22,7 @@ use shellflutter::nonlinear::orbits::harmonic_balance::{
 use shellflutter::nonlinear::orbits::periodic::{
     PeriodicOrbit, PeriodicSystem, Scales, floquet_multipliers,
 };
+use shellflutter::nonlinear::waves::bifurcation::BifurcationKind;
 use shellflutter::nonlinear::waves::imperfect::{
     ImperfectBranch, imperfect_branches, lowest_stable_imperfect,
 };
@@ -301,7 +302,8 @@ fn print_branch(shell: &ImperfectShell, b: &ImperfectBranch) {
 /// first orbit, so the lowest stable cycle is its Hopf point; the orbits of
 /// the second are unstable from the start (the first pair is already
 /// unstable there), and the first branch loses stability at a finite
-/// amplitude (the multipliers that cross are printed).
+/// amplitude, at a located torus (a complex pair through |μ| = 1 within
+/// 1e-6, between the last stable and the first unstable orbit).
 #[test]
 fn both_split_hopf_points_have_their_branch() {
     let sys = structural(40);
@@ -374,6 +376,34 @@ fn both_split_hopf_points_have_their_branch() {
         o.amplitude,
         mu.iter().take(4).map(|z| (z.re, z.im)).collect::<Vec<_>>()
     );
+    for (i, b) in branches.iter().enumerate() {
+        for f in &b.bifurcations {
+            println!(
+                "branch {i}: {} between orbits {} and {}: p {:.8}, A/h {:.6}, {:.4} Hz, μ = {:.9} {:+.3e}i (|μ| {:.9})",
+                f.kind.as_str(),
+                f.orbit,
+                f.orbit + 1,
+                f.p_inf,
+                f.amplitude,
+                f.freq_hz,
+                f.multiplier.re,
+                f.multiplier.im,
+                f.multiplier.norm()
+            );
+        }
+        for note in &b.notes {
+            println!("branch {i}: {note}");
+        }
+    }
+    // The stable stretch of the first branch ends at a located torus
+    // (a complex pair through |μ| = 1, to the bracketing's tolerance).
+    let torus = first
+        .bifurcations
+        .iter()
+        .find(|f| f.kind == BifurcationKind::Torus && f.orbit + 1 == lost)
+        .expect("a torus where the first branch loses stability");
+    assert!((torus.multiplier.norm() - 1.0).abs() < 1e-6);
+    assert!(torus.p_inf > first.orbits[lost - 1].p_inf && torus.p_inf < o.p_inf);
     let lowest = lowest_stable_imperfect(&branches).unwrap();
     println!("lowest stable: {lowest:?}");
     assert_eq!(

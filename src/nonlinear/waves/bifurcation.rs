@@ -376,7 +376,7 @@ fn sw_stability(
 /// conjugation), None when there are none (module docs): continuous, zero
 /// exactly where a factor is, and linear in the critical factor near its
 /// zero (the bracketing secant converges as on a smooth function).
-fn signed_nearest(factors: impl Iterator<Item = Complex64>) -> Option<f64> {
+pub(super) fn signed_nearest(factors: impl Iterator<Item = Complex64>) -> Option<f64> {
     let (mut prod_arg, mut nearest, mut any) = (0.0f64, f64::INFINITY, false);
     for f in factors {
         if f.norm() == 0.0 {
@@ -389,7 +389,7 @@ fn signed_nearest(factors: impl Iterator<Item = Complex64>) -> Option<f64> {
     any.then(|| prod_arg.cos().signum() * nearest)
 }
 
-fn pairs(z: &[Complex64]) -> impl Iterator<Item = (Complex64, Complex64)> + '_ {
+pub(super) fn pairs(z: &[Complex64]) -> impl Iterator<Item = (Complex64, Complex64)> + '_ {
     (0..z.len()).flat_map(move |i| (i + 1..z.len()).map(move |j| (z[i], z[j])))
 }
 

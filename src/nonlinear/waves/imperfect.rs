@@ -10,7 +10,16 @@
 //!          (continuation::continue_branch_until, the perfect shell's start and steps)
 //! lead     the lead mode or its sin companion, whichever the critical eigenvector moves more
 //! orbits   harmonic balance in the whole basis; stability: the whole basis' monodromy
+//! bifurcations  test functions of all multipliers but the time shift's (bifurcation.rs):
+//!          μ through +1 (fold or branch point), −1 (period doubling), a complex pair
+//!          through |μ| = 1 (torus), located between orbits by bracketing on q_lead(0)/h
 //! ```
+//!
+//! The multipliers: the whole monodromy deflated by its one trivial
+//! eigenvector ẏ(0) (the time shift). The perfect shell's companion block
+//! has a second, the rotation's (symmetry.rs); an imperfection of k > 0
+//! takes it away, so none is set aside for it here (the perfect shell's
+//! `standing_wave_stability` would wrongly drop a multiplier near 1).
 //!
 //! **What the imperfection leaves of O(2).** The perfect shell is equivariant
 //! under every rotation R(φ) and the reflection κ: θ → −θ (symmetry.rs). A
@@ -40,12 +49,18 @@
 //! there the perfect shell's wave analysis applies unchanged to the
 //! imperfect field.
 
+use super::bifurcation::{Bifurcation, BifurcationKind, pairs, signed_nearest};
+use super::travelling::bracketed_zero;
 use crate::error::{Error, Result};
 use crate::nonlinear::model::imperfection::{ImperfectOscillation, ImperfectShell};
 use crate::nonlinear::orbits::continuation::{
-    BranchEnd, ContinuationOptions, HopfType, continue_branch_until,
+    BranchEnd, ContinuationOptions, HopfType, continue_branch_until, orbit_with_amplitude_between,
 };
-use crate::nonlinear::orbits::periodic::{PeriodicOrbit, PeriodicSystem};
+use crate::nonlinear::orbits::periodic::{
+    PeriodicOrbit, PeriodicSystem, deflated, floquet_multipliers,
+};
+use faer::Mat;
+use num_complex::Complex64;
 
 /// The branch born at one Hopf point of the imperfect shell.
 #[derive(Debug, Clone)]
@@ -59,6 +74,9 @@ pub struct ImperfectBranch {
     /// Orbits of x (about the static equilibrium), stability in the whole basis.
     pub orbits: Vec<PeriodicOrbit>,
     pub end: BranchEnd,
+    /// Its located bifurcations (by orbit), and why others were not located.
+    pub bifurcations: Vec<Bifurcation>,
+    pub notes: Vec<String>,
 }
 
 /// The lowest stable limit cycle over the branches.
@@ -134,6 +152,10 @@ pub fn imperfect_branches(
             let osc = ImperfectOscillation::new(shell).with_lead(lead);
             let (orbits, end) = continue_branch_until(&osc, p_c, omega, opts, |o| Ok(o.stable))?;
             let hopf_type = HopfType::from_first_orbit(p_c, orbits[0].p_inf);
+            let (bifurcations, mut notes) = branch_bifurcations(&osc, &orbits, p_c, omega, opts)?;
+            if let Some(why) = end.failure() {
+                notes.insert(0, why.to_string());
+            }
             Ok(ImperfectBranch {
                 p_c,
                 omega,
@@ -141,16 +163,18 @@ pub fn imperfect_branches(
                 hopf_type,
                 orbits,
                 end,
+                bifurcations,
+                notes,
             })
         })
         .collect()
 }
 
-/// The lowest p∞ of an orbit stable in the whole basis over `branches`, or
-/// the Hopf point of a supercritical branch whose first orbit is stable
-/// (its stable orbits shrink onto it); `None` when no orbit is stable. The
-/// perfect shell's rule ([`super::branches::lowest_stable`]) without its
-/// located bifurcations, which are not searched for here.
+/// The lowest p∞ of an orbit stable in the whole basis over `branches`, of
+/// a located bifurcation next to a stable orbit (a stable stretch ends
+/// there), or the Hopf point of a supercritical branch whose first orbit is
+/// stable (its stable orbits shrink onto it); `None` when no orbit is
+/// stable: the perfect shell's rule ([`super::branches::lowest_stable`]).
 pub fn lowest_stable_imperfect(branches: &[ImperfectBranch]) -> Option<ImperfectStable> {
     let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
     let mut best: Option<ImperfectStable> = None;
@@ -176,6 +200,186 @@ pub fn lowest_stable_imperfect(branches: &[ImperfectBranch]) -> Option<Imperfect
                 freq_hz: o.freq_hz(),
             });
         }
+        let stable = |i: usize| b.orbits.get(i).is_some_and(|o| o.stable);
+        for f in &b.bifurcations {
+            if stable(f.orbit) || stable(f.orbit + 1) {
+                offer(ImperfectStable {
+                    branch: k,
+                    p_inf: f.p_inf,
+                    amplitude: f.amplitude,
+                    freq_hz: f.freq_hz,
+                });
+            }
+        }
     }
     best
+}
+
+/// The Floquet multipliers of a harmonic-balance orbit of `s` in the whole
+/// basis without the trivial one: its monodromy (the harmonic balance's)
+/// deflated by ẏ(0) = f(y(0)), velocities scaled by 1/ω₀ so the reflector
+/// mixes entries of one order ([`deflated`]).
+pub fn nontrivial_multipliers<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    o: &PeriodicOrbit,
+) -> Result<Vec<Complex64>> {
+    let (_, m) = o.monodromy.as_ref().ok_or_else(|| {
+        Error::Other("imperfect orbit: no monodromy (a harmonic-balance orbit has one)".into())
+    })?;
+    let n2 = m.nrows();
+    let w0 = 2.0 * std::f64::consts::PI / o.period;
+    let sc = |i: usize| if i < n2 / 2 { 1.0 } else { 1.0 / w0 };
+    let mut f = vec![0.0; n2];
+    s.vector_field(o.p_inf, &o.y0, &mut f);
+    let scaled = Mat::from_fn(n2, n2, |r, c| m[(r, c)] * sc(r) / sc(c));
+    let v: Vec<f64> = f.iter().enumerate().map(|(i, x)| x * sc(i)).collect();
+    let eig = |b: &Mat<f64>| {
+        floquet_multipliers(b, o.period).ok_or_else(|| {
+            Error::Eigen(format!(
+                "Floquet multipliers at p_inf = {}: no convergence",
+                o.p_inf
+            ))
+        })
+    };
+    match deflated(&scaled, &v) {
+        Some((_, rest, _)) => eig(&rest),
+        None => {
+            let mut mu = eig(m)?;
+            if let Some(k) =
+                (0..mu.len()).min_by(|&a, &b| (mu[a] - 1.0).norm().total_cmp(&(mu[b] - 1.0).norm()))
+            {
+                mu.remove(k);
+            }
+            Ok(mu)
+        }
+    }
+}
+
+/// The test function of `kind` on the non-trivial multipliers `mu`
+/// (bifurcation.rs: sign(∏)·min |factor|); the fold's stands for a real
+/// multiplier through +1 (a fold of p or a branch point: without the
+/// rotation's neutral direction the two are told apart by p along the branch).
+fn test_function(kind: BifurcationKind, mu: &[Complex64]) -> Option<f64> {
+    match kind {
+        BifurcationKind::Fold | BifurcationKind::BranchPoint => {
+            signed_nearest(mu.iter().map(|z| z - 1.0))
+        }
+        BifurcationKind::PeriodDoubling => signed_nearest(mu.iter().map(|z| z + 1.0)),
+        BifurcationKind::Torus => signed_nearest(pairs(mu).map(|(a, b)| a * b - 1.0)),
+    }
+}
+
+/// The critical multiplier of `kind` at a located point; `None` for a torus
+/// factor whose pair is real (a neutral saddle, no bifurcation).
+fn critical(kind: BifurcationKind, mu: &[Complex64]) -> Option<Complex64> {
+    let nearest = |target: f64| {
+        mu.iter()
+            .copied()
+            .min_by(|a, b| (a - target).norm().total_cmp(&(b - target).norm()))
+    };
+    match kind {
+        BifurcationKind::Fold | BifurcationKind::BranchPoint => nearest(1.0),
+        BifurcationKind::PeriodDoubling => nearest(-1.0),
+        BifurcationKind::Torus => {
+            let (a, _) = pairs(mu).min_by(|x, y| {
+                (x.0 * x.1 - 1.0)
+                    .norm()
+                    .total_cmp(&(y.0 * y.1 - 1.0).norm())
+            })?;
+            (a.im.abs() > 1e-6 * a.norm()).then_some(if a.im < 0.0 { a.conj() } else { a })
+        }
+    }
+}
+
+/// The bifurcations between consecutive orbits of a branch of `osc`: where
+/// a test function changes sign, located by [`bracketed_zero`] on
+/// q_lead(0)/h over amplitude-prescribed orbits (as the perfect shell's
+/// standing waves are); a real +1 crossing is a fold where p∞ turns between
+/// the two orbits' neighbours, else a branch point. Returns them and why
+/// any sign change was not located.
+pub fn branch_bifurcations(
+    osc: &ImperfectOscillation<'_>,
+    orbits: &[PeriodicOrbit],
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+) -> Result<(Vec<Bifurcation>, Vec<String>)> {
+    let (lead, h) = (osc.lead(), osc.length_scale());
+    let mu: Vec<Vec<Complex64>> = orbits
+        .iter()
+        .map(|o| nontrivial_multipliers(osc, o))
+        .collect::<Result<_>>()?;
+    let (mut found, mut notes) = (Vec::new(), Vec::new());
+    for kind in [
+        BifurcationKind::Fold,
+        BifurcationKind::PeriodDoubling,
+        BifurcationKind::Torus,
+    ] {
+        for k in 0..orbits.len().saturating_sub(1) {
+            let (Some(ga), Some(gb)) =
+                (test_function(kind, &mu[k]), test_function(kind, &mu[k + 1]))
+            else {
+                continue;
+            };
+            if ga * gb >= 0.0
+                || (kind == BifurcationKind::Torus
+                    && critical(kind, &mu[k]).is_none()
+                    && critical(kind, &mu[k + 1]).is_none())
+            {
+                continue;
+            }
+            type Point = (PeriodicOrbit, Vec<Complex64>);
+            let at = |near: &Point, other: &Point, a: f64| -> Result<Point> {
+                let o = orbit_with_amplitude_between(osc, &near.0, &other.0, a, p_c, omega, opts)?;
+                let m = nontrivial_multipliers(osc, &o)?;
+                Ok((o, m))
+            };
+            let located = match bracketed_zero(
+                (orbits[k].clone(), mu[k].clone()),
+                (orbits[k + 1].clone(), mu[k + 1].clone()),
+                |pt: &Point| test_function(kind, &pt.1).unwrap_or(0.0),
+                |pt: &Point| pt.0.y0[lead] / h,
+                at,
+            ) {
+                Ok(l) => l,
+                Err(e) => {
+                    notes.push(format!(
+                        "{} between orbits {k} and {} not located: {e}",
+                        kind.as_str(),
+                        k + 1
+                    ));
+                    continue;
+                }
+            };
+            let Some(multiplier) = critical(kind, &located.1) else {
+                continue;
+            };
+            let kind = match kind {
+                BifurcationKind::Fold => {
+                    let p = |i: usize| orbits[i.min(orbits.len() - 1)].p_inf;
+                    let d = [
+                        p(k) - p(k.saturating_sub(1)),
+                        p(k + 1) - p(k),
+                        p(k + 2) - p(k + 1),
+                    ];
+                    if d[0] * d[1] < 0.0 || d[1] * d[2] < 0.0 || d[0] * d[2] < 0.0 {
+                        BifurcationKind::Fold
+                    } else {
+                        BifurcationKind::BranchPoint
+                    }
+                }
+                other => other,
+            };
+            found.push(Bifurcation {
+                kind,
+                orbit: k,
+                p_inf: located.0.p_inf,
+                amplitude: located.0.amplitude,
+                freq_hz: located.0.freq_hz(),
+                multiplier,
+            });
+        }
+    }
+    found.sort_by_key(|b| b.orbit);
+    Ok((found, notes))
 }
