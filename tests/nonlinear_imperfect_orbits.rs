@@ -24,7 +24,7 @@ use shellflutter::nonlinear::orbits::periodic::{
 };
 use shellflutter::nonlinear::waves::bifurcation::BifurcationKind;
 use shellflutter::nonlinear::waves::imperfect::{
-    ImperfectBranch, imperfect_branches, lowest_stable_imperfect,
+    ImperfectBranch, OrbitSpace, imperfect_branches, imperfect_branches_in, lowest_stable_imperfect,
 };
 use shellflutter::nonlinear::waves::symmetry::{FixedSubspace, O2Action};
 use shellflutter::nonlinear::{BasisSpec, NonlinearOptions, StructureOptions, Trig};
@@ -291,7 +291,13 @@ fn print_branch(shell: &ImperfectShell, b: &ImperfectBranch) {
 }
 
 /// The branches of both split Hopf points of a cos 2nθ shape (A₀/h = 0.02),
-/// in the whole basis. Asserted: two branches born at the two Hopf points of
+/// in the whole basis ([`OrbitSpace::Whole`]), and the same on the kept
+/// reflections' fixed subspaces (the default): the same orbits to 1e-10 in
+/// p∞ and 1e-9 in A/h (two Newton solutions of one orbit at the harmonic
+/// balance's 1e-12), largest multipliers to 1e-7 (two monodromies:
+/// interpolated on the last Newton pass and on the converged series), the
+/// same verdicts and bifurcations (p∞ to 1e-8: the bracketing's 1e-9 in
+/// q_lead). Asserted of the whole basis: two branches born at the two Hopf points of
 /// `hopf_points`, one measured on the sin mode and one on the cos mode; each
 /// orbit lies in the fixed subspace of the reflection that its Hopf
 /// eigenvector has (κ for the cos one, θ → π/n − θ for the sin one: the two
@@ -313,12 +319,37 @@ fn both_split_hopf_points_have_their_branch() {
         ..Default::default()
     };
     let t = std::time::Instant::now();
-    let branches = imperfect_branches(&shell, P_MAX, 2, 1e-10, &opts).unwrap();
+    let branches =
+        imperfect_branches_in(&shell, P_MAX, 2, 1e-10, &opts, OrbitSpace::Whole).unwrap();
+    let t_whole = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let reduced = imperfect_branches(&shell, P_MAX, 2, 1e-10, &opts).unwrap();
     println!(
-        "two branches of {} orbits in {:.2} s",
+        "two branches of {} orbits in {t_whole:.2} s (whole basis), {:.2} s (on the subspaces)",
         opts.orbits,
         t.elapsed().as_secs_f64()
     );
+    // The same orbits and verdicts on the kept reflections' subspaces.
+    let (mut dp, mut da, mut dm, mut dq) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (b, r) in branches.iter().zip(&reduced) {
+        assert!(b.subspace.is_none() && r.subspace.is_some());
+        assert_eq!((b.lead, b.orbits.len()), (r.lead, r.orbits.len()));
+        for (x, y) in b.orbits.iter().zip(&r.orbits) {
+            dp = dp.max((x.p_inf / y.p_inf - 1.0).abs());
+            da = da.max((x.amplitude / y.amplitude - 1.0).abs());
+            dm = dm.max((x.floquet_max - y.floquet_max).abs());
+            assert_eq!(x.stable, y.stable);
+        }
+        assert_eq!(b.bifurcations.len(), r.bifurcations.len());
+        for (x, y) in b.bifurcations.iter().zip(&r.bifurcations) {
+            assert_eq!(x.kind, y.kind);
+            dq = dq.max((x.p_inf / y.p_inf - 1.0).abs());
+        }
+    }
+    println!(
+        "whole basis against subspaces: p {dp:.1e}, A/h {da:.1e}, |μ|max {dm:.1e}, bifurcation p {dq:.1e}"
+    );
+    assert!(dp < 1e-10 && da < 1e-9 && dm < 1e-7 && dq < 1e-8);
     let hopf = shell.hopf_points(P_MAX, 2, 1e-10).unwrap();
     assert_eq!(branches.len(), 2);
     let act = O2Action::of_system(&shell.system);
@@ -853,4 +884,57 @@ fn time_simulation_stays_on_the_stable_orbit_and_leaves_the_unstable_one() {
             assert!((end / predicted - 1.0).abs() < 0.01);
         }
     }
+}
+
+/// The cost target: an imperfect boundary job (both branches in the
+/// whole basis, their bifurcations) against the perfect shell's (the
+/// standing wave on its subspace with its full-basis multipliers and
+/// bifurcations, the travelling wave with its), the same basis (not
+/// condensed: the imperfection refuses it) and orbit budget, interleaved
+/// three times, the medians compared. Asserted: at most 2×. **Not met
+/// today**: this test fails, at 2.6–2.7× (0.380 s against 0.145 s at load
+/// ~3; 3.5× before the branches were solved on the kept reflections'
+/// subspaces). The imperfect job has two standing-wave branches and their
+/// bifurcations where the perfect one has one and a travelling wave of
+/// relative equilibria (cheap); the monodromies (752 RK4 steps a period,
+/// set by the uncondensed axisymmetric modes) are most of each branch.
+/// Ignored (timing): `cargo test --release --test nonlinear_imperfect_orbits cost -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn imperfect_boundary_costs_at_most_twice_the_perfect_one() {
+    use shellflutter::nonlinear::waves::branches::{standing_in_full_basis, travelling_branch};
+    let sys = structural(40);
+    let zero = shell_with(&sys, vec![(2 * N, Trig::Cos, 0.0)]);
+    let shell = shell_with(&sys, vec![(2 * N, Trig::Cos, 0.02)]);
+    let opts = ContinuationOptions {
+        orbits: 10,
+        ..Default::default()
+    };
+    let perfect = &zero.system;
+    let act = O2Action::of_system(perfect);
+    let (mut tp, mut ti) = (Vec::new(), Vec::new());
+    for _ in 0..3 {
+        let t = std::time::Instant::now();
+        let sub = FixedSubspace::reflection_fixed(perfect, &act).unwrap();
+        let (pc, w) = hopf_point(&sub, P_MAX, 1e-10).unwrap();
+        let sw = continue_branch(&sub, pc, w, &opts).unwrap();
+        let st = standing_in_full_basis(perfect, &sub, &sw, &[], pc, w, &opts).unwrap();
+        let tw = travelling_branch(perfect, &act, pc, w, &opts).unwrap();
+        tp.push(t.elapsed().as_secs_f64());
+        assert_eq!(st.stability.len(), sw.len());
+        assert!(!tw.waves.is_empty());
+        let t = std::time::Instant::now();
+        let b = imperfect_branches(&shell, P_MAX, 2, 1e-10, &opts).unwrap();
+        ti.push(t.elapsed().as_secs_f64());
+        assert_eq!(b.len(), 2);
+    }
+    tp.sort_by(f64::total_cmp);
+    ti.sort_by(f64::total_cmp);
+    println!(
+        "perfect boundary job {:.3} s, imperfect {:.3} s (medians of 3): ratio {:.2}",
+        tp[1],
+        ti[1],
+        ti[1] / tp[1]
+    );
+    assert!(ti[1] <= 2.0 * tp[1]);
 }

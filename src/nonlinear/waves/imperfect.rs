@@ -9,7 +9,8 @@
 //!          critical eigenvector about y_s is the first harmonic, x = 0 (q = q_s) the mean
 //!          (continuation::continue_branch_until, the perfect shell's start and steps)
 //! lead     the lead mode or its sin companion, whichever the critical eigenvector moves more
-//! orbits   harmonic balance in the whole basis; stability: the whole basis' monodromy
+//! orbits   harmonic balance (on a kept reflection's fixed subspace where there is one);
+//!          stability: the whole basis' monodromy
 //! bifurcations  test functions of all multipliers but the time shift's (bifurcation.rs):
 //!          μ through +1 (fold or branch point), −1 (period doubling), a complex pair
 //!          through |μ| = 1 (torus), located between orbits by bracketing on q_lead(0)/h
@@ -28,7 +29,7 @@
 //! −A (a shape's sign is a rotation); a sin kθ shape keeps the reflection
 //! about θ = π/(2k) instead of κ; shapes of several k keep what they share.
 //! For k = 2n (the shape that splits the (cos nθ, sin nθ) pair at first
-//! order) two reflections survive, κ and κ R(π/n) (θ → π/n − θ), whose fixed
+//! order) two reflections survive, κ and R(π/n) κ (θ → π/n − θ), whose fixed
 //! subspaces hold the two split Hopf points' eigenvectors: {cos nθ, cos 2nθ,
 //! n = 0} and {sin nθ, cos 2nθ, n = 0}. Of the perfect shell's circle of
 //! standing waves (one per orientation) these two survive, pinned to the
@@ -42,22 +43,38 @@
 //! pattern rotating past w₀ sees its stiffness change with the angle, so
 //! there is no travelling wave of constant shape; what is left of it is
 //! genuinely periodic (or quasi-periodic) in the whole basis. Every branch
-//! here is therefore an orbit of the harmonic balance in the whole basis,
-//! and no orbit is assumed to lie on a fixed subspace (those of a cos 2nθ
-//! shape hold the two branches to round-off: `tests/nonlinear_imperfect_orbits.rs`
-//! checks it, it is not used). An axisymmetric shape (k = 0) keeps O(2):
-//! there the perfect shell's wave analysis applies unchanged to the
-//! imperfect field.
+//! here is therefore an orbit of the harmonic balance. Where the shell keeps
+//! a reflection that the Hopf eigenvector has (κ or θ → π/n − θ, checked on
+//! the field to round-off), the orbits are solved on its fixed subspace, as
+//! the perfect shell's standing waves are, and their monodromy assembled in
+//! the whole basis from the subspace's and the other block's
+//! ([`OrbitSpace::Symmetric`], the default); otherwise, and as its check
+//! ([`OrbitSpace::Whole`]), in the whole basis. The other block has no
+//! neutral multiplier (the perfect shell's companion block has the
+//! rotation's). An axisymmetric shape (k = 0) keeps O(2): there the perfect
+//! shell's wave analysis applies unchanged to the imperfect field.
+//!
+//! Where a branch loses stability is the point of the modal interactions:
+//! on the seed case (`tests/nonlinear_imperfect_orbits.rs`) the first
+//! branch's stable stretch ends at a torus with |arg μ| = 4e-4 (a slow
+//! modulation of the standing wave; whether the motion beyond it is what
+//! is left of the perfect shell's travelling wave is not followed here), and the
+//! second branch has a branch point (a real μ through 1 off its subspace:
+//! orbits that are neither standing wave bifurcate there).
 
 use super::bifurcation::{Bifurcation, BifurcationKind, pairs, signed_nearest};
+use super::symmetry::FixedSubspace;
 use super::travelling::bracketed_zero;
 use crate::error::{Error, Result};
 use crate::nonlinear::model::imperfection::{ImperfectOscillation, ImperfectShell};
 use crate::nonlinear::orbits::continuation::{
-    BranchEnd, ContinuationOptions, HopfType, continue_branch_until, orbit_with_amplitude_between,
+    BranchEnd, ContinuationOptions, HopfType, PeriodicSolver, continue_branch_until,
+    orbit_with_amplitude_between,
 };
+use crate::nonlinear::orbits::fourier::FourierSeries;
+use crate::nonlinear::orbits::harmonic_balance::monodromy_interpolated;
 use crate::nonlinear::orbits::periodic::{
-    PeriodicOrbit, PeriodicSystem, deflated, floquet_multipliers,
+    PeriodicOrbit, PeriodicSystem, Scales, deflated, floquet_max, floquet_multipliers,
 };
 use faer::Mat;
 use num_complex::Complex64;
@@ -71,6 +88,9 @@ pub struct ImperfectBranch {
     /// The basis coordinate the amplitudes are measured on.
     pub lead: usize,
     pub hopf_type: HopfType,
+    /// The coordinates of the fixed subspace its orbits were solved on
+    /// (`None`: the whole basis); its orbits are given in the whole basis.
+    pub subspace: Option<Vec<usize>>,
     /// Orbits of x (about the static equilibrium), stability in the whole basis.
     pub orbits: Vec<PeriodicOrbit>,
     pub end: BranchEnd,
@@ -91,6 +111,28 @@ pub struct ImperfectStable {
     pub freq_hz: f64,
 }
 
+/// The critical eigenvector (2N entries) of the linearisation of `osc`
+/// about its static equilibrium at the Hopf point `(p_c, ω)`: the
+/// eigenvalue nearest iω.
+fn hopf_eigenvector(
+    osc: &ImperfectOscillation<'_>,
+    p_c: f64,
+    omega: f64,
+) -> Result<Vec<Complex64>> {
+    let n2 = 2 * osc.coordinates();
+    let a = osc.vector_field_jacobian(p_c, &vec![0.0; n2]);
+    let evd = a.eigen().map_err(|e| Error::Eigen(format!("{e:?}")))?;
+    let ev = evd.S().column_vector();
+    let best = (0..n2)
+        .min_by(|&i, &j| {
+            let d = |k: usize| ev[k].re.abs() + (ev[k].im - omega).abs();
+            d(i).total_cmp(&d(j))
+        })
+        .ok_or_else(|| Error::Other("imperfection: empty basis".into()))?;
+    let u = evd.U();
+    Ok((0..n2).map(|i| u[(i, best)]).collect())
+}
+
 /// The coordinate an orbit born at `(p_c, ω)` of `osc` is measured on: of
 /// the shell's lead mode and its sin companion (same n and axial shape),
 /// the one with the larger component in the critical eigenvector about the
@@ -107,36 +149,236 @@ pub fn branch_lead(osc: &ImperfectOscillation<'_>, p_c: f64, omega: f64) -> Resu
     let Some(companion) = companion else {
         return Ok(lead);
     };
-    let n2 = 2 * osc.coordinates();
-    let a = osc.vector_field_jacobian(p_c, &vec![0.0; n2]);
-    let evd = a.eigen().map_err(|e| Error::Eigen(format!("{e:?}")))?;
-    let ev = evd.S().column_vector();
-    let best = (0..n2)
-        .min_by(|&i, &j| {
-            let d = |k: usize| ev[k].re.abs() + (ev[k].im - omega).abs();
-            d(i).total_cmp(&d(j))
-        })
-        .ok_or_else(|| Error::Other("imperfection: empty basis".into()))?;
-    let u = evd.U();
-    Ok(if u[(companion, best)].norm() > u[(lead, best)].norm() {
+    let v = hopf_eigenvector(osc, p_c, omega)?;
+    Ok(if v[companion].norm() > v[lead].norm() {
         companion
     } else {
         lead
     })
 }
 
+/// Where a branch's orbits are solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OrbitSpace {
+    /// On the fixed subspace of a reflection the shell keeps and the Hopf
+    /// eigenvector has, where there is one (else the whole basis); the
+    /// multipliers always the whole basis'.
+    Symmetric,
+    /// The whole basis (the check of the symmetric one).
+    Whole,
+}
+
+/// The fixed subspace (coordinates, ascending, holding `lead`) of a
+/// reflection `osc` is equivariant under and the critical eigenvector `v`
+/// is fixed by: of κ (θ → −θ) and R(π/n)κ (θ → π/n − θ, n the lead's wave
+/// number), the first that maps every coordinate to ± itself (to 1e-12),
+/// keeps the field at a test state at p_c to 1e-12 of it (as the symmetry
+/// tests measure: round-off) and fixes v to 1e-8 of it; `None` without one.
+fn kept_reflection(
+    osc: &ImperfectOscillation<'_>,
+    p_c: f64,
+    v: &[Complex64],
+    lead: usize,
+) -> Option<Vec<usize>> {
+    let sys = &osc.shell().system;
+    let n = sys.basis_size();
+    let act = super::symmetry::O2Action::of_system(sys);
+    let k = sys.basis[lead].n as f64;
+    let turn = act.check_rotations().is_ok() && k > 0.0;
+    let candidates: Vec<Box<dyn Fn(&[f64]) -> Vec<f64> + '_>> = {
+        let mut c: Vec<Box<dyn Fn(&[f64]) -> Vec<f64> + '_>> =
+            vec![Box::new(|z: &[f64]| act.reflect(z))];
+        if turn {
+            let act = &act;
+            c.push(Box::new(move |z: &[f64]| {
+                act.rotate(std::f64::consts::PI / k, &act.reflect(z))
+            }));
+        }
+        c
+    };
+    let h = osc.length_scale();
+    let y: Vec<f64> = (0..2 * n)
+        .map(|i| 0.1 * h * (0.3 + 0.37 * i as f64).sin() * if i < n { 1.0 } else { 3e3 })
+        .collect();
+    let mut f = vec![0.0; 2 * n];
+    osc.vector_field(p_c, &y, &mut f);
+    let size = f.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    'next: for g in &candidates {
+        let mut keep = Vec::new();
+        for i in 0..n {
+            let mut e = vec![0.0; n];
+            e[i] = 1.0;
+            let ge = g(&e);
+            let sign = ge[i];
+            if (sign.abs() - 1.0).abs() > 1e-12
+                || ge
+                    .iter()
+                    .enumerate()
+                    .any(|(j, x)| j != i && x.abs() > 1e-12)
+            {
+                continue 'next;
+            }
+            if sign > 0.0 {
+                keep.push(i);
+            }
+        }
+        if !keep.contains(&lead) {
+            continue;
+        }
+        let mut a = vec![0.0; 2 * n];
+        osc.vector_field(p_c, &g(&y), &mut a);
+        let gf = g(&f);
+        let defect = a
+            .iter()
+            .zip(&gf)
+            .fold(0.0f64, |m, (x, z)| m.max((x - z).abs()));
+        if !(defect <= 1e-12 * size) {
+            continue;
+        }
+        let (re, im): (Vec<f64>, Vec<f64>) = v.iter().map(|z| (z.re, z.im)).unzip();
+        let vsize = v.iter().fold(0.0f64, |m, z| m.max(z.norm()));
+        let moved = |w: &[f64]| {
+            g(w).iter()
+                .zip(w)
+                .fold(0.0f64, |m, (x, z)| m.max((x - z).abs()))
+        };
+        if moved(&re).max(moved(&im)) <= 1e-8 * vsize {
+            return Some(keep);
+        }
+    }
+    None
+}
+
+/// A subspace orbit of `sub` in the whole basis: its state and series
+/// embedded, and its monodromy the whole basis'. The field keeps the
+/// subspace's reflection, so at the orbit's states the Jacobian is block
+/// diagonal (the subspace's coordinates and the others): the subspace's
+/// block is the orbit's own monodromy (the harmonic balance's, in `steps`
+/// steps), the other block is integrated in `steps` RK4 steps on the
+/// trigonometric interpolant of the whole Jacobian at the harmonic
+/// balance's N = (d + 1)H + 1 samples (as the perfect shell's companion
+/// block, `standing_wave_stability`). Where a sample couples the blocks by
+/// more than 1e-9 of its largest entry, the whole monodromy is integrated
+/// on the samples instead.
+fn in_whole_basis(
+    full: &ImperfectOscillation<'_>,
+    sub: &FixedSubspace<'_, ImperfectOscillation<'_>>,
+    o: &PeriodicOrbit,
+    steps: usize,
+    degree: usize,
+) -> Result<PeriodicOrbit> {
+    let n = full.coordinates();
+    let se = o.series.as_ref().ok_or_else(|| {
+        Error::Other(
+            "imperfect orbit on a subspace: no Fourier series (harmonic balance only)".into(),
+        )
+    })?;
+    let m = se.coordinates;
+    let mut series = FourierSeries::zeros(n, se.harmonics);
+    for b in 0..2 * se.harmonics + 1 {
+        for (k, &i) in sub.kept().iter().enumerate() {
+            series.coef[b * n + i] = se.coef[b * m + k];
+        }
+    }
+    let kept = sub.kept();
+    let sym: Vec<usize> = kept
+        .iter()
+        .copied()
+        .chain(kept.iter().map(|i| n + i))
+        .collect();
+    let rest: Vec<usize> = (0..n).filter(|i| !kept.contains(i)).collect();
+    let off: Vec<usize> = rest
+        .iter()
+        .copied()
+        .chain(rest.iter().map(|i| n + i))
+        .collect();
+    let samples = (degree + 1) * se.harmonics + 1;
+    let omega = 2.0 * std::f64::consts::PI / o.period;
+    let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
+    let (mut js, mut jo) = (Vec::new(), Vec::new());
+    let (mut largest, mut coupling) = (0.0f64, 0.0f64);
+    for k in 0..samples {
+        series.eval(
+            2.0 * std::f64::consts::PI * k as f64 / samples as f64,
+            &mut q,
+            &mut dq,
+        );
+        let mut y = q.clone();
+        y.extend(dq.iter().map(|v| omega * v));
+        let j = full.vector_field_jacobian(o.p_inf, &y);
+        for r in 0..2 * n {
+            js.extend((0..2 * n).map(|c| j[(r, c)]));
+            for c in 0..2 * n {
+                largest = largest.max(j[(r, c)].abs());
+            }
+        }
+        for &r in &sym {
+            for &c in &off {
+                coupling = coupling.max(j[(r, c)].abs()).max(j[(c, r)].abs());
+            }
+        }
+        for &r in &off {
+            jo.extend(off.iter().map(|&c| j[(r, c)]));
+        }
+    }
+    let own = o
+        .monodromy
+        .as_ref()
+        .filter(|(st, mm)| *st == steps && mm.nrows() == sym.len());
+    let mono = match own {
+        Some((_, ms)) if coupling <= 1e-9 * largest => {
+            let mo = monodromy_interpolated(rest.len(), &jo, samples, o.period, steps);
+            let mut whole = Mat::<f64>::zeros(2 * n, 2 * n);
+            for (a, &r) in sym.iter().enumerate() {
+                for (b, &c) in sym.iter().enumerate() {
+                    whole[(r, c)] = ms[(a, b)];
+                }
+            }
+            for (a, &r) in off.iter().enumerate() {
+                for (b, &c) in off.iter().enumerate() {
+                    whole[(r, c)] = mo[(a, b)];
+                }
+            }
+            whole
+        }
+        _ => monodromy_interpolated(n, &js, samples, o.period, steps),
+    };
+    let fm = floquet_max(&mono, o.period, o.p_inf)?;
+    Ok(PeriodicOrbit {
+        y0: sub.embed(&o.y0),
+        floquet_max: fm,
+        stable: fm < 1.0 + 1e-6,
+        series: Some(series),
+        monodromy: Some((steps, mono)),
+        ..o.clone()
+    })
+}
+
 /// The branches born at the first `count` Hopf points of `shell` in
 /// (0, `p_max`] (bisected to `rel`), each continued by `opts` (with
 /// `opts.stop`, ending where [`crate::nonlinear::orbits::continuation::BranchStop`]
-/// says, each orbit's stability the whole basis'). An error for the
-/// perfect shell (every amplitude zero): its pair is double, the waves of
-/// [`super::branches`] are its orbits.
+/// says, each orbit's stability the whole basis'), solved on the kept
+/// reflection's fixed subspace where there is one ([`OrbitSpace::Symmetric`]).
+/// An error for the perfect shell (every amplitude zero): its pair is
+/// double, the waves of [`super::branches`] are its orbits.
 pub fn imperfect_branches(
     shell: &ImperfectShell,
     p_max: f64,
     count: usize,
     rel: f64,
     opts: &ContinuationOptions,
+) -> Result<Vec<ImperfectBranch>> {
+    imperfect_branches_in(shell, p_max, count, rel, opts, OrbitSpace::Symmetric)
+}
+
+/// [`imperfect_branches`] with the orbits solved in `space`.
+pub fn imperfect_branches_in(
+    shell: &ImperfectShell,
+    p_max: f64,
+    count: usize,
+    rel: f64,
+    opts: &ContinuationOptions,
+    space: OrbitSpace,
 ) -> Result<Vec<ImperfectBranch>> {
     if shell.terms.is_none() {
         return Err(Error::Other(
@@ -150,9 +392,58 @@ pub fn imperfect_branches(
         .map(|(p_c, omega)| {
             let lead = branch_lead(&ImperfectOscillation::new(shell), p_c, omega)?;
             let osc = ImperfectOscillation::new(shell).with_lead(lead);
-            let (orbits, end) = continue_branch_until(&osc, p_c, omega, opts, |o| Ok(o.stable))?;
+            let degree = match &opts.solver {
+                PeriodicSolver::HarmonicBalance(o) => Some(o.degree),
+                PeriodicSolver::Shooting => None,
+            };
+            let keep = match (space, degree) {
+                (OrbitSpace::Symmetric, Some(_)) => {
+                    let v = hopf_eigenvector(&osc, p_c, omega)?;
+                    kept_reflection(&osc, p_c, &v, lead)
+                }
+                _ => None,
+            };
+            let (orbits, end, subspace, located) = match keep {
+                None => {
+                    let (o, e) = continue_branch_until(&osc, p_c, omega, opts, |o| Ok(o.stable))?;
+                    (o, e, None, None)
+                }
+                Some(keep) => {
+                    let sub = FixedSubspace::new(&osc, keep.clone())?;
+                    let steps = Scales::of_hopf(&sub, p_c, omega).steps;
+                    let degree = degree.expect("harmonic balance");
+                    // Each orbit in the whole basis once: inside the stop
+                    // rule's verdicts (in order) where there is one, after.
+                    let mut whole: Vec<PeriodicOrbit> = Vec::new();
+                    let (orbits, end) = continue_branch_until(&sub, p_c, omega, opts, |o| {
+                        let w = in_whole_basis(&osc, &sub, o, steps, degree)?;
+                        let st = w.stable;
+                        whole.push(w);
+                        Ok(st)
+                    })?;
+                    whole.truncate(orbits.len());
+                    for o in &orbits[whole.len()..] {
+                        whole.push(in_whole_basis(&osc, &sub, o, steps, degree)?);
+                    }
+                    // Located on the subspace, judged in the whole basis.
+                    let located = bifurcations_on(
+                        &sub,
+                        &|o: &PeriodicOrbit| in_whole_basis(&osc, &sub, o, steps, degree),
+                        &osc,
+                        &orbits,
+                        &whole,
+                        p_c,
+                        omega,
+                        opts,
+                    )?;
+                    (whole, end, Some(keep), Some(located))
+                }
+            };
             let hopf_type = HopfType::from_first_orbit(p_c, orbits[0].p_inf);
-            let (bifurcations, mut notes) = branch_bifurcations(&osc, &orbits, p_c, omega, opts)?;
+            let (bifurcations, mut notes) = match located {
+                Some(l) => l,
+                None => branch_bifurcations(&osc, &orbits, p_c, omega, opts)?,
+            };
             if let Some(why) = end.failure() {
                 notes.insert(0, why.to_string());
             }
@@ -161,6 +452,7 @@ pub fn imperfect_branches(
                 omega,
                 lead,
                 hopf_type,
+                subspace,
                 orbits,
                 end,
                 bifurcations,
@@ -304,8 +596,35 @@ pub fn branch_bifurcations(
     omega: f64,
     opts: &ContinuationOptions,
 ) -> Result<(Vec<Bifurcation>, Vec<String>)> {
-    let (lead, h) = (osc.lead(), osc.length_scale());
-    let mu: Vec<Vec<Complex64>> = orbits
+    bifurcations_on(
+        osc,
+        &|o: &PeriodicOrbit| Ok(o.clone()),
+        osc,
+        orbits,
+        orbits,
+        p_c,
+        omega,
+        opts,
+    )
+}
+
+/// [`branch_bifurcations`] of a branch solved on `s` (`orbits`; `whole`
+/// the same orbits in the whole basis, `to_whole` the map), the
+/// amplitude-prescribed orbits of the bracketing solved on `s` and judged
+/// by their multipliers in the whole basis.
+#[allow(clippy::too_many_arguments)]
+fn bifurcations_on<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    to_whole: &dyn Fn(&PeriodicOrbit) -> Result<PeriodicOrbit>,
+    osc: &ImperfectOscillation<'_>,
+    orbits: &[PeriodicOrbit],
+    whole: &[PeriodicOrbit],
+    p_c: f64,
+    omega: f64,
+    opts: &ContinuationOptions,
+) -> Result<(Vec<Bifurcation>, Vec<String>)> {
+    let (lead, h) = (s.lead(), s.length_scale());
+    let mu: Vec<Vec<Complex64>> = whole
         .iter()
         .map(|o| nontrivial_multipliers(osc, o))
         .collect::<Result<_>>()?;
@@ -330,8 +649,8 @@ pub fn branch_bifurcations(
             }
             type Point = (PeriodicOrbit, Vec<Complex64>);
             let at = |near: &Point, other: &Point, a: f64| -> Result<Point> {
-                let o = orbit_with_amplitude_between(osc, &near.0, &other.0, a, p_c, omega, opts)?;
-                let m = nontrivial_multipliers(osc, &o)?;
+                let o = orbit_with_amplitude_between(s, &near.0, &other.0, a, p_c, omega, opts)?;
+                let m = nontrivial_multipliers(osc, &to_whole(&o)?)?;
                 Ok((o, m))
             };
             let located = match bracketed_zero(
