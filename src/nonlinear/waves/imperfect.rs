@@ -185,9 +185,9 @@ fn kept_reflection(
     let act = super::symmetry::O2Action::of_system(sys);
     let k = sys.basis[lead].n as f64;
     let turn = act.check_rotations().is_ok() && k > 0.0;
-    let candidates: Vec<Box<dyn Fn(&[f64]) -> Vec<f64> + '_>> = {
-        let mut c: Vec<Box<dyn Fn(&[f64]) -> Vec<f64> + '_>> =
-            vec![Box::new(|z: &[f64]| act.reflect(z))];
+    type Reflection<'a> = Box<dyn Fn(&[f64]) -> Vec<f64> + 'a>;
+    let candidates: Vec<Reflection<'_>> = {
+        let mut c: Vec<Reflection<'_>> = vec![Box::new(|z: &[f64]| act.reflect(z))];
         if turn {
             let act = &act;
             c.push(Box::new(move |z: &[f64]| {
@@ -232,7 +232,8 @@ fn kept_reflection(
             .iter()
             .zip(&gf)
             .fold(0.0f64, |m, (x, z)| m.max((x - z).abs()));
-        if !(defect <= 1e-12 * size) {
+        // NaN (an equilibrium that did not converge) is no symmetry either.
+        if defect.is_nan() || defect > 1e-12 * size {
             continue;
         }
         let (re, im): (Vec<f64>, Vec<f64>) = v.iter().map(|z| (z.re, z.im)).unzip();
