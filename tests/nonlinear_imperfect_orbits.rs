@@ -900,7 +900,7 @@ fn time_simulation_stays_on_the_stable_orbit_and_leaves_the_unstable_one() {
 /// set by the uncondensed axisymmetric modes) are most of each branch.
 /// Ignored (timing): `cargo test --release --test nonlinear_imperfect_orbits cost -- --ignored --nocapture`.
 #[test]
-#[ignore]
+#[ignore = "timing target, not met today: fails at 2.6x (docs/imperfections.md)"]
 fn imperfect_boundary_costs_at_most_twice_the_perfect_one() {
     use shellflutter::nonlinear::waves::branches::{standing_in_full_basis, travelling_branch};
     let sys = structural(40);
