@@ -562,6 +562,12 @@ impl PistonQuadrature {
         }
         #[cfg(not(target_arch = "x86_64"))]
         self.slope_products(&zc, &mut d);
+        // G ∘ D of one class pair, column-major (P × the class' variables),
+        // written by one streamed loop per column into a buffer kept for
+        // the call (a `Mat::from_fn` per pair cost more than the products).
+        let widest = self.class_vars.iter().map(Vec::len).max().unwrap_or(0);
+        let mut gd = vec![0.0; pp * widest];
+        let mut a_copy = Vec::new();
         for (ci, crows) in self.class_rows.iter().enumerate() {
             let crows: Vec<usize> = crows
                 .iter()
@@ -571,21 +577,44 @@ impl PistonQuadrature {
             if crows.is_empty() {
                 continue;
             }
-            let a = Mat::<f64>::from_fn(pp, crows.len(), |p, k| self.a[crows[k] * pp + p]);
+            // A of the class' rows (P × rows): `a` itself where they are
+            // consecutive (each row's P values are contiguous), else gathered.
+            let first = crows[0];
+            let a = if crows.iter().enumerate().all(|(k, &r)| r == first + k) {
+                faer::MatRef::from_column_major_slice(
+                    &self.a[first * pp..(first + crows.len()) * pp],
+                    pp,
+                    crows.len(),
+                )
+            } else {
+                a_copy.clear();
+                a_copy.extend(
+                    crows
+                        .iter()
+                        .flat_map(|&r| self.a[r * pp..(r + 1) * pp].iter().copied()),
+                );
+                faer::MatRef::from_column_major_slice(&a_copy, pp, crows.len())
+            };
             for (ce, cvars) in self.class_vars.iter().enumerate() {
                 if cvars.is_empty() {
                     continue;
                 }
                 let (lo, hi) = (ci.min(ce), ci.max(ce));
                 let dd = &d[(lo * nc + hi) * pp..(lo * nc + hi + 1) * pp];
+                for (k, &e) in cvars.iter().enumerate() {
+                    let g = &self.g[e * pp..(e + 1) * pp];
+                    for ((o, g), d) in gd[k * pp..(k + 1) * pp].iter_mut().zip(g).zip(dd) {
+                        *o = g * d;
+                    }
+                }
                 let h =
-                    Mat::<f64>::from_fn(pp, cvars.len(), |p, k| self.g[cvars[k] * pp + p] * dd[p]);
+                    faer::MatRef::from_column_major_slice(&gd[..pp * cvars.len()], pp, cvars.len());
                 let mut blk = Mat::<f64>::zeros(crows.len(), cvars.len());
                 faer::linalg::matmul::matmul(
                     blk.as_mut(),
                     faer::Accum::Replace,
                     a.transpose(),
-                    h.as_ref(),
+                    h,
                     1.0,
                     faer::Par::Seq,
                 );
