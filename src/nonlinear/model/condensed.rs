@@ -598,24 +598,6 @@ impl PeriodicSystem for QuasiStaticAxisymmetric<'_> {
     ) -> Mat<f64> {
         self.linearization_slot(p, yf, dyf, dfdp, Some(slot))
     }
-    /// The field alone, the inner solve started from sample `slot`'s
-    /// solution where that is nearer; the sample's solution becomes this
-    /// one, with the sensitivities of its last linearization (first-order
-    /// starts either way: the same solve to the same tolerance).
-    fn vector_field_at_sample(&self, p: f64, yf: &[f64], dyf: &mut [f64], slot: usize) {
-        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        let solved = self.solve(self.own(), p, yf, &mut last, Some(slot));
-        self.reduced_field(&solved, dyf);
-        let Last { qa, slots, .. } = &mut *last;
-        if let Some(Some(s)) = slots.get_mut(slot) {
-            if qa.len() == s.qa.len() {
-                s.yf.clear();
-                s.yf.extend_from_slice(yf);
-                s.qa.clone_from(qa);
-                s.p = p;
-            }
-        }
-    }
     fn decoupled_block_at_sample(
         &self,
         p: f64,

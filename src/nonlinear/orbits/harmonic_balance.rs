@@ -45,7 +45,7 @@ use super::fourier::{FourierSeries, basis, k2};
 use super::periodic::{PeriodicOrbit, PeriodicSystem, Scales, floquet_max};
 use crate::error::{Error, Result};
 use faer::linalg::matmul::matmul;
-use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::linalg::solvers::Solve;
 use faer::{Accum, Mat, Par};
 use std::f64::consts::PI;
 
@@ -101,8 +101,7 @@ pub struct HbGuess {
     pub p_inf: f64,
 }
 
-/// Samples, residual and Jacobian of one Newton step (module docs); the
-/// residual alone (the derivatives empty) for a chord step.
+/// Samples, residual and Jacobian of one Newton step (module docs).
 struct Evaluation {
     /// Scaled residual R / (h ω₀²).
     residual: Vec<f64>,
@@ -123,11 +122,7 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
     omega0: f64,
     degree: usize,
     free_p: bool,
-    linearize: bool,
 ) -> Option<Evaluation> {
-    if !linearize {
-        return residual_only(s, series, omega, p, omega0, degree);
-    }
     let n = s.coordinates();
     let h = s.length_scale();
     let nb = 2 * series.harmonics + 1;
@@ -219,57 +214,6 @@ fn evaluate<S: PeriodicSystem + ?Sized>(
         domega,
         samples: jsamples,
         dfdp,
-    })
-}
-
-/// [`evaluate`]'s residual alone: the field at the samples
-/// ([`PeriodicSystem::vector_field_at_sample`]) and its Galerkin projection,
-/// the same sums in the same order as the linearizing pass.
-fn residual_only<S: PeriodicSystem + ?Sized>(
-    s: &S,
-    series: &FourierSeries,
-    omega: f64,
-    p: f64,
-    omega0: f64,
-    degree: usize,
-) -> Option<Evaluation> {
-    let n = s.coordinates();
-    let h = s.length_scale();
-    let nb = 2 * series.harmonics + 1;
-    let samples = (degree + 1) * series.harmonics + 1;
-    let dim = n * nb;
-    let (mut q, mut dq) = (vec![0.0; n], vec![0.0; n]);
-    let mut y = vec![0.0; 2 * n];
-    let mut dy = vec![0.0; 2 * n];
-    let mut g_coef = vec![0.0; dim];
-    for j in 0..samples {
-        let tau = 2.0 * PI * j as f64 / samples as f64;
-        series.eval(tau, &mut q, &mut dq);
-        y[..n].copy_from_slice(&q);
-        for i in 0..n {
-            y[n + i] = omega * dq[i];
-        }
-        s.vector_field_at_sample(p, &y, &mut dy, j);
-        if !dy.iter().all(|v| v.is_finite()) {
-            return None;
-        }
-        for b in 0..nb {
-            let wb = if b == 0 { 1.0 } else { 2.0 } * basis(b, tau).0 / samples as f64;
-            for i in 0..n {
-                g_coef[b * n + i] += wb * dy[n + i];
-            }
-        }
-    }
-    let w2 = omega * omega;
-    let residual = (0..dim)
-        .map(|r| (-k2(r / n) * w2 * series.coef[r] - g_coef[r]) / (h * omega0 * omega0))
-        .collect();
-    Some(Evaluation {
-        residual,
-        jq: Mat::zeros(0, 0),
-        domega: Vec::new(),
-        samples: Vec::new(),
-        dfdp: Vec::new(),
     })
 }
 
@@ -497,7 +441,6 @@ pub fn tangent<S: PeriodicSystem + ?Sized>(
         omega0,
         opts.degree,
         true,
-        true,
     )?;
     let closure = Closure::Linear { c, rhs: 0.0 };
     let jac = bordered_jacobian(
@@ -559,10 +502,7 @@ fn newton<S: PeriodicSystem + ?Sized>(
     let size = dim + 1 + free_p as usize;
     let mut last_norm = f64::INFINITY;
     let mut last_step = f64::INFINITY;
-    // The Newton matrix's LU, kept for chord steps while they contract.
-    let mut chord: Option<PartialPivLu<f64>> = None;
-    let mut matrices = 0;
-    for _ in 0..2 * opts.max_iterations {
+    for it in 0..opts.max_iterations {
         if let Closure::FixedP(p) = closure {
             p_inf = p;
         }
@@ -572,19 +512,7 @@ fn newton<S: PeriodicSystem + ?Sized>(
             return Ok(None);
         }
         let omega = 2.0 * PI / period;
-        let linearize = |s: &S, series: &FourierSeries| {
-            evaluate(s, series, omega, p_inf, omega0, opts.degree, free_p, true)
-        };
-        let Some(mut ev) = evaluate(
-            s,
-            &series,
-            omega,
-            p_inf,
-            omega0,
-            opts.degree,
-            free_p,
-            chord.is_none(),
-        ) else {
+        let Some(ev) = evaluate(s, &series, omega, p_inf, omega0, opts.degree, free_p) else {
             return Ok(None);
         };
         // Phase: Σ_k k Q_sk,lead / h = 0 (q̇_lead(0) / (ω h)).
@@ -605,7 +533,6 @@ fn newton<S: PeriodicSystem + ?Sized>(
             .residual
             .iter()
             .fold(phase.abs().max(extra.abs()), |a, v| a.max(v.abs()));
-        let previous = last_norm;
         last_norm = norm;
         let here = |series| HbGuess {
             series,
@@ -613,17 +540,9 @@ fn newton<S: PeriodicSystem + ?Sized>(
             p_inf,
         };
         if norm < opts.tol || (norm < 100.0 * opts.tol && last_step < 1e-13) {
-            // The monodromy needs the system's ∂f/∂y at the converged
-            // samples: a chord step's evaluation has none.
-            if chord.is_some() {
-                let Some(full) = linearize(s, &series) else {
-                    return Ok(None);
-                };
-                ev = full;
-            }
             return Ok(Some(Newton::Converged {
                 orbit: here(series),
-                iterations: matrices,
+                iterations: it,
                 jacobians: ev.samples,
             }));
         }
@@ -631,25 +550,10 @@ fn newton<S: PeriodicSystem + ?Sized>(
         if norm < 1e-5 && nh < opts.max_harmonics && series.top_share() > opts.share_tol {
             return Ok(Some(Newton::Grow {
                 orbit: here(series),
-                iterations: matrices,
+                iterations: it,
             }));
         }
-        // A chord step that gained less than a decade: Newton's matrix here.
-        if chord.is_some() && norm > CHORD_RATE * previous {
-            let Some(full) = linearize(s, &series) else {
-                return Ok(None);
-            };
-            ev = full;
-            chord = None;
-        }
-        if chord.is_none() {
-            if matrices == opts.max_iterations {
-                break;
-            }
-            matrices += 1;
-            chord =
-                Some(bordered_jacobian(sc, &ev, n, lead, h, nh, period, closure).partial_piv_lu());
-        }
+        let jac = bordered_jacobian(sc, &ev, n, lead, h, nh, period, closure);
         let rhs = Mat::from_fn(size, 1, |r, _| {
             if r < dim {
                 -ev.residual[r]
@@ -659,7 +563,7 @@ fn newton<S: PeriodicSystem + ?Sized>(
                 -extra
             }
         });
-        let dx = chord.as_ref().expect("factored above").solve(&rhs);
+        let dx = jac.partial_piv_lu().solve(&rhs);
         last_step = (0..size).fold(0.0f64, |a, r| a.max(dx[(r, 0)].abs()));
         for r in 0..dim {
             series.coef[r] += dx[(r, 0)] * h;
@@ -676,12 +580,6 @@ fn newton<S: PeriodicSystem + ?Sized>(
         residual: last_norm,
     })
 }
-
-/// The largest ratio of successive residuals a chord step may leave (the
-/// Newton matrix of an earlier iterate reused): above it the matrix is
-/// rebuilt at the current iterate. A chord step costs the samples' fields
-/// alone, about a third of a linearizing pass and no LU.
-const CHORD_RATE: f64 = 0.1;
 
 /// What Newton at fixed harmonics ended with.
 enum Newton {

@@ -66,15 +66,6 @@ pub trait PeriodicSystem {
         let _ = slot;
         self.linearization(p, y, dy, dfdp)
     }
-    /// `dy = f(y, p)` at sample `slot` of a sampled orbit, as
-    /// [`Self::linearization_at_sample`] without the derivatives (the
-    /// harmonic balance's chord steps, which reuse an earlier Newton
-    /// matrix): a system that solves for hidden coordinates may start from
-    /// that sample's last solution and leave it there for the next call.
-    fn vector_field_at_sample(&self, p: f64, y: &[f64], dy: &mut [f64], slot: usize) {
-        let _ = slot;
-        self.vector_field(p, y, dy)
-    }
     /// The rows and columns `block` (state indices: coordinates C, then
     /// their velocities n + C, in the same order) of
     /// [`Self::linearization_at_sample`]'s `∂f/∂y` at a state y that is zero
@@ -148,10 +139,7 @@ pub struct PeriodicOrbit {
     /// Largest |μ| other than the trivial multiplier.
     pub floquet_max: f64,
     pub stable: bool,
-    /// Newton iterations of the corrector: the Newton matrices it formed
-    /// (the harmonic balance's chord steps between them, which reuse one,
-    /// not counted), what the continuation's step control reads as how
-    /// hard the corrector worked.
+    /// Newton iterations of the corrector.
     pub iterations: usize,
     /// Harmonics of the harmonic balance's series (0: found by shooting).
     pub harmonics: usize,

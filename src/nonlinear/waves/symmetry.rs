@@ -330,12 +330,6 @@ impl<S: PeriodicSystem + ?Sized> PeriodicSystem for FixedSubspace<'_, S> {
         }
         self.restrict(&j)
     }
-    fn vector_field_at_sample(&self, p: f64, y: &[f64], dy: &mut [f64], slot: usize) {
-        let full = self.embed(y);
-        let mut df = vec![0.0; full.len()];
-        self.system.vector_field_at_sample(p, &full, &mut df, slot);
-        self.extract(&df, dy);
-    }
     fn model_state_at_sample(&self, p: f64, y: &[f64], slot: usize) -> Option<Vec<f64>> {
         self.system.model_state_at_sample(p, &self.embed(y), slot)
     }
