@@ -4,34 +4,43 @@
 Usage: perf script -i perf.data -F comm,ip,sym --no-inline > s.txt
        python3 benches/profile/breakdown.py s.txt
 
-Each sample is charged to one phase (the outermost matching frame: which
-part of the job) and one operation (the innermost matching frame: what
+Each sample is charged to one phase (the first of PHASES found anywhere in
+its stack: which part of the job; a bisection's whole-basis stability is the
+bisection's) and one operation (the innermost frame matching OPS: what
 arithmetic), so that each table sums to 100 %.
 """
 import re
 import sys
 from collections import Counter
 
-PHASES = [  # (label, pattern), first match from the root wins
-    ("model build (modes, tensors)", r"NonlinearModalSystem::new|structure_tensors|PistonForces::new|modal_basis"),
-    ("bisections of bifurcations", r"illinois|bracketed_zero"),
+PHASES = [  # (label, pattern), the first label whose pattern is in the stack wins
+    ("basis check (the larger basis: its build and orbits)", r"basis_check::"),
+    ("set-up (modes, tensors, quadrature, condensation)",
+     r"NonlinearModalSystem::new|structure_tensors|PistonForces::new|modal_basis|analysis::nonlinear::prepare"),
+    ("TW branch (every wave, its stability and bisections)", r"travelling_branch|WaveProblem"),
+    ("bisections of bifurcations (orbits and whole-basis stability)", r"illinois|bracketed_zero"),
     ("fold refinement", r"fold_point"),
-    ("TW branch", r"travelling_branch|WaveProblem"),
-    ("SW branch orbits (HB)", r"continue_branch_partial|arclength|orbit_at_amplitude|harmonic_balance::solve"),
-    ("SW branch whole-basis stability", r"standing_wave_stability"),
+    ("SW whole-basis stability", r"standing_wave_stability"),
+    ("SW branch orbits (harmonic balance)",
+     r"continue_branch|arclength|orbit_at_amplitude|harmonic_balance::solve"),
     ("Hopf point", r"hopf_point"),
 ]
-OPS = [  # innermost matching frame wins
-    ("whole-basis monodromy (interpolated RK4)", r"monodromy_interpolated|variational_rk4"),
-    ("Floquet eigenvalues", r"floquet_multipliers|eigen|hessenberg|schur"),
-    ("condensed inner solve (accelerations)", r"QuasiStaticAxisymmetric::solve"),
-    ("reduced Jacobian (piston + structure Jacobians, J_AA LU)", r"reduced_jacobian"),
-    ("HB linear solve (LU)", r"partial_piv_lu|lu::|PartialPivLu"),
-    ("HB residual and Jacobian assembly", r"harmonic_balance::solve"),
-    ("structure tensors (model build)", r"StructureTensors::new|structure_tensors|ModeFields"),
-    # faer's gemm kernels carry no unwind tables: their callers are lost
-    ("gemm kernels, caller lost (HB LU or monodromy products)", r"gemm_v0|gemm_"),
+OPS = [  # the innermost frame matching one of these wins (checked in this order per frame)
+    ("piston Jacobian (slope products, G∘D, A^T(G∘D))", r"PistonQuadrature::jacobian|slope_products"),
+    ("structure Hessian blocks", r"StructureTensors::add_jacobian|hessian_blocks"),
+    ("AFT forces: piston contraction", r"PistonQuadrature::contract|PistonTensors.*contract|add_nonlinear"),
+    ("AFT forces: structure forces", r"accelerations_from_piston|subtract_scaled"),
+    ("LU", r"lu_in_place|PartialPivLu|partial_piv_lu|solve_in_place|triangular_solve"),
+    ("monodromies (interpolated RK4)", r"monodromy_interpolated|variational_rk4|harmonic_balance::monodromy"),
+    ("Floquet eigenvalues", r"floquet_multipliers|eigen|hessenberg|schur|deflated"),
+    ("HB assembly (Galerkin blocks, residual, bordering)",
+     r"galerkin_blocks|harmonic_balance::evaluate|residual_only|bordered_jacobian|parameter_column"),
+    ("reduced Jacobian (rest: copies, condensation products)", r"reduced_jacobian|decoupled_block"),
+    ("condensed inner solve (rest)", r"QuasiStaticAxisymmetric::solve"),
+    ("structure tensors (build)", r"StructureTensors::new|structure_tensors|ModeFields|structure_fields|cubic_integral"),
+    ("model build (rest)", r"NonlinearModalSystem::new|PistonForces::new|modal_basis|prepare"),
 ]
+OPS_RE = [(lab, re.compile(p)) for lab, p in OPS]
 
 
 def frames(lines):
@@ -41,6 +50,20 @@ def frames(lines):
         if m:
             out.append(m.group(1))
     return out  # leaf first
+
+
+def operation(fr):
+    for f in fr:
+        for lab, p in OPS_RE:
+            if p.search(f):
+                if lab == "LU":
+                    inner = any(re.search(r"reduced_jacobian|QuasiStaticAxisymmetric::solve|decoupled_block", g)
+                                for g in fr)
+                    return "LU: J_AA (condensation)" if inner else "LU: harmonic-balance Newton matrix"
+                return lab
+    if any(re.search(r"gemm_", f) for f in fr[:3]):
+        return "gemm kernels, caller lost (no unwind tables)"
+    return "other"
 
 
 def main():
@@ -54,23 +77,12 @@ def main():
         if not fr:
             continue
         total += 1
-        root_first = fr[::-1]
-        ph = "other"
-        for f in root_first:
-            hit = [lab for lab, p in PHASES if re.search(p, f)]
-            if hit:
-                ph = hit[0]
-                break
-        op = "other"
-        for f in fr:
-            hit = [lab for lab, p in OPS if re.search(p, f)]
-            if hit:
-                op = hit[0]
-                break
-        if ph == "other" and any(re.search(r"gemm_", f) for f in fr[:3]):
-            ph = "gemm kernels, caller lost"
+        stack = "\n".join(fr)
+        ph = next((lab for lab, p in PHASES if re.search(p, stack)), None)
+        if ph is None:
+            ph = "gemm kernels, caller lost" if any(re.search(r"gemm_", f) for f in fr[:3]) else "other"
         phases[ph] += 1
-        ops[op] += 1
+        ops[operation(fr)] += 1
     print(f"{total} samples")
     for title, c in (("phase", phases), ("operation", ops)):
         print(f"\n| {title} | share |\n|---|---|")
