@@ -302,3 +302,60 @@ fn supercritical_mirror_keeps_the_fixed_p_start_and_has_no_fold() {
         assert!((o.p_inf / s.p_of(o.amplitude) - 1.0).abs() < 1e-3);
     }
 }
+
+/// The whole-series arclength (`ContinuationOptions::whole_series`: the
+/// metric a branch falls back to where the observed triple (q_lead/h,
+/// T/T₀, p/p_c) stops parametrising it) follows the same branch by other
+/// steps: each of its orbits is the observed branch's orbit of the same
+/// q_lead(0)/h (found from the nearest observed orbit), p∞ and period to
+/// 1e-10 relative (both are Newton solutions of the same equations to
+/// 1e-12), and the fold refined from either branch is the same: p∞ to
+/// 1e-10, A/h to 1e-6 (at a fold dp∞/dA = 0, so A is fixed only to the
+/// square root of p∞'s relative error, ~3e-7 for 1e-13).
+#[test]
+fn whole_series_steps_follow_the_same_branch() {
+    let s = Bautin::with_restoring(1e-3, 0.8, 0.4, -0.01, 1e-3);
+    let (pc, w) = continuation::hopf_point(&s, 1.7, 1e-12).unwrap();
+    let observed = continuation::continue_branch(&s, pc, w, &opts(30)).unwrap();
+    let whole_opts = ContinuationOptions {
+        whole_series: true,
+        ..opts(30)
+    };
+    let whole = continuation::continue_branch(&s, pc, w, &whole_opts).unwrap();
+    // The same start, then other steps.
+    assert_eq!(whole[..2], observed[..2]);
+    assert!((whole[2].amplitude - observed[2].amplitude).abs() > 1e-6);
+    let h = s.length_scale();
+    let mut worst = (0.0f64, 0.0f64);
+    for o in &whole[2..] {
+        let a = o.y0[s.lead()] / h;
+        let near = observed
+            .iter()
+            .min_by(|x, y| {
+                let d = |z: &PeriodicOrbit| (z.y0[s.lead()] / h - a).abs();
+                d(x).total_cmp(&d(y))
+            })
+            .unwrap();
+        let r = continuation::orbit_with_amplitude_near(&s, near, a, pc, w, &opts(30)).unwrap();
+        worst.0 = worst.0.max((r.p_inf / o.p_inf - 1.0).abs());
+        worst.1 = worst.1.max((r.period / o.period - 1.0).abs());
+    }
+    println!(
+        "{} observed and {} whole-series orbits; worst difference at equal q_lead(0): p∞ {:.1e}, period {:.1e}",
+        observed.len(),
+        whole.len(),
+        worst.0,
+        worst.1
+    );
+    assert!(worst.0 < 1e-10 && worst.1 < 1e-10, "{worst:?}");
+    let (fo, fw) = (folds(&observed), folds(&whole));
+    assert_eq!((fo.len(), fw.len()), (1, 1));
+    let a = continuation::fold_point(&s, &observed, fo[0], pc, w, &opts(30)).unwrap();
+    let b = continuation::fold_point(&s, &whole, fw[0], pc, w, &whole_opts).unwrap();
+    println!(
+        "fold: p∞ {:.12} / {:.12}, A/h {:.10} / {:.10}",
+        a.p_inf, b.p_inf, a.amplitude, b.amplitude
+    );
+    assert!((a.p_inf / b.p_inf - 1.0).abs() < 1e-10);
+    assert!((a.amplitude / b.amplitude - 1.0).abs() < 1e-6);
+}

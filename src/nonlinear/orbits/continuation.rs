@@ -97,6 +97,11 @@ pub struct ContinuationOptions {
     /// Where the branch ends before `orbits` ([`BranchStop`]); `None`: at
     /// `orbits` (or a failed corrector).
     pub stop: Option<BranchStop>,
+    /// Every arclength step measured in the whole series `(Q/h, T/T₀,
+    /// p/p_c)` from the first (harmonic balance only); `false`: in the
+    /// observed triple `(q_lead/h, T/T₀, p/p_c)` until both of its restarts
+    /// fail, in the whole series from there ([`continue_branch_until`]).
+    pub whole_series: bool,
 }
 
 /// The limits a branch ends at besides its orbit budget (`orbits`), and the
@@ -197,6 +202,7 @@ impl Default for ContinuationOptions {
             first_amplitude: 0.05,
             solver: PeriodicSolver::HarmonicBalance(HarmonicBalanceOptions::default()),
             stop: None,
+            whole_series: false,
         }
     }
 }
@@ -433,6 +439,125 @@ fn tangent_step<S: PeriodicSystem + ?Sized>(
         Err(e) => return Err(e),
     };
     Ok(orbit.filter(|o| distance(&observed(s, sc, o), &ob) <= 2.0 * ds))
+}
+
+/// An orbit of the harmonic balance in the whole scaled unknowns
+/// `(Q/h, T/T₀, p/p_c)`, its series padded to `harmonics` (`None` for a
+/// shooting orbit).
+fn whole_state(o: &PeriodicOrbit, sc: &Scales, h: f64, harmonics: usize) -> Option<Vec<f64>> {
+    let series = o.series.as_ref()?.resized(harmonics);
+    let mut x: Vec<f64> = series.coef.iter().map(|v| v / h).collect();
+    x.push(o.period / sc.t0);
+    x.push(o.p_inf / sc.p_c);
+    Some(x)
+}
+
+/// The branch's unit tangent at `b` in the whole scaled unknowns, along
+/// the secant from `a` ([`hb::tangent_on`] bordered by that secant, then
+/// normalised): the predictor and hyperplane of [`whole_step`]. `None`
+/// for shooting orbits or where the bordered system is singular.
+fn whole_tangent<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    a: &PeriodicOrbit,
+    b: &PeriodicOrbit,
+    opts: &ContinuationOptions,
+) -> Option<hb::Hyperplane> {
+    let PeriodicSolver::HarmonicBalance(o) = &opts.solver else {
+        return None;
+    };
+    let h = s.length_scale();
+    let harmonics = b
+        .series
+        .as_ref()?
+        .harmonics
+        .max(a.series.as_ref()?.harmonics);
+    let (xa, xb) = (
+        whole_state(a, sc, h, harmonics)?,
+        whole_state(b, sc, h, harmonics)?,
+    );
+    let chord: Vec<f64> = xb.iter().zip(&xa).map(|(b, a)| b - a).collect();
+    let norm = chord.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !(norm.is_finite() && norm > 0.0) {
+        return None;
+    }
+    let d = chord.len() - 2;
+    let secant = hb::Hyperplane {
+        series: chord[..d].iter().map(|v| v / norm).collect(),
+        period: chord[d] / norm,
+        p_inf: chord[d + 1] / norm,
+        rhs: 0.0,
+    };
+    let mut g = Guess::of(b).hb(s.coordinates(), o);
+    g.series = g.series.resized(harmonics);
+    let (dq, dt, dp) = hb::tangent_on(s, sc, &g, &secant, o)?;
+    let norm = (dq.coef.iter().map(|v| v * v).sum::<f64>() + dt * dt + dp * dp).sqrt();
+    if !(norm.is_finite() && norm > 0.0) {
+        return None;
+    }
+    Some(hb::Hyperplane {
+        series: dq.coef.iter().map(|v| v / norm).collect(),
+        period: dt / norm,
+        p_inf: dp / norm,
+        rhs: 0.0,
+    })
+}
+
+/// One pseudo-arclength step of length `ds` in the whole scaled unknowns
+/// from `b` along its unit tangent `t` ([`whole_tangent`]; the hyperplane
+/// normal to it at distance `ds`); `None` where the corrector does not
+/// converge or lands farther than 2 ds away.
+fn whole_step<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    b: &PeriodicOrbit,
+    t: &hb::Hyperplane,
+    ds: f64,
+    opts: &ContinuationOptions,
+) -> Result<Option<PeriodicOrbit>> {
+    let PeriodicSolver::HarmonicBalance(o) = &opts.solver else {
+        return Ok(None);
+    };
+    let h = s.length_scale();
+    let harmonics = (t.series.len() / s.coordinates() - 1) / 2;
+    let Some(b_series) = &b.series else {
+        return Ok(None);
+    };
+    let mut series = Guess::of(b)
+        .hb(s.coordinates(), o)
+        .series
+        .resized(harmonics);
+    for (v, d) in series.coef.iter_mut().zip(&t.series) {
+        *v += ds * d * h;
+    }
+    let guess = HbGuess {
+        series,
+        period: b.period + ds * t.period * sc.t0,
+        p_inf: b.p_inf + ds * t.p_inf * sc.p_c,
+    };
+    let plane = hb::Hyperplane {
+        rhs: t.dot(sc, h, b_series, b.period, b.p_inf) + ds,
+        ..t.clone()
+    };
+    let orbit = match hb::solve_on(s, sc, guess, &plane, o) {
+        Ok(orbit) => orbit,
+        Err(Error::HarmonicBalanceNotConverged { .. }) => None,
+        Err(e) => return Err(e),
+    };
+    Ok(orbit.filter(|o| {
+        let hm = o.harmonics.max(harmonics);
+        match (whole_state(o, sc, h, hm), whole_state(b, sc, h, hm)) {
+            (Some(x), Some(y)) => {
+                let d = x
+                    .iter()
+                    .zip(&y)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>();
+                d.sqrt() <= 2.0 * ds
+            }
+            _ => false,
+        }
+    }))
 }
 
 /// The Euclidean distance of two observed triples.
@@ -896,7 +1021,16 @@ pub fn continue_branch_partial<S: PeriodicSystem + ?Sized>(
 /// tangent (the bordered Jacobian's null vector, [`hb::tangent`]; the
 /// arclength's hyperplane normal to it), at the whole step and halved again
 /// down to 1/32; from then on the step grows back only when the corrector
-/// contracts fast (at most 5 iterations).
+/// contracts fast (at most 5 iterations). Where that fails as well, the
+/// branch turns in coordinates the observed triple does not see (the lead's
+/// amplitude, period and p nearly still while other modes take the motion
+/// over: the seed shell's n = 23 standing wave at A/h 1.78, where the
+/// series moves 13× farther than the triple in a step): from there on each
+/// step is a pseudo-arclength step of the whole series `(Q/h, T/T₀, p/p_c)`
+/// along its tangent at the last orbit ([`hb::tangent_on`], bordered by
+/// the last secant of the whole series; the hyperplane normal to it,
+/// [`hb::solve_on`]), halved down to 1/32 where it fails. Branches the
+/// triple follows take the same steps as before.
 pub fn continue_branch_until<S, F>(
     s: &S,
     p_c: f64,
@@ -1035,6 +1169,13 @@ where
     let mut shrink = 1.0f64;
     let mut tangent: Option<Tangent> = None;
     let mut failed_before = false;
+    // Once both restarts in the observed triple fail, the branch turns in
+    // coordinates the triple does not see (the lead's amplitude, period
+    // and p nearly still while other modes grow): from there on every step
+    // is measured in the whole series, along the tangent at the last orbit.
+    let mut whole: Option<Option<hb::Hyperplane>> = opts
+        .whole_series
+        .then(|| whole_tangent(s, &sc, &branch[0], &branch[1], opts));
     while branch.len() < opts.orbits {
         let k = branch.len();
         let (xa, xb) = (
@@ -1051,10 +1192,12 @@ where
         } else {
             opts.step
         };
-        let ds = full * shrink;
-        let step = match &tangent {
-            None => arclength_step(s, &sc, &branch[k - 2], &branch[k - 1], tau, ds, opts)?,
-            Some(t) => tangent_step(s, &sc, &branch[k - 1], t, ds, opts)?,
+        let ds = if whole.is_some() { opts.step } else { full } * shrink;
+        let step = match (&whole, &tangent) {
+            (Some(Some(t)), _) => whole_step(s, &sc, &branch[k - 1], t, ds, opts)?,
+            (Some(None), _) => None,
+            (None, None) => arclength_step(s, &sc, &branch[k - 2], &branch[k - 1], tau, ds, opts)?,
+            (None, Some(t)) => tangent_step(s, &sc, &branch[k - 1], t, ds, opts)?,
         };
         let last = &branch[k - 1];
         let failure = match step {
@@ -1090,6 +1233,9 @@ where
                     shrink = (2.0 * shrink).min(1.0);
                 }
                 tangent = None;
+                if whole.is_some() {
+                    whole = Some(whole_tangent(s, &sc, &branch[k - 1], &branch[k], opts));
+                }
                 continue;
             }
             None => format!(
@@ -1101,9 +1247,17 @@ where
         // a branch that recovers takes the same steps), down to 1/32; then
         // from the last orbit alone, along its tangent, at the whole step and
         // halved again.
-        if shrink <= 1.0 / 32.0 && tangent.is_none() {
+        if shrink <= 1.0 / 32.0 && tangent.is_none() && whole.is_none() {
             if let Some(t) = tangent_at(s, &sc, last, tau, opts) {
                 tangent = Some(t);
+                failed_before = true;
+                shrink = 1.0;
+                continue;
+            }
+        }
+        if shrink <= 1.0 / 32.0 && whole.is_none() {
+            if let Some(t) = whole_tangent(s, &sc, &branch[k - 2], last, opts) {
+                whole = Some(Some(t));
                 failed_before = true;
                 shrink = 1.0;
                 continue;
@@ -1112,7 +1266,8 @@ where
         if shrink <= 1.0 / 32.0 {
             let why = format!(
                 "continuation: {failure}, down to 1/32 of the arclength step from the tangent at \
-                 the last orbit; use a smaller continuation_step"
+                 the last orbit, in the observed triple and in the whole series; use a smaller \
+                 continuation_step"
             );
             return Ok((branch, BranchEnd::CorrectorFailed(why)));
         }

@@ -101,6 +101,46 @@ pub struct HbGuess {
     pub p_inf: f64,
 }
 
+/// A hyperplane of the whole scaled unknowns, p free: `normal · x = rhs`
+/// with `x = (Q/h, T/T₀, p/p_c)` — the pseudo-arclength condition where the
+/// observed triple of [`Closure::Linear`] no longer parametrises the
+/// branch (it turns in the coordinates the triple does not see). `series`
+/// is over the blocks of its own harmonics, in [`FourierSeries`]'s layout;
+/// an orbit with more harmonics has zero normal there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hyperplane {
+    pub series: Vec<f64>,
+    pub period: f64,
+    pub p_inf: f64,
+    pub rhs: f64,
+}
+
+impl Hyperplane {
+    /// `normal · x` at (Q, T, p), Q unscaled.
+    pub fn dot(&self, sc: &Scales, h: f64, series: &FourierSeries, period: f64, p_inf: f64) -> f64 {
+        self.series
+            .iter()
+            .zip(&series.coef)
+            .map(|(c, q)| c * q / h)
+            .sum::<f64>()
+            + self.period * period / sc.t0
+            + self.p_inf * p_inf / sc.p_c
+    }
+}
+
+/// The condition beside R = 0 and the phase, as Newton sees it.
+#[derive(Debug, Clone, Copy)]
+enum Constraint<'a> {
+    Closure(Closure),
+    Plane(&'a Hyperplane),
+}
+
+impl Constraint<'_> {
+    fn free_p(&self) -> bool {
+        !matches!(self, Constraint::Closure(Closure::FixedP(_)))
+    }
+}
+
 /// Samples, residual and Jacobian of one Newton step (module docs).
 struct Evaluation {
     /// Scaled residual R / (h ω₀²).
@@ -366,11 +406,11 @@ fn bordered_jacobian(
     h: f64,
     nh: usize,
     period: f64,
-    closure: Closure,
+    closure: Constraint<'_>,
 ) -> Mat<f64> {
     let nb = 2 * nh + 1;
     let dim = n * nb;
-    let free_p = matches!(closure, Closure::Linear { .. });
+    let free_p = closure.free_p();
     let size = dim + 1 + free_p as usize;
     let omega0 = 2.0 * PI / sc.t0;
     let omega = 2.0 * PI / period;
@@ -398,13 +438,23 @@ fn bordered_jacobian(
     for k in 1..=nh {
         jac[(dim, 2 * k * n + lead)] = k as f64;
     }
-    if let Closure::Linear { c, .. } = closure {
-        jac[(dim + 1, lead)] = c[0];
-        for k in 1..=nh {
-            jac[(dim + 1, (2 * k - 1) * n + lead)] = c[0];
+    match closure {
+        Constraint::Closure(Closure::FixedP(_)) => {}
+        Constraint::Closure(Closure::Linear { c, .. }) => {
+            jac[(dim + 1, lead)] = c[0];
+            for k in 1..=nh {
+                jac[(dim + 1, (2 * k - 1) * n + lead)] = c[0];
+            }
+            jac[(dim + 1, dim)] = c[1];
+            jac[(dim + 1, dim + 1)] = c[2];
         }
-        jac[(dim + 1, dim)] = c[1];
-        jac[(dim + 1, dim + 1)] = c[2];
+        Constraint::Plane(plane) => {
+            for (r, c) in plane.series.iter().take(dim).enumerate() {
+                jac[(dim + 1, r)] = *c;
+            }
+            jac[(dim + 1, dim)] = plane.period;
+            jac[(dim + 1, dim + 1)] = plane.p_inf;
+        }
     }
     jac
 }
@@ -427,6 +477,36 @@ pub fn tangent<S: PeriodicSystem + ?Sized>(
     c: [f64; 3],
     opts: &HarmonicBalanceOptions,
 ) -> Option<(FourierSeries, f64, f64)> {
+    tangent_with(
+        s,
+        sc,
+        orbit,
+        Constraint::Closure(Closure::Linear { c, rhs: 0.0 }),
+        opts,
+    )
+}
+
+/// [`tangent`] bordered by a hyperplane's normal of the whole unknowns
+/// instead of the observed triple (`plane.normal · t = 1`; its `rhs` is
+/// not used): the tangent where the branch turns in coordinates the triple
+/// does not see.
+pub fn tangent_on<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    orbit: &HbGuess,
+    plane: &Hyperplane,
+    opts: &HarmonicBalanceOptions,
+) -> Option<(FourierSeries, f64, f64)> {
+    tangent_with(s, sc, orbit, Constraint::Plane(plane), opts)
+}
+
+fn tangent_with<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    orbit: &HbGuess,
+    closure: Constraint<'_>,
+    opts: &HarmonicBalanceOptions,
+) -> Option<(FourierSeries, f64, f64)> {
     let n = s.coordinates();
     let lead = s.lead();
     let omega0 = 2.0 * PI / sc.t0;
@@ -442,7 +522,6 @@ pub fn tangent<S: PeriodicSystem + ?Sized>(
         opts.degree,
         true,
     )?;
-    let closure = Closure::Linear { c, rhs: 0.0 };
     let jac = bordered_jacobian(
         sc,
         &ev,
@@ -483,7 +562,7 @@ fn newton<S: PeriodicSystem + ?Sized>(
     s: &S,
     sc: &Scales,
     guess: HbGuess,
-    closure: Closure,
+    closure: Constraint<'_>,
     opts: &HarmonicBalanceOptions,
 ) -> Result<Option<Newton>> {
     let n = s.coordinates();
@@ -498,12 +577,12 @@ fn newton<S: PeriodicSystem + ?Sized>(
     let nh = series.harmonics;
     let nb = 2 * nh + 1;
     let dim = n * nb;
-    let free_p = matches!(closure, Closure::Linear { .. });
+    let free_p = closure.free_p();
     let size = dim + 1 + free_p as usize;
     let mut last_norm = f64::INFINITY;
     let mut last_step = f64::INFINITY;
     for it in 0..opts.max_iterations {
-        if let Closure::FixedP(p) = closure {
+        if let Constraint::Closure(Closure::FixedP(p)) = closure {
             p_inf = p;
         }
         if !(period > 0.0 && p_inf.is_finite() && (!free_p || p_inf > 0.0))
@@ -526,8 +605,11 @@ fn newton<S: PeriodicSystem + ?Sized>(
             p_inf / sc.p_c,
         ];
         let extra = match closure {
-            Closure::FixedP(_) => 0.0,
-            Closure::Linear { c, rhs } => c[0] * obs[0] + c[1] * obs[1] + c[2] * obs[2] - rhs,
+            Constraint::Closure(Closure::FixedP(_)) => 0.0,
+            Constraint::Closure(Closure::Linear { c, rhs }) => {
+                c[0] * obs[0] + c[1] * obs[1] + c[2] * obs[2] - rhs
+            }
+            Constraint::Plane(plane) => plane.dot(sc, h, &series, period, p_inf) - plane.rhs,
         };
         let norm = ev
             .residual
@@ -636,6 +718,28 @@ pub fn solve<S: PeriodicSystem + ?Sized>(
     sc: &Scales,
     guess: HbGuess,
     closure: Closure,
+    opts: &HarmonicBalanceOptions,
+) -> Result<Option<PeriodicOrbit>> {
+    solve_with(s, sc, guess, Constraint::Closure(closure), opts)
+}
+
+/// [`solve`] on a hyperplane of the whole unknowns, p free (the
+/// pseudo-arclength step of [`Hyperplane`]).
+pub fn solve_on<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    guess: HbGuess,
+    plane: &Hyperplane,
+    opts: &HarmonicBalanceOptions,
+) -> Result<Option<PeriodicOrbit>> {
+    solve_with(s, sc, guess, Constraint::Plane(plane), opts)
+}
+
+fn solve_with<S: PeriodicSystem + ?Sized>(
+    s: &S,
+    sc: &Scales,
+    guess: HbGuess,
+    closure: Constraint<'_>,
     opts: &HarmonicBalanceOptions,
 ) -> Result<Option<PeriodicOrbit>> {
     let mut guess = guess;
