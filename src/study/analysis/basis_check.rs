@@ -138,7 +138,7 @@ pub fn check(
     let waves = small.waves.as_ref()?;
     let lowest = *waves.lowest_stable.as_ref().ok()?;
     let found = big.and_then(|big| {
-        recompute(
+        let r = recompute(
             &big.system,
             opts,
             small,
@@ -149,7 +149,12 @@ pub fn check(
                 .find(|b| b.wave == Wave::Standing)
                 .and_then(|b| b.result.as_ref().ok()),
             &lowest,
-        )
+        )?;
+        if r.stretch_failed {
+            own_standing_branch(&big, opts, r)
+        } else {
+            Ok(r)
+        }
     });
     let mut unconverged = Vec::new();
     let mut notes = Vec::new();
@@ -163,6 +168,7 @@ pub fn check(
             lowest: Some(p),
             why,
             notes: n,
+            ..
         }) => {
             notes = n;
             let rel = |a: f64, b: f64| ((a - b) / b).abs();
@@ -208,6 +214,65 @@ struct Recomputed {
     why: Vec<String>,
     /// What the check left out without doubt on its result.
     notes: Vec<String>,
+    /// Fewer than three of the stretch's orbits converged in the larger
+    /// basis from the job's (their padded series too far from the larger
+    /// basis' orbits of the same amplitude): the stretch says nothing.
+    stretch_failed: bool,
+}
+
+/// The larger basis' own standing branch from its Hopf point, continued as
+/// the job's was (its stop rules, its multipliers in the whole larger
+/// basis), and its lowest stable cycle: the check where the job's stretch
+/// does not converge there (`stretch`'s reasons become notes). About the
+/// job's standing wave in the larger basis, 2–3× its cost.
+fn own_standing_branch(
+    big: &PreparedNonlinear,
+    opts: &BranchOptions,
+    stretch: Recomputed,
+) -> Result<Recomputed> {
+    let mut standing = opts.clone();
+    standing.continuation.waves.travelling = false;
+    standing.continuation.waves.standing = true;
+    let b = branch(big, &standing)?;
+    let Some(w) = b.result.waves.as_ref() else {
+        return Ok(stretch);
+    };
+    let orbits = w
+        .branches
+        .iter()
+        .find(|b| b.wave == Wave::Standing)
+        .and_then(|b| b.result.as_ref().ok());
+    let how = match orbits {
+        Some(o) => format!(
+            "{} orbits up to A/h {:.3}, ending {}",
+            o.orbits.len(),
+            o.orbits
+                .iter()
+                .map(|x| x.point.amplitude)
+                .fold(0.0, f64::max),
+            o.end.unwrap_or("at its orbit budget")
+        ),
+        None => "no orbits".into(),
+    };
+    let note = format!(
+        "the job's stretch did not converge in the larger basis ({}); its own standing branch \
+         from its Hopf point instead: {how}",
+        stretch.why.join("; ")
+    );
+    Ok(match &w.lowest_stable {
+        Ok(p) => Recomputed {
+            lowest: Some(*p),
+            why: Vec::new(),
+            notes: vec![note],
+            stretch_failed: false,
+        },
+        Err(e) => Recomputed {
+            lowest: None,
+            why: vec![format!("{note}: {e}")],
+            notes: Vec::new(),
+            stretch_failed: false,
+        },
+    })
 }
 
 /// [`check`]'s recomputation (module docs).
@@ -260,6 +325,7 @@ fn recompute(
         let supercritical = HopfType::from_first_orbit(p_c, orbits[0].p_inf);
         return Ok(if st.stable && supercritical == HopfType::Supercritical {
             Recomputed {
+                stretch_failed: false,
                 lowest: Some(StablePoint {
                     p_inf: p_c,
                     wave: Wave::Standing,
@@ -271,6 +337,7 @@ fn recompute(
             }
         } else {
             Recomputed {
+                stretch_failed: false,
                 lowest: None,
                 why: vec![format!(
                     "the Hopf point of the larger basis ({p_c:.6} psi) is {} and its first \
@@ -344,6 +411,7 @@ fn recompute(
     }
     if solved.len() < 3 {
         return Ok(Recomputed {
+            stretch_failed: true,
             lowest: None,
             why: std::iter::once(format!(
                 "{} of the {} orbits of the stretch converged in the larger basis",
@@ -482,6 +550,7 @@ fn recompute(
         }
     }
     Ok(Recomputed {
+        stretch_failed: false,
         lowest: found,
         why,
         notes,
@@ -520,6 +589,7 @@ fn travelling(
         Vec::new()
     };
     Ok(Recomputed {
+        stretch_failed: false,
         lowest: found,
         why,
         notes: Vec::new(),
