@@ -18,7 +18,8 @@
 //!   exists there, and the motion leaves it — it decays to rest (below 1 %
 //!   of its start) or settles on another cycle, which the test prints.
 //!
-//! Measured (n = 26, pm = 0.5; load 4–8 on 2 cores, 15 min of CPU): fold
+//! Measured on this basis without its sin 2nθ modes (a first version of
+//! this test; n = 26, pm = 0.5; load 4–8 on 2 cores, 15 min of CPU): fold
 //! 1.065496 psi (p/p_c 0.8707, A/h 0.9770); on the stable sheet at p_f (1 +
 //! 9.99e-4), A/h 1.01365, floquet_max 0.996156: settled after 410 cycles at
 //! A/h 1.01365 (−2.3e-7), companion ratio 2.3e-5; from the fold's orbit at
@@ -41,39 +42,12 @@ use shellflutter::nonlinear::waves::branches::{WitnessEnd, monodromy_steps, simu
 use shellflutter::nonlinear::waves::symmetry::{
     FixedSubspace, O2Action, reflection_fixed_operators,
 };
-use shellflutter::nonlinear::{
-    BasisSpec, NonlinearModalSystem, NonlinearModel, NonlinearOptions, StructureOptions,
-};
-use shellflutter::samples::{seed_flow, seed_shell};
-use shellflutter::shell::{EndCondition, Ends, Mesh, Prestress, StructuralSystem};
+use shellflutter::samples::seed_continuation_basis_with_companions;
 use std::time::Instant;
 
 fn witness(n: usize, pm: f64) {
     let t = Instant::now();
-    let shell = seed_shell();
-    let mesh = Mesh::uniform(shell.length, 160).unwrap();
-    let sys =
-        StructuralSystem::new(&shell, Ends::both(EndCondition::SimplySupported), &mesh, n).unwrap();
-    let opts = NonlinearOptions {
-        basis: BasisSpec {
-            axial_modes: 12,
-            companion: true,
-            double_modes: Some(2),
-            axisymmetric_modes: Some(20),
-            ..Default::default()
-        },
-        structure: StructureOptions::donnell(),
-        steps_per_period: Some(100),
-        ..Default::default()
-    };
-    let m = NonlinearModalSystem::new(
-        &sys,
-        Prestress::new(pm, 0.0),
-        &seed_flow(),
-        NonlinearModel::Coupled,
-        &opts,
-    )
-    .unwrap();
+    let m = seed_continuation_basis_with_companions(n, pm, 20).unwrap();
     let even_ops = reflection_fixed_operators(&m);
     let full = QuasiStaticAxisymmetric::new(&m, 100).unwrap();
     let even = QuasiStaticAxisymmetric::new(&even_ops, 100).unwrap();
