@@ -18,12 +18,12 @@
 //!   exists there, and the motion leaves it — it decays to rest (below 1 %
 //!   of its start) or settles on another cycle, which the test prints.
 //!
-//! Measured on this basis without its sin 2nθ modes (a first version of
-//! this test; n = 26, pm = 0.5; load 4–8 on 2 cores, 15 min of CPU): fold
+//! Measured (n = 26, pm = 0.5; load 4–8 on 2 cores, 25 min of CPU): fold
 //! 1.065496 psi (p/p_c 0.8707, A/h 0.9770); on the stable sheet at p_f (1 +
-//! 9.99e-4), A/h 1.01365, floquet_max 0.996156: settled after 410 cycles at
-//! A/h 1.01365 (−2.3e-7), companion ratio 2.3e-5; from the fold's orbit at
-//! p_f (1 − 1e-2): decayed to rest after 854 cycles.
+//! 9.99e-4), A/h 1.01365, floquet_max 0.996156 in the whole basis: settled
+//! after 270 cycles at A/h 1.01365 (−2.5e-7 from the harmonic balance),
+//! companion ratio 2.4e-5; from the fold's orbit at p_f (1 − 1e-2): decayed
+//! to rest after 854 cycles.
 //!
 //! n = 24, pm = 0 has no stable standing orbit (its branch ends at the p
 //! floor): the case is n = 23 there.
