@@ -42,10 +42,12 @@
 //! The kernel works on any [`PeriodicSystem`] (the shell's
 //! [`crate::nonlinear::NonlinearModalSystem`], or a given small system in the tests).
 
+pub use super::branch_end::{BranchEnd, BranchStop, StopRule};
 use super::fourier::FourierSeries;
 use super::harmonic_balance::{self as hb, Closure, HarmonicBalanceOptions, HbGuess};
 use super::periodic::{PeriodicOrbit, PeriodicSystem, Scales, floquet_max};
 use super::rk4::Rk4;
+use super::whole_series::{whole_step, whole_tangent};
 use crate::error::{Error, Result};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -102,94 +104,6 @@ pub struct ContinuationOptions {
     /// observed triple `(q_lead/h, T/T₀, p/p_c)` until both of its restarts
     /// fail, in the whole series from there ([`continue_branch_until`]).
     pub whole_series: bool,
-}
-
-/// The limits a branch ends at besides its orbit budget (`orbits`), and the
-/// question it answers: the lowest stable limit cycle.
-///
-/// ```text
-/// stable stretch passed   an unstable orbit after stable ones, the branch moving to higher p
-///                         (dp∞ > 0 over the last step): a lower stable cycle beyond would need
-///                         the branch to turn back below, which the limits below bound
-/// p floor                 p∞ / p_c < p_min
-/// amplitude cap           A/h > amplitude_max
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BranchStop {
-    /// `continuation_p_min`.
-    pub p_min: f64,
-    /// `continuation_amplitude_max`.
-    pub amplitude_max: f64,
-}
-
-/// Why a branch ended.
-#[derive(Debug, Clone, PartialEq)]
-pub enum BranchEnd {
-    StableStretchPassed,
-    PFloor,
-    AmplitudeCap,
-    /// `orbits` orbits.
-    OrbitBudget,
-    /// The corrector failed at the smallest step; the reason.
-    CorrectorFailed(String),
-}
-
-impl BranchEnd {
-    /// The record's `end`.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            BranchEnd::StableStretchPassed => "stable-stretch-passed",
-            BranchEnd::PFloor => "p-floor",
-            BranchEnd::AmplitudeCap => "amplitude-cap",
-            BranchEnd::OrbitBudget => "orbit-budget",
-            BranchEnd::CorrectorFailed(_) => "corrector-failed",
-        }
-    }
-
-    /// Why the corrector failed (`None` for the other ends).
-    pub fn failure(&self) -> Option<&str> {
-        match self {
-            BranchEnd::CorrectorFailed(why) => Some(why),
-            _ => None,
-        }
-    }
-}
-
-/// [`BranchStop`] over a branch's orbits, in order.
-#[derive(Debug, Clone)]
-pub struct StopRule {
-    stop: BranchStop,
-    seen_stable: bool,
-    last_p: Option<f64>,
-}
-
-impl StopRule {
-    pub fn new(stop: BranchStop) -> Self {
-        Self {
-            stop,
-            seen_stable: false,
-            last_p: None,
-        }
-    }
-
-    /// After an orbit (p∞/p_c, A/h, stable in the whole basis): where the
-    /// branch ends with it, if it does.
-    pub fn after(&mut self, p_over_pc: f64, amplitude: f64, stable: bool) -> Option<BranchEnd> {
-        let rising = self.last_p.is_some_and(|p| p_over_pc > p);
-        self.last_p = Some(p_over_pc);
-        if stable {
-            self.seen_stable = true;
-        } else if self.seen_stable && rising {
-            return Some(BranchEnd::StableStretchPassed);
-        }
-        if p_over_pc < self.stop.p_min {
-            return Some(BranchEnd::PFloor);
-        }
-        if amplitude > self.stop.amplitude_max {
-            return Some(BranchEnd::AmplitudeCap);
-        }
-        None
-    }
 }
 
 impl Default for ContinuationOptions {
@@ -441,123 +355,13 @@ fn tangent_step<S: PeriodicSystem + ?Sized>(
     Ok(orbit.filter(|o| distance(&observed(s, sc, o), &ob) <= 2.0 * ds))
 }
 
-/// An orbit of the harmonic balance in the whole scaled unknowns
-/// `(Q/h, T/T₀, p/p_c)`, its series padded to `harmonics` (`None` for a
-/// shooting orbit).
-fn whole_state(o: &PeriodicOrbit, sc: &Scales, h: f64, harmonics: usize) -> Option<Vec<f64>> {
-    let series = o.series.as_ref()?.resized(harmonics);
-    let mut x: Vec<f64> = series.coef.iter().map(|v| v / h).collect();
-    x.push(o.period / sc.t0);
-    x.push(o.p_inf / sc.p_c);
-    Some(x)
-}
-
-/// The branch's unit tangent at `b` in the whole scaled unknowns, along
-/// the secant from `a` ([`hb::tangent_on`] bordered by that secant, then
-/// normalised): the predictor and hyperplane of [`whole_step`]. `None`
-/// for shooting orbits or where the bordered system is singular.
-fn whole_tangent<S: PeriodicSystem + ?Sized>(
-    s: &S,
-    sc: &Scales,
-    a: &PeriodicOrbit,
-    b: &PeriodicOrbit,
-    opts: &ContinuationOptions,
-) -> Option<hb::Hyperplane> {
-    let PeriodicSolver::HarmonicBalance(o) = &opts.solver else {
-        return None;
-    };
-    let h = s.length_scale();
-    let harmonics = b
-        .series
-        .as_ref()?
-        .harmonics
-        .max(a.series.as_ref()?.harmonics);
-    let (xa, xb) = (
-        whole_state(a, sc, h, harmonics)?,
-        whole_state(b, sc, h, harmonics)?,
-    );
-    let chord: Vec<f64> = xb.iter().zip(&xa).map(|(b, a)| b - a).collect();
-    let norm = chord.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if !(norm.is_finite() && norm > 0.0) {
-        return None;
+/// The harmonic balance's options of a branch (`None`: shooting, which has
+/// no whole-series steps).
+fn hb_options(opts: &ContinuationOptions) -> Option<&HarmonicBalanceOptions> {
+    match &opts.solver {
+        PeriodicSolver::HarmonicBalance(o) => Some(o),
+        PeriodicSolver::Shooting => None,
     }
-    let d = chord.len() - 2;
-    let secant = hb::Hyperplane {
-        series: chord[..d].iter().map(|v| v / norm).collect(),
-        period: chord[d] / norm,
-        p_inf: chord[d + 1] / norm,
-        rhs: 0.0,
-    };
-    let mut g = Guess::of(b).hb(s.coordinates(), o);
-    g.series = g.series.resized(harmonics);
-    let (dq, dt, dp) = hb::tangent_on(s, sc, &g, &secant, o)?;
-    let norm = (dq.coef.iter().map(|v| v * v).sum::<f64>() + dt * dt + dp * dp).sqrt();
-    if !(norm.is_finite() && norm > 0.0) {
-        return None;
-    }
-    Some(hb::Hyperplane {
-        series: dq.coef.iter().map(|v| v / norm).collect(),
-        period: dt / norm,
-        p_inf: dp / norm,
-        rhs: 0.0,
-    })
-}
-
-/// One pseudo-arclength step of length `ds` in the whole scaled unknowns
-/// from `b` along its unit tangent `t` ([`whole_tangent`]; the hyperplane
-/// normal to it at distance `ds`); `None` where the corrector does not
-/// converge or lands farther than 2 ds away.
-fn whole_step<S: PeriodicSystem + ?Sized>(
-    s: &S,
-    sc: &Scales,
-    b: &PeriodicOrbit,
-    t: &hb::Hyperplane,
-    ds: f64,
-    opts: &ContinuationOptions,
-) -> Result<Option<PeriodicOrbit>> {
-    let PeriodicSolver::HarmonicBalance(o) = &opts.solver else {
-        return Ok(None);
-    };
-    let h = s.length_scale();
-    let harmonics = (t.series.len() / s.coordinates() - 1) / 2;
-    let Some(b_series) = &b.series else {
-        return Ok(None);
-    };
-    let mut series = Guess::of(b)
-        .hb(s.coordinates(), o)
-        .series
-        .resized(harmonics);
-    for (v, d) in series.coef.iter_mut().zip(&t.series) {
-        *v += ds * d * h;
-    }
-    let guess = HbGuess {
-        series,
-        period: b.period + ds * t.period * sc.t0,
-        p_inf: b.p_inf + ds * t.p_inf * sc.p_c,
-    };
-    let plane = hb::Hyperplane {
-        rhs: t.dot(sc, h, b_series, b.period, b.p_inf) + ds,
-        ..t.clone()
-    };
-    let orbit = match hb::solve_on(s, sc, guess, &plane, o) {
-        Ok(orbit) => orbit,
-        Err(Error::HarmonicBalanceNotConverged { .. }) => None,
-        Err(e) => return Err(e),
-    };
-    Ok(orbit.filter(|o| {
-        let hm = o.harmonics.max(harmonics);
-        match (whole_state(o, sc, h, hm), whole_state(b, sc, h, hm)) {
-            (Some(x), Some(y)) => {
-                let d = x
-                    .iter()
-                    .zip(&y)
-                    .map(|(a, b)| (a - b) * (a - b))
-                    .sum::<f64>();
-                d.sqrt() <= 2.0 * ds
-            }
-            _ => false,
-        }
-    }))
 }
 
 /// The Euclidean distance of two observed triples.
@@ -1175,7 +979,7 @@ where
     // is measured in the whole series, along the tangent at the last orbit.
     let mut whole: Option<Option<hb::Hyperplane>> = opts
         .whole_series
-        .then(|| whole_tangent(s, &sc, &branch[0], &branch[1], opts));
+        .then(|| hb_options(opts).and_then(|o| whole_tangent(s, &sc, &branch[0], &branch[1], o)));
     while branch.len() < opts.orbits {
         let k = branch.len();
         let (xa, xb) = (
@@ -1194,7 +998,10 @@ where
         };
         let ds = if whole.is_some() { opts.step } else { full } * shrink;
         let step = match (&whole, &tangent) {
-            (Some(Some(t)), _) => whole_step(s, &sc, &branch[k - 1], t, ds, opts)?,
+            (Some(Some(t)), _) => match hb_options(opts) {
+                Some(o) => whole_step(s, &sc, &branch[k - 1], t, ds, o)?,
+                None => None,
+            },
             (Some(None), _) => None,
             (None, None) => arclength_step(s, &sc, &branch[k - 2], &branch[k - 1], tau, ds, opts)?,
             (None, Some(t)) => tangent_step(s, &sc, &branch[k - 1], t, ds, opts)?,
@@ -1234,7 +1041,10 @@ where
                 }
                 tangent = None;
                 if whole.is_some() {
-                    whole = Some(whole_tangent(s, &sc, &branch[k - 1], &branch[k], opts));
+                    whole = Some(
+                        hb_options(opts)
+                            .and_then(|o| whole_tangent(s, &sc, &branch[k - 1], &branch[k], o)),
+                    );
                 }
                 continue;
             }
@@ -1256,7 +1066,9 @@ where
             }
         }
         if shrink <= 1.0 / 32.0 && whole.is_none() {
-            if let Some(t) = whole_tangent(s, &sc, &branch[k - 2], last, opts) {
+            if let Some(t) =
+                hb_options(opts).and_then(|o| whole_tangent(s, &sc, &branch[k - 2], last, o))
+            {
                 whole = Some(Some(t));
                 failed_before = true;
                 shrink = 1.0;
