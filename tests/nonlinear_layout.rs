@@ -128,6 +128,8 @@ fn the_rooms_are_what_the_opening_lists() {
             "periodic",
             "rk4",
             "harmonic_balance",
+            "whole_series",
+            "branch_end",
             "continuation"
         ]
     );
